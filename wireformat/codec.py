@@ -1,0 +1,89 @@
+"""Message-level codec: protobuf messages <-> frames, with a channel's crypto state.
+
+:class:`MessageCodec` is what a peer holds for one channel: the registry to name and parse
+messages, and the channel's encryption (off, or a key and cipher that can change at run time).
+Still no I/O; the transports in :mod:`wireformat.transport` feed it datagrams and stream chunks.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from google.protobuf.message import Message
+
+from wireformat.crypto import TEAM_CIPHER, Cipher, Decryptor, Encryptor
+from wireformat.errors import FrameTooLarge
+from wireformat.frame import (
+    MAX_DATAGRAM,
+    Frame,
+    decode_datagram,
+    encode_frame,
+)
+from wireformat.registry import MessageRegistry, default_registry
+
+
+@dataclass(frozen=True, slots=True)
+class CryptoSettings:
+    """A channel's encryption: a key string and cipher, or ``None`` key for plaintext."""
+
+    key: str | None = None
+    cipher: Cipher = TEAM_CIPHER
+
+    @property
+    def enabled(self) -> bool:
+        return bool(self.key) and self.cipher is not Cipher.NONE
+
+
+class MessageCodec:
+    """Encodes messages to v2 frames and decodes datagrams to messages for one channel."""
+
+    def __init__(
+        self,
+        registry: MessageRegistry | None = None,
+        crypto: CryptoSettings | None = None,
+        counter_seed: int | None = None,
+    ) -> None:
+        self.registry = registry if registry is not None else default_registry()
+        self._encryptor: Encryptor | None = None
+        self._decryptor: Decryptor | None = None
+        self.crypto = CryptoSettings()
+        self.set_crypto(crypto or CryptoSettings(), counter_seed)
+
+    def set_crypto(self, crypto: CryptoSettings, counter_seed: int | None = None) -> None:
+        """Switch encryption on, off, or to a new key; a new encryptor draws a new IV seed."""
+        self.crypto = crypto
+        if crypto.enabled:
+            assert crypto.key is not None
+            self._encryptor = Encryptor(crypto.key, crypto.cipher, counter_seed)
+            self._decryptor = Decryptor(crypto.key)
+        else:
+            self._encryptor = None
+            self._decryptor = None
+
+    def encode(self, message: Message, iv: bytes | None = None) -> bytes:
+        """The frame for ``message`` in this channel's crypto mode."""
+        (comp_id, msg_type), payload = self.registry.serialize(message)
+        return encode_frame(comp_id, msg_type, payload, self._encryptor, iv)
+
+    def encode_datagram(self, message: Message, iv: bytes | None = None) -> bytes:
+        """Like :meth:`encode`, but refuses a datagram that receivers would truncate and lose."""
+        data = self.encode(message, iv)
+        if len(data) > MAX_DATAGRAM:
+            raise FrameTooLarge(
+                f"{message.DESCRIPTOR.full_name} makes a {len(data)}-byte datagram; "
+                f"receivers accept at most {MAX_DATAGRAM} bytes"
+            )
+        return data
+
+    def decode_frame(self, data: bytes) -> Frame:
+        """The frame of one datagram, decrypted in this channel's mode (no type lookup)."""
+        return decode_datagram(data, self._decryptor)
+
+    def decode(self, data: bytes) -> tuple[Frame, Message]:
+        """Frame and parsed message of one datagram; raises only ProtocolError."""
+        frame = decode_datagram(data, self._decryptor)
+        return frame, self.registry.parse(frame.comp_id, frame.msg_type, frame.payload)
+
+    def parse(self, frame: Frame) -> Message:
+        """The message of a frame (from a stream decoder, say); raises only ProtocolError."""
+        return self.registry.parse(frame.comp_id, frame.msg_type, frame.payload)

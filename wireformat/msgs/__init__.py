@@ -1,0 +1,5 @@
+"""Generated protobuf modules, one sub-package per protobuf package (see protos/generate.py).
+
+``wireformat.msgs.llsf_msgs`` holds the referee box's messages of tag 2016-1,
+``wireformat.msgs.llsf_log_msgs`` its log message.
+"""

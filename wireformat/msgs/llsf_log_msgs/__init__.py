@@ -1,0 +1,1 @@
+"""Generated protobuf modules of package llsf_log_msgs (see protos/generate.py)."""
