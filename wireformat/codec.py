@@ -9,12 +9,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from google.protobuf.message import Message
+from google.protobuf.message import DecodeError, EncodeError, Message
 
 from wireformat.crypto import TEAM_CIPHER, Cipher, Decryptor, Encryptor
-from wireformat.errors import FrameTooLarge
+from wireformat.errors import FrameTooLarge, ProtocolError
 from wireformat.frame import (
+    FRAME_HEADER,
     MAX_DATAGRAM,
+    MESSAGE_HEADER,
+    MIN_DATAGRAM,
+    PLAIN_HEADERS,
     Frame,
     decode_datagram,
     encode_frame,
@@ -44,6 +48,8 @@ class MessageCodec:
         counter_seed: int | None = None,
     ) -> None:
         self.registry = registry if registry is not None else default_registry()
+        self._keys = self.registry.keys_by_class
+        self._classes = self.registry.classes_by_key
         self._encryptor: Encryptor | None = None
         self._decryptor: Decryptor | None = None
         self.crypto = CryptoSettings()
@@ -62,8 +68,21 @@ class MessageCodec:
 
     def encode(self, message: Message, iv: bytes | None = None) -> bytes:
         """The frame for ``message`` in this channel's crypto mode."""
-        (comp_id, msg_type), payload = self.registry.serialize(message)
-        return encode_frame(comp_id, msg_type, payload, self._encryptor, iv)
+        key = self._keys.get(type(message))
+        if key is None:
+            (comp_id, msg_type), payload = self.registry.serialize(message)
+            return encode_frame(comp_id, msg_type, payload, self._encryptor, iv)
+        # Hot path for registered types: the key is known to fit, so pack directly.
+        try:
+            payload = message.SerializeToString()
+        except EncodeError:
+            self.registry.serialize(message)  # raises MissingRequiredFields with the details
+            raise
+        encryptor = self._encryptor
+        if encryptor is None:
+            return PLAIN_HEADERS.pack(2, 0, len(payload) + 4, key[0], key[1]) + payload
+        body = encryptor.encrypt(MESSAGE_HEADER.pack(key[0], key[1]) + payload, iv)
+        return FRAME_HEADER.pack(2, encryptor.cipher_id, len(body)) + body
 
     def encode_datagram(self, message: Message, iv: bytes | None = None) -> bytes:
         """Like :meth:`encode`, but refuses a datagram that receivers would truncate and lose."""
@@ -79,8 +98,47 @@ class MessageCodec:
         """The frame of one datagram, decrypted in this channel's mode (no type lookup)."""
         return decode_datagram(data, self._decryptor)
 
-    def decode(self, data: bytes) -> tuple[Frame, Message]:
-        """Frame and parsed message of one datagram; raises only ProtocolError."""
+    def decode(self, data: bytes) -> Message:
+        """The message of one datagram; raises only ProtocolError."""
+        # Hot paths for well-formed frames; anything unusual falls through to the exact path at
+        # the end, which raises the precise error.
+        decryptor = self._decryptor
+        if len(data) > MAX_DATAGRAM:
+            pass  # the exact path below raises the error
+        elif decryptor is None:
+            if len(data) >= MIN_DATAGRAM and data[1] == 0:
+                _version, _cipher, size, comp_id, msg_type = PLAIN_HEADERS.unpack_from(data)
+                cls = self._classes.get((comp_id, msg_type))
+                if cls is not None and size == len(data) - 8:
+                    message = self._parse_fast(cls, data[12:])
+                    if message is not None:
+                        return message
+        elif len(data) >= MIN_DATAGRAM and data[1] != 0:
+            try:
+                plaintext = decryptor.decrypt(data[1], data[8:])
+            except ProtocolError:
+                plaintext = b""
+            if len(plaintext) >= 4:
+                cls = self._classes.get(MESSAGE_HEADER.unpack_from(plaintext))
+                if cls is not None:
+                    message = self._parse_fast(cls, plaintext[4:])
+                    if message is not None:
+                        return message
+        frame = decode_datagram(data, decryptor)
+        return self.registry.parse(frame.comp_id, frame.msg_type, frame.payload)
+
+    @staticmethod
+    def _parse_fast(cls: type[Message], payload: bytes) -> Message | None:
+        """The parsed message, or None when it is malformed (the slow path names the error)."""
+        message = cls()
+        try:
+            message.ParseFromString(payload)
+        except (DecodeError, ValueError, RecursionError):
+            return None
+        return message if message.IsInitialized() else None
+
+    def decode_with_frame(self, data: bytes) -> tuple[Frame, Message]:
+        """Frame and parsed message of one datagram (for tools that show how it arrived)."""
         frame = decode_datagram(data, self._decryptor)
         return frame, self.registry.parse(frame.comp_id, frame.msg_type, frame.payload)
 

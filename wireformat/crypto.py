@@ -18,7 +18,7 @@ import os
 import struct
 
 from cryptography.hazmat.primitives.ciphers import Cipher as _AesCipher
-from cryptography.hazmat.primitives.ciphers import algorithms, modes
+from cryptography.hazmat.primitives.ciphers import CipherContext, algorithms, modes
 
 from wireformat.errors import DecryptionError, UnknownCipher
 
@@ -26,6 +26,8 @@ BLOCK = 16
 IV_LEN = 16
 _COUNTER = struct.Struct("<Q")
 _U64 = 1 << 64
+_U64_MASK = _U64 - 1
+_sha256 = hashlib.sha256
 
 
 class Cipher(enum.IntEnum):
@@ -69,6 +71,8 @@ _NAMES = {
 }
 _AES128 = (Cipher.AES_128_ECB, Cipher.AES_128_CBC)
 
+CIPHER_BY_ID: dict[int, Cipher] = {c.value: c for c in Cipher}
+
 #: The cipher the referee box uses on the team channels.
 TEAM_CIPHER = Cipher.AES_128_CBC
 
@@ -89,18 +93,32 @@ def iv_from_counter(counter: int) -> bytes:
     return hashlib.sha256(_COUNTER.pack(counter % _U64)).digest()[:IV_LEN]
 
 
+_PADDING = [bytes((n,)) * n for n in range(BLOCK + 1)]
+
+
 def pkcs7_pad(data: bytes) -> bytes:
-    n = BLOCK - len(data) % BLOCK
-    return data + bytes((n,)) * n
+    return data + _PADDING[BLOCK - len(data) % BLOCK]
 
 
 def pkcs7_unpad(data: bytes) -> bytes:
     if not data or len(data) % BLOCK:
         raise DecryptionError("ciphertext is not a whole number of blocks")
     n = data[-1]
-    if not 1 <= n <= BLOCK or data[-n:] != bytes((n,)) * n:
+    if not 1 <= n <= BLOCK or data[-n:] != _PADDING[n]:
         raise DecryptionError("bad PKCS#7 padding (wrong key?)")
     return data[:-n]
+
+
+def _xor(a: bytes, b: bytes) -> bytes:
+    """Bytewise XOR of two equally long byte strings (one big-int operation)."""
+    return (int.from_bytes(a) ^ int.from_bytes(b)).to_bytes(len(a))
+
+
+# Creating an OpenSSL cipher context costs about 25 times more than encrypting a small frame, so
+# both sides keep one long-lived context per key. CBC encryption chains from the context's last
+# ciphertext block; XOR-ing that block and the wanted IV into the first plaintext block makes the
+# context produce exactly AES-CBC(key, IV, plaintext). CBC decryption is ECB decryption of all
+# blocks XOR-ed with (IV || ciphertext minus its last block).
 
 
 class Encryptor:
@@ -118,8 +136,14 @@ class Encryptor:
         if not key_string:
             raise UnknownCipher("an empty key string means 'encryption off', not a key")
         self.cipher = cipher
-        self._key = derive_key(key_string, cipher)
-        self._algorithm = algorithms.AES(self._key)
+        self.cipher_id = int(cipher)
+        self._cbc = cipher.uses_iv  # plain attribute: enum properties are slow on the hot path
+        algorithm = algorithms.AES(derive_key(key_string, cipher))
+        self._chain = bytes(BLOCK)  # last ciphertext block the CBC context chains from
+        if cipher.uses_iv:
+            self._context = _AesCipher(algorithm, modes.CBC(self._chain)).encryptor()
+        else:
+            self._context = _AesCipher(algorithm, modes.ECB()).encryptor()
         if counter_seed is None:
             counter_seed = _COUNTER.unpack(os.urandom(8))[0]
         self.counter = counter_seed % _U64
@@ -133,16 +157,20 @@ class Encryptor:
 
         ``iv`` overrides the counter (for deterministic output); it is ignored for ECB.
         """
-        padded = pkcs7_pad(plaintext)
-        if self.cipher.uses_iv:
-            if iv is None:
-                iv = self.next_iv()
-            elif len(iv) != IV_LEN:
-                raise UnknownCipher(f"a CBC IV has 16 bytes, got {len(iv)}")
-            enc = _AesCipher(self._algorithm, modes.CBC(iv)).encryptor()
-            return iv + enc.update(padded) + enc.finalize()
-        enc = _AesCipher(self._algorithm, modes.ECB()).encryptor()
-        return enc.update(padded) + enc.finalize()
+        padded = plaintext + _PADDING[BLOCK - len(plaintext) % BLOCK]
+        if not self._cbc:
+            return self._context.update(padded)
+        if iv is None:
+            self.counter = counter = (self.counter + 1) & _U64_MASK
+            iv = _sha256(_COUNTER.pack(counter)).digest()[:IV_LEN]
+        elif len(iv) != IV_LEN:
+            raise UnknownCipher(f"a CBC IV has 16 bytes, got {len(iv)}")
+        first = (
+            int.from_bytes(padded[:BLOCK]) ^ int.from_bytes(iv) ^ int.from_bytes(self._chain)
+        ).to_bytes(BLOCK)
+        ciphertext = self._context.update(first + padded[BLOCK:])
+        self._chain = ciphertext[-BLOCK:]
+        return iv + ciphertext
 
 
 class Decryptor:
@@ -155,28 +183,40 @@ class Decryptor:
         if not key_string:
             raise UnknownCipher("an empty key string means 'encryption off', not a key")
         self._key_string = key_string
-        self._algorithms: dict[Cipher, algorithms.AES] = {}
+        # cipher id -> (ECB decryption context, uses an IV); keyed by int for the hot path
+        self._contexts: dict[int, tuple[CipherContext, bool]] = {}
 
     def decrypt(self, cipher_id: int, body: bytes) -> bytes:
-        try:
-            cipher = Cipher(cipher_id)
-        except ValueError:
-            raise DecryptionError(f"unknown cipher id {cipher_id}") from None
+        entry = self._contexts.get(cipher_id)
+        if entry is None:
+            entry = self._context_for(cipher_id)
+        context, uses_iv = entry
+        if uses_iv:
+            data = body[IV_LEN:]
+            size = len(data)
+            if not size or size % BLOCK:
+                raise DecryptionError("CBC body is not an IV plus a whole number of blocks")
+            # CBC = ECB decryption XOR (IV || all ciphertext blocks but the last)
+            plain = (int.from_bytes(context.update(data)) ^ int.from_bytes(body[:size])).to_bytes(
+                size
+            )
+        else:
+            size = len(body)
+            if not size or size % BLOCK:
+                raise DecryptionError("ciphertext is not a whole number of blocks")
+            plain = context.update(body)
+        n = plain[-1]
+        if not 1 <= n <= BLOCK or plain[-n:] != _PADDING[n]:
+            raise DecryptionError("bad PKCS#7 padding (wrong key?)")
+        return plain[:-n]
+
+    def _context_for(self, cipher_id: int) -> tuple[CipherContext, bool]:
+        cipher = CIPHER_BY_ID.get(cipher_id)
+        if cipher is None:
+            raise DecryptionError(f"unknown cipher id {cipher_id}")
         if cipher is Cipher.NONE:
             raise DecryptionError("cipher id 0 is not encrypted")
-        algorithm = self._algorithms.get(cipher)
-        if algorithm is None:
-            algorithm = algorithms.AES(derive_key(self._key_string, cipher))
-            self._algorithms[cipher] = algorithm
-        if cipher.uses_iv:
-            if len(body) < IV_LEN + BLOCK:
-                raise DecryptionError("encrypted body shorter than IV plus one block")
-            mode: modes.Mode = modes.CBC(body[:IV_LEN])
-            data = body[IV_LEN:]
-        else:
-            mode = modes.ECB()
-            data = body
-        if not data or len(data) % BLOCK:
-            raise DecryptionError("ciphertext is not a whole number of blocks")
-        dec = _AesCipher(algorithm, mode).decryptor()
-        return pkcs7_unpad(dec.update(data) + dec.finalize())
+        algorithm = algorithms.AES(derive_key(self._key_string, cipher))
+        entry = (_AesCipher(algorithm, modes.ECB()).decryptor(), cipher.uses_iv)
+        self._contexts[cipher_id] = entry
+        return entry

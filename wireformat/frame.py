@@ -15,9 +15,9 @@ the C++ quirks would deliver garbage or stale messages (those frames raise Proto
 from __future__ import annotations
 
 import struct
-from dataclasses import dataclass
+from typing import NamedTuple
 
-from wireformat.crypto import Cipher, Decryptor, Encryptor
+from wireformat.crypto import CIPHER_BY_ID, Cipher, Decryptor, Encryptor
 from wireformat.errors import (
     CryptoModeMismatch,
     LengthMismatch,
@@ -35,16 +35,20 @@ MAX_DATAGRAM = 1024
 #: absurd sizes instead of allocating them. Raise it if a peer really sends larger frames.
 DEFAULT_MAX_STREAM_PAYLOAD = 64 * 1024 * 1024
 
-_FRAME_HEADER = struct.Struct("!BBxxI")
-_PLAIN_HEADERS = struct.Struct("!BBxxIHH")  # frame header + message header in one go
-_MESSAGE_HEADER = struct.Struct("!HH")
+FRAME_HEADER = struct.Struct("!BBxxI")
+PLAIN_HEADERS = struct.Struct("!BBxxIHH")  # frame header + message header in one go
+MESSAGE_HEADER = struct.Struct("!HH")
 _V1_HEADER = struct.Struct("!HHI")
-_MIN_V2_DATAGRAM = FRAME_HEADER_LEN + MESSAGE_HEADER_LEN
+MIN_DATAGRAM = FRAME_HEADER_LEN + MESSAGE_HEADER_LEN
+_PLAIN = Cipher.NONE
 
 
-@dataclass(frozen=True, slots=True)
-class Frame:
-    """One decoded frame: the message key, the protobuf bytes, and how it arrived."""
+class Frame(NamedTuple):
+    """One decoded frame: the message key, the protobuf bytes, and how it arrived.
+
+    A NamedTuple rather than a frozen dataclass: frames are made on the hot receive path and a
+    tuple is five times cheaper to create.
+    """
 
     comp_id: int
     msg_type: int
@@ -73,13 +77,13 @@ def encode_frame(
     _check_key(comp_id, msg_type)
     if encryptor is None:
         return (
-            _PLAIN_HEADERS.pack(
+            PLAIN_HEADERS.pack(
                 PROTOCOL_VERSION, 0, MESSAGE_HEADER_LEN + len(payload), comp_id, msg_type
             )
             + payload
         )
-    body = encryptor.encrypt(_MESSAGE_HEADER.pack(comp_id, msg_type) + payload, iv)
-    return _FRAME_HEADER.pack(PROTOCOL_VERSION, encryptor.cipher, len(body)) + body
+    body = encryptor.encrypt(MESSAGE_HEADER.pack(comp_id, msg_type) + payload, iv)
+    return FRAME_HEADER.pack(PROTOCOL_VERSION, encryptor.cipher, len(body)) + body
 
 
 def encode_frame_v1(comp_id: int, msg_type: int, payload: bytes) -> bytes:
@@ -96,9 +100,13 @@ def decode_datagram(data: bytes, decryptor: Decryptor | None = None) -> Frame:
     :class:`ProtocolError` subclasses.
     """
     size = len(data)
-    if size < _MIN_V2_DATAGRAM:
+    if size < MIN_DATAGRAM:
         raise TruncatedFrame(f"datagram of {size} bytes is shorter than the 12-byte minimum")
-    version, cipher_id, payload_size, comp_id, msg_type = _PLAIN_HEADERS.unpack_from(data)
+    if size > MAX_DATAGRAM:
+        # A protobuf_comm peer reads into a 1024-byte buffer: it would see a truncated frame and
+        # drop it. We drop it too, so that software tested against us fails as it would live.
+        raise LengthMismatch(f"datagram of {size} bytes exceeds the {MAX_DATAGRAM}-byte limit")
+    version, cipher_id, payload_size, comp_id, msg_type = PLAIN_HEADERS.unpack_from(data)
     if cipher_id == 0:
         if decryptor is not None:
             raise CryptoModeMismatch("received plaintext frame but encryption is enabled")
@@ -106,7 +114,7 @@ def decode_datagram(data: bytes, decryptor: Decryptor | None = None) -> Frame:
             raise LengthMismatch(
                 f"payload_size {payload_size} but {size - FRAME_HEADER_LEN} bytes follow the header"
             )
-        return Frame(comp_id, msg_type, bytes(data[_MIN_V2_DATAGRAM:]), Cipher.NONE, version)
+        return Frame(comp_id, msg_type, bytes(data[MIN_DATAGRAM:]), _PLAIN, version)
     if decryptor is None:
         raise CryptoModeMismatch(
             f"received encrypted frame (cipher {cipher_id}) but encryption is disabled"
@@ -115,8 +123,10 @@ def decode_datagram(data: bytes, decryptor: Decryptor | None = None) -> Frame:
     plaintext = decryptor.decrypt(cipher_id, bytes(data[FRAME_HEADER_LEN:]))
     if len(plaintext) < MESSAGE_HEADER_LEN:
         raise TruncatedFrame("decrypted body is shorter than the message header")
-    comp_id, msg_type = _MESSAGE_HEADER.unpack_from(plaintext)
-    return Frame(comp_id, msg_type, plaintext[MESSAGE_HEADER_LEN:], Cipher(cipher_id), version)
+    comp_id, msg_type = MESSAGE_HEADER.unpack_from(plaintext)
+    return Frame(
+        comp_id, msg_type, plaintext[MESSAGE_HEADER_LEN:], CIPHER_BY_ID[cipher_id], version
+    )
 
 
 def decode_datagram_v1(data: bytes) -> Frame:
@@ -175,15 +185,15 @@ class StreamDecoder:
         if self.version == 2:
             if len(buf) < FRAME_HEADER_LEN:
                 return None
-            version, _cipher, payload_size = _FRAME_HEADER.unpack_from(buf)
+            version, _cipher, payload_size = FRAME_HEADER.unpack_from(buf)
             if payload_size < MESSAGE_HEADER_LEN:
                 raise TruncatedFrame(f"stream frame with payload_size {payload_size} < 4")
             self._check_size(payload_size)
             end = FRAME_HEADER_LEN + payload_size
             if len(buf) < end:
                 return None
-            comp_id, msg_type = _MESSAGE_HEADER.unpack_from(buf, FRAME_HEADER_LEN)
-            payload = bytes(buf[_MIN_V2_DATAGRAM:end])
+            comp_id, msg_type = MESSAGE_HEADER.unpack_from(buf, FRAME_HEADER_LEN)
+            payload = bytes(buf[MIN_DATAGRAM:end])
         else:
             if len(buf) < _V1_HEADER.size:
                 return None

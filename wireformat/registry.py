@@ -11,11 +11,12 @@ from __future__ import annotations
 import functools
 import importlib
 import pkgutil
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from types import ModuleType
+from typing import TYPE_CHECKING, Any, cast
 
 from google.protobuf.descriptor import Descriptor
-from google.protobuf.message import DecodeError, Message
+from google.protobuf.message import DecodeError, EncodeError, Message
 
 from wireformat.errors import (
     MessageParseError,
@@ -26,9 +27,20 @@ from wireformat.errors import (
 )
 
 MessageKey = tuple[int, int]
+if TYPE_CHECKING:
+    from google._upb import _message as _upb_message
+
+    # Generated classes carry either the pure-Python or the upb descriptor type.
+    AnyDescriptor = Descriptor | _upb_message.Descriptor
 
 
-def comp_type_of(descriptor: Descriptor) -> MessageKey | None:
+def missing_fields(message: Message) -> str:
+    """Comma-separated paths of the required fields a message lacks."""
+    errors: list[str] = cast(Any, message).FindInitializationErrors()
+    return ", ".join(errors)
+
+
+def comp_type_of(descriptor: AnyDescriptor) -> MessageKey | None:
     """(COMP_ID, MSG_TYPE) declared by a message's nested CompType enum, or None."""
     enum = descriptor.enum_types_by_name.get("CompType")
     if enum is None:
@@ -49,6 +61,7 @@ class MessageRegistry:
         self._by_key: dict[MessageKey, type[Message]] = {}
         self._by_name: dict[str, type[Message]] = {}
         self._key_by_name: dict[str, MessageKey] = {}
+        self._key_by_class: dict[type[Message], MessageKey] = {}
         for cls in classes:
             self.register(cls)
 
@@ -67,6 +80,7 @@ class MessageRegistry:
         self._by_key[key] = cls
         self._by_name[descriptor.full_name] = cls
         self._key_by_name[descriptor.full_name] = key
+        self._key_by_class[cls] = key
         return key
 
     def register_module(self, module: ModuleType) -> None:
@@ -75,6 +89,16 @@ class MessageRegistry:
             cls = getattr(module, name)
             if comp_type_of(cls.DESCRIPTOR) is not None:
                 self.register(cls)
+
+    @property
+    def classes_by_key(self) -> Mapping[MessageKey, type[Message]]:
+        """The registry as a mapping, for hot paths that look classes up directly (do not
+        modify it: use :meth:`register`)."""
+        return self._by_key
+
+    @property
+    def keys_by_class(self) -> Mapping[type[Message], MessageKey]:
+        return self._key_by_class
 
     def __contains__(self, key: object) -> bool:
         return key in self._by_key
@@ -113,13 +137,16 @@ class MessageRegistry:
 
     def serialize(self, message: Message) -> tuple[MessageKey, bytes]:
         """Key and protobuf bytes of a message; refuses one that lacks required fields."""
-        key = self.key_of(message)
-        if not message.IsInitialized():
-            missing = ", ".join(message.FindInitializationErrors())
+        key = self._key_by_class.get(type(message))
+        if key is None:
+            key = self.key_of(message)
+        try:
+            # SerializeToString checks required fields itself (in C), so no IsInitialized here.
+            return key, message.SerializeToString()
+        except EncodeError:
             raise MissingRequiredFields(
-                f"{message.DESCRIPTOR.full_name} lacks required fields: {missing}"
-            )
-        return key, message.SerializeToString()
+                f"{message.DESCRIPTOR.full_name} lacks required fields: {missing_fields(message)}"
+            ) from None
 
     def parse(self, comp_id: int, msg_type: int, payload: bytes) -> Message:
         """Parse protobuf bytes as the registered type; enforce required fields like C++ peers."""
@@ -132,8 +159,9 @@ class MessageRegistry:
         except (DecodeError, ValueError, RecursionError) as exc:
             raise MessageParseError(comp_id, msg_type, f"failed to parse: {exc}") from None
         if not message.IsInitialized():
-            missing = ", ".join(message.FindInitializationErrors())
-            raise MessageParseError(comp_id, msg_type, f"missing required fields: {missing}")
+            raise MessageParseError(
+                comp_id, msg_type, f"missing required fields: {missing_fields(message)}"
+            )
         return message
 
 

@@ -1,0 +1,1 @@
+"""Generated protobuf modules of package rcll_sim (see protos/generate.py)."""
