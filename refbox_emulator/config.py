@@ -121,7 +121,9 @@ class OrderFixture(_Strict):
     @model_validator(mode="after")
     def _consistent(self) -> OrderFixture:
         if self.complexity is not None and int(self.complexity) != len(self.rings):
-            raise ValueError(f"order {self.id}: {self.complexity.name} needs {int(self.complexity)} rings")
+            raise ValueError(
+                f"order {self.id}: {self.complexity.name} needs {int(self.complexity)} rings"
+            )
         if self.end < self.start:
             raise ValueError(f"order {self.id}: window ends before it starts")
         return self

@@ -63,9 +63,7 @@ def lateness_points(lateness: float) -> int:
     return int(c.DELIVERY_POINTS - 1.5 * math.floor(lateness))
 
 
-def _product_awards(
-    team: Team, order: Order, ring_costs: dict[RingColor, int]
-) -> list[Award]:
+def _product_awards(team: Team, order: Order, ring_costs: dict[RingColor, int]) -> list[Award]:
     """Ring steps, pre-cap bonus and cap of an order's product (awarded at delivery)."""
     oid = order.id
     awards = []
@@ -73,11 +71,17 @@ def _product_awards(
         cost = ring_costs[ring]
         # No ring colour or position in the reason: equal-cost rings give identical events,
         # which the refbox counts once (quirk 1).
-        awards.append(Award(team, c.RING_POINTS_BY_COST[cost], f"Mounted CC{cost} ring for order {oid}"))
+        awards.append(
+            Award(team, c.RING_POINTS_BY_COST[cost], f"Mounted CC{cost} ring for order {oid}")
+        )
     n_rings = len(order.spec.product.rings)
     if n_rings:
         awards.append(
-            Award(team, c.PRE_CAP_POINTS_BY_RINGS[n_rings], f"Mounted last ring of C{n_rings} for order {oid}")
+            Award(
+                team,
+                c.PRE_CAP_POINTS_BY_RINGS[n_rings],
+                f"Mounted last ring of C{n_rings} for order {oid}",
+            )
         )
     awards.append(Award(team, c.CAP_POINTS, f"Mounted cap for order {oid}"))
     return awards
@@ -120,7 +124,9 @@ def judge_by_colors(
     other_gate = [o for o in matching if o.active and o.spec.gate != g]
     if g != 0 and other_gate and not any(o.spec.gate == g for o in matching):
         order = max(other_gate, key=lambda o: o.id)
-        award = Award(team, c.WRONG_DELIVERY_POINTS, f"Delivered item for order {order.id} to wrong gate {g}")
+        award = Award(
+            team, c.WRONG_DELIVERY_POINTS, f"Delivered item for order {order.id} to wrong gate {g}"
+        )
         return DeliveryVerdict(report, DeliveryOutcome.WRONG_GATE, order.id, (award,))
 
     early = [o for o in usable if t < o.spec.start]
@@ -132,7 +138,9 @@ def judge_by_colors(
     full = [o for o in usable if o.remaining(team) <= 0]
     if full:
         order = max(full, key=lambda o: o.id)
-        award = Award(team, c.WRONG_DELIVERY_POINTS, f"Delivered item for order {order.id} (too many)")
+        award = Award(
+            team, c.WRONG_DELIVERY_POINTS, f"Delivered item for order {order.id} (too many)"
+        )
         return DeliveryVerdict(report, DeliveryOutcome.TOO_MANY, order.id, (award,), True)
 
     return DeliveryVerdict(report, DeliveryOutcome.PENDING)
@@ -160,7 +168,9 @@ def judge_by_id(
     for ring in order.spec.product.rings:
         cost = ring_costs[ring]
         awards.append(
-            Award(team, cost * c.BY_ID_RING_POINTS_PER_COST, f"Mounted CC{cost} ring for order {oid}")
+            Award(
+                team, cost * c.BY_ID_RING_POINTS_PER_COST, f"Mounted CC{cost} ring for order {oid}"
+            )
         )
     awards.append(Award(team, 0, f"Mounted last ring for order {oid}"))
     return DeliveryVerdict(report, DeliveryOutcome.IN_WINDOW, oid, tuple(awards), True)

@@ -16,13 +16,13 @@ from dataclasses import dataclass, field
 
 from field_model import MachineType
 from refbox_emulator.machines import (
+    CsOperation,
+    DeliverProduct,
     Dispense,
     MountRing,
     MpsCommand,
     MpsEvent,
     OperateCap,
-    CsOperation,
-    DeliverProduct,
     ResetMps,
 )
 from refbox_emulator.products import BaseColor, CapColor, Workpiece

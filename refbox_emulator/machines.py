@@ -152,6 +152,16 @@ _STATE_LIGHTS: dict[MachineState, Lights] = {
 }
 
 
+_UNTIMED_STATES = frozenset(
+    {
+        MachineState.IDLE,
+        MachineState.PROCESSING,
+        MachineState.PROCESSED,
+        MachineState.READY_AT_OUTPUT,
+    }
+)
+
+
 class Machine:
     """One MPS in production."""
 
@@ -191,6 +201,21 @@ class Machine:
         self.state_before_down: MachineState | None = None
         self.deferred: list[MpsEvent] = []
         self.broken_reason = ""
+
+    def state_lights(self) -> Lights:
+        """The production signal of the current state (PREPARED blinks for its first 3 s)."""
+        return _STATE_LIGHTS[self.state]
+
+    def consume_gate(self) -> int:
+        """The gate a delivery report uses: the last processed gate, else the prepared one,
+        else 0 (the wildcard, quirk 5); the gate used is cleared."""
+        if self.ds_last_gate is not None:
+            gate, self.ds_last_gate = self.ds_last_gate, None
+            return gate
+        if isinstance(self.instruction, DsInstruction):
+            gate, self.instruction = self.instruction.gate, None
+            return gate
+        return 0
 
     @property
     def loaded(self) -> int:
@@ -257,6 +282,12 @@ class Machine:
     def tick(self, t: float, out: MachineEffects) -> None:
         """Production-time rules of a RUNNING tick: down periods, timers, deferred events."""
         period = self.down_period
+        if (
+            self.state in _UNTIMED_STATES
+            and not self.deferred
+            and (period is None or t < period.start)
+        ):
+            return  # nothing can happen on this tick; the common case, kept cheap
         if self.state is MachineState.DOWN:
             if period is None or not period.contains(t):
                 self._leave_down(t, out)

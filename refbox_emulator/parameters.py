@@ -91,7 +91,9 @@ def draw_type_strings(rng: random.Random) -> dict[str, str]:
     return strings
 
 
-def draw_rings(rng: random.Random) -> tuple[dict[str, tuple[RingColor, RingColor]], dict[RingColor, int]]:
+def draw_rings(
+    rng: random.Random,
+) -> tuple[dict[str, tuple[RingColor, RingColor]], dict[RingColor, int]]:
     """RS colours and ring costs: RS1 {r1, r2}, RS2 {r3, r4}; r1/r3 cost 2 and 1 in random
     order, r2 and r4 are free (section 5.2)."""
     r1, r2, r3, r4 = rng.sample(tuple(RingColor), 4)

@@ -85,7 +85,9 @@ class RobotRegistry:
         if b.number == 0:
             out.attentions.append((b.team, f"Robot {b.peer_name} of {b.team_name} uses number 0"))
         if b.team is None:
-            out.attentions.append((None, f"Robot {b.peer_name} of {b.team_name} sends no team colour"))
+            out.attentions.append(
+                (None, f"Robot {b.peer_name} of {b.team_name} sends no team colour")
+            )
         if abs(b.time - now) > c.BEACON_CLOCK_OFFSET_WARNING:
             out.attentions.append(
                 (b.team, f"Robot {b.peer_name} of {b.team_name} clock offset {b.time - now:.1f} s")
@@ -93,7 +95,9 @@ class RobotRegistry:
         key = (b.number, b.team_name)
         robot = self.robots.get(key)
         if robot is None:
-            robot = self.robots[key] = Robot(b.number, b.team_name, b.peer_name, b.team, b.host, now)
+            robot = self.robots[key] = Robot(
+                b.number, b.team_name, b.peer_name, b.team, b.host, now
+            )
             out.new_robot = True
         robot.last_seen, robot.lost = now, False
         robot.name, robot.team, robot.pose = b.peer_name, b.team, b.pose
@@ -131,7 +135,10 @@ class RobotRegistry:
         # Ending maintenance in time brings a robot back, even one disqualified for its
         # second cycle (the referee's way to revive it).
         start = robot.maintenance_start
-        in_time = start is not None and continuous_time - start <= c.MAINTENANCE_TIME + c.MAINTENANCE_GRACE
+        in_time = (
+            start is not None
+            and continuous_time - start <= c.MAINTENANCE_TIME + c.MAINTENANCE_GRACE
+        )
         if robot.state is RobotState.ACTIVE:
             return
         if in_time:
@@ -155,7 +162,11 @@ class RobotRegistry:
                 spent = continuous_time - robot.maintenance_start
                 if spent > c.MAINTENANCE_TIME + c.MAINTENANCE_GRACE:
                     robot.state = RobotState.DISQUALIFIED
-                    out.attentions.append((robot.team, f"Robot {robot.number} disqualified: maintenance too long"))
+                    out.attentions.append(
+                        (robot.team, f"Robot {robot.number} disqualified: maintenance too long")
+                    )
                 elif spent >= c.MAINTENANCE_WARNING and not robot.warned_maintenance:
                     robot.warned_maintenance = True
-                    out.attentions.append((robot.team, f"Robot {robot.number}: maintenance ends soon"))
+                    out.attentions.append(
+                        (robot.team, f"Robot {robot.number}: maintenance ends soon")
+                    )

@@ -41,6 +41,7 @@ class Scoreboard:
         self._collapse = collapse_identical_events
         self._events: list[PointEvent] = []
         self._seen: set[PointEvent] = set()
+        self._totals: dict[Team, dict[Phase, int]] = {team: defaultdict(int) for team in Team}
 
     @property
     def events(self) -> tuple[PointEvent, ...]:
@@ -54,16 +55,13 @@ class Scoreboard:
                 return False
             self._seen.add(event)
         self._events.append(event)
+        self._totals[event.team][event.phase] += event.points
         return True
 
     def phase_totals(self, team: Team) -> dict[Phase, int]:
         """Unfloored sum of a team's events per phase."""
-        totals: dict[Phase, int] = defaultdict(int)
-        for e in self._events:
-            if e.team is team:
-                totals[e.phase] += e.points
-        return dict(totals)
+        return dict(self._totals[team])
 
     def score(self, team: Team) -> int:
         """The team's score: each phase's sum floored at 0, then summed."""
-        return sum(max(0, total) for total in self.phase_totals(team).values())
+        return sum(max(0, total) for total in self._totals[team].values())

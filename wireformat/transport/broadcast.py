@@ -14,6 +14,7 @@ import fcntl
 import socket
 import struct
 from collections.abc import Callable
+from typing import cast
 
 from google.protobuf.message import Message
 
@@ -147,8 +148,8 @@ class BroadcastPeer(asyncio.DatagramProtocol):
 
     # -- asyncio protocol ------------------------------------------------------------------
     def connection_made(self, transport: asyncio.BaseTransport) -> None:
-        assert isinstance(transport, asyncio.DatagramTransport)
-        self._transport = transport
+        # uvloop's transports do not subclass asyncio's, so cast instead of checking.
+        self._transport = cast(asyncio.DatagramTransport, transport)
 
     def datagram_received(self, data: bytes, addr: Address) -> None:
         if self.filter_self and (addr[0], addr[1]) in self._own:

@@ -1,0 +1,374 @@
+"""The front colour camera: renders what a robot sees of machines and their signal towers.
+
+A pinhole camera on the robot (mount offset, height and upward pitch from CameraConfig) looks
+at the scene; machines are boxes with their marker tags, each with a pole and three stacked
+lamps (green bottom, yellow, red top); robots are dark cylinders. Objects are painted far to
+near, so nearer machines and robots occlude towers partially, as they would in a real image.
+Lamps ON are bright and bloom, OFF are dark tinted plastic, BLINK alternates at ``blink_hz``
+in simulated time. Each image gets an exposure gain, sensor noise, defocus blur and motion
+blur while turning, drawn from the robot's seeded generator.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from field_model import Pose2D, Team
+from physics_sim.config import CameraConfig
+from physics_sim.geometry import (
+    LAMP_HEIGHT,
+    MACHINE_HEIGHT,
+    MACHINE_WIDTH,
+    TAG_SIZE,
+    TOWER_BASE,
+    TOWER_RADIUS,
+    machine_corners,
+    tower_position,
+)
+from physics_sim.machines import Lamp, LampPattern, LampState
+
+Image = npt.NDArray[np.uint8]
+_NEAR = 0.03
+_LAMP_ORDER = (Lamp.GREEN, Lamp.YELLOW, Lamp.RED)  # bottom to top
+# BGR colours: a lit lamp, its bloom, and the unlit plastic.
+_LIT = {Lamp.RED: (60, 50, 255), Lamp.YELLOW: (60, 225, 255), Lamp.GREEN: (90, 255, 70)}
+_GLOW = {Lamp.RED: (20, 20, 200), Lamp.YELLOW: (20, 160, 200), Lamp.GREEN: (30, 190, 20)}
+_UNLIT = {Lamp.RED: (48, 42, 88), Lamp.YELLOW: (40, 82, 96), Lamp.GREEN: (50, 84, 46)}
+_TEAM = {Team.CYAN: (200, 190, 30), Team.MAGENTA: (170, 40, 190)}
+_TAG_HEIGHT = 0.54
+_TAG_INK = (25, 25, 25)
+_DARK = (0, 0, 0)
+Color = tuple[int, int, int]
+
+
+class _Scene:
+    """Polygons in painting order (far to near), with their 3-D points in one flat list so
+    that one numpy projection serves the whole image."""
+
+    __slots__ = ("points", "polys")
+
+    def __init__(self) -> None:
+        self.points: list[tuple[float, float, float]] = []
+        self.polys: list[tuple[int, Color, Color]] = []
+
+    def quad(
+        self,
+        a: tuple[float, float],
+        b: tuple[float, float],
+        z0: float,
+        z1: float,
+        color: Color,
+        glow: Color = _DARK,
+    ) -> None:
+        """A vertical rectangle from a to b between heights z0 and z1."""
+        self.points += [(a[0], a[1], z0), (b[0], b[1], z0), (b[0], b[1], z1), (a[0], a[1], z1)]
+        self.polys.append((4, color, glow))
+
+    def polygon(self, pts: list[tuple[float, float, float]], color: Color) -> None:
+        self.points += pts
+        self.polys.append((len(pts), color, _DARK))
+
+
+@dataclass(frozen=True, slots=True)
+class MachineView:
+    """What the camera needs of a machine."""
+
+    pose: Pose2D
+    lamps: LampPattern
+    team: Team
+
+
+@dataclass(frozen=True, slots=True)
+class RobotView:
+    x: float
+    y: float
+    radius: float
+    height: float
+
+
+def lamp_lit(state: LampState, time: float, blink_hz: float) -> bool:
+    """Whether a lamp emits light at ``time`` (BLINK: on in the first half of each period)."""
+    if state is LampState.ON:
+        return True
+    if state is LampState.BLINK:
+        return math.floor(time * blink_hz * 2.0) % 2 == 0
+    return False
+
+
+class CameraRenderer:
+    """Renders images for one robot's camera; keeps the background and a noise bank."""
+
+    def __init__(self, config: CameraConfig, rng: np.random.Generator) -> None:
+        self.cfg = config
+        self._rng = rng
+        w, h = config.width, config.height
+        self.fx = (w / 2) / math.tan(config.hfov / 2)
+        self.cx, self.cy = w / 2, h / 2
+        # A per-robot white balance and brightness, as two real cameras differ.
+        self._tint = np.exp(rng.normal(0.0, 0.04, 3))
+        self._base_gain = math.exp(rng.normal(0.0, 0.08))
+        self._background = self._make_background(rng)
+        n = h * w * 3
+        self._noise = rng.normal(0.0, config.noise_sigma, 2 * n).astype(np.int16)
+
+    # -- projection ---------------------------------------------------------------------------
+    def _camera(self, robot: Pose2D) -> tuple[float, float, float, float]:
+        c, s = math.cos(robot.yaw), math.sin(robot.yaw)
+        return robot.x + self.cfg.mount_x * c, robot.y + self.cfg.mount_x * s, c, s
+
+    def _project(
+        self, cam: tuple[float, float, float, float], pts: npt.NDArray[np.float64]
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """Pixel coordinates (N, 2) and depths (N,) of field-frame points (N, 3)."""
+        x0, y0, c, s = cam
+        dx = pts[:, 0] - x0
+        dy = pts[:, 1] - y0
+        dz = pts[:, 2] - self.cfg.mount_height
+        fwd = c * dx + s * dy
+        left = -s * dx + c * dy
+        cp, sp = math.cos(self.cfg.pitch), math.sin(self.cfg.pitch)
+        depth = fwd * cp + dz * sp
+        up = -fwd * sp + dz * cp
+        safe = np.where(depth > _NEAR, depth, _NEAR)
+        u = self.cx - self.fx * left / safe
+        v = self.cy - self.fx * up / safe
+        return np.stack([u, v], axis=1), depth
+
+    # -- scene ----------------------------------------------------------------------------------
+    def _make_background(self, rng: np.random.Generator) -> Image:
+        cfg = self.cfg
+        w, h = cfg.width, cfg.height
+        horizon = self.cy + self.fx * math.tan(cfg.pitch)
+        rows = np.arange(h, dtype=np.float64)[:, None]
+        wall = 150.0 + 25.0 * (rows / h)
+        floor = 95.0 - 15.0 * np.clip((rows - horizon) / max(h - horizon, 1.0), 0.0, 1.0)
+        grey = np.where(rows < horizon, wall, floor)
+        img = np.repeat(np.repeat(grey, w, axis=1)[:, :, None], 3, axis=2)
+        img *= np.array([1.02, 1.0, 0.97]) * self._tint  # warm hall light, camera white balance
+        # Unsaturated clutter on the hall wall (doors, posters, tables) behind the field.
+        for _ in range(4):
+            x0 = int(rng.integers(0, w))
+            bw = int(rng.integers(w // 16 + 1, w // 5 + 2))
+            top = int(max(0.0, horizon - rng.integers(h // 10 + 1, h // 3 + 2)))
+            shade = rng.uniform(0.75, 1.15)
+            img[top : int(max(horizon, 1)), x0 : x0 + bw] *= shade
+        # Vignetting of a cheap lens.
+        yy, xx = np.mgrid[0:h, 0:w]
+        r2 = ((xx - self.cx) / w) ** 2 + ((yy - self.cy) / h) ** 2
+        img *= (1.0 - 0.5 * r2)[:, :, None]
+        out: Image = np.clip(img, 0, 255).astype(np.uint8)
+        return out
+
+    def render(
+        self,
+        robot: Pose2D,
+        machines: list[MachineView],
+        robots: list[RobotView],
+        time: float,
+        omega: float,
+        blink_hz: float,
+    ) -> Image:
+        """The image the robot at ``robot`` sees at simulated ``time``."""
+        cam = self._camera(robot)
+        items: list[tuple[float, int, MachineView | RobotView]] = []
+        half_fov = self.cfg.hfov / 2
+        for i, m in enumerate(machines):
+            if self._in_view(cam, m.pose.x, m.pose.y, 0.45, half_fov):
+                items.append((self._distance(cam, m.pose.x, m.pose.y), i, m))
+        for j, r in enumerate(robots):
+            if self._in_view(cam, r.x, r.y, r.radius + 0.05, half_fov):
+                items.append((self._distance(cam, r.x, r.y), len(machines) + j, r))
+        items.sort(key=lambda it: (-it[0], it[1]))
+        scene = _Scene()
+        for _, _, obj in items:
+            if isinstance(obj, MachineView):
+                self._add_machine(scene, cam, obj, time, blink_hz)
+            else:
+                self._add_robot(scene, cam, obj)
+        img = self._background.copy()
+        glow = np.zeros_like(img)
+        lit = self._paint(scene, cam, img, glow)
+        return self._expose(img, glow if lit else None, omega)
+
+    @staticmethod
+    def _distance(cam: tuple[float, float, float, float], x: float, y: float) -> float:
+        return math.hypot(x - cam[0], y - cam[1])
+
+    @staticmethod
+    def _in_view(
+        cam: tuple[float, float, float, float], x: float, y: float, radius: float, half_fov: float
+    ) -> bool:
+        x0, y0, c, s = cam
+        dx, dy = x - x0, y - y0
+        fwd = c * dx + s * dy
+        left = -s * dx + c * dy
+        d = math.hypot(dx, dy)
+        if d <= radius:
+            return fwd > -radius  # the camera is inside the object's bounding circle
+        if fwd < -radius:
+            return False
+        bearing = abs(math.atan2(left, fwd))
+        return bearing - math.asin(min(radius / d, 1.0)) <= half_fov
+
+    def _paint(
+        self, scene: _Scene, cam: tuple[float, float, float, float], img: Image, glow: Image
+    ) -> bool:
+        """Fill the polygons into ``img``; lamps' bloom into ``glow``. True if a lamp is lit."""
+        if not scene.polys:
+            return False
+        uv, depth = self._project(cam, np.asarray(scene.points, dtype=np.float64))
+        fixed = np.clip(np.round(uv * 16), -(2**24), 2**24).astype(np.int32)
+        first_lit = next((i for i, p in enumerate(scene.polys) if p[2] != _DARK), None)
+        counts = np.array([p[0] for p in scene.polys])
+        starts = np.cumsum(counts) - counts
+        drawable = (np.minimum.reduceat(depth, starts) > _NEAR).tolist()
+        start = 0
+        for i, (n, color, glow_color) in enumerate(scene.polys):
+            end = start + n
+            if drawable[i]:
+                poly = fixed[start:end]
+                cv2.fillConvexPoly(img, poly, color, lineType=cv2.LINE_AA, shift=4)
+                if first_lit is not None and i >= first_lit:
+                    # What is painted in front of a lit lamp also hides its bloom.
+                    cv2.fillConvexPoly(glow, poly, glow_color, lineType=cv2.LINE_AA, shift=4)
+            start = end
+        return first_lit is not None
+
+    def _add_machine(
+        self,
+        scene: _Scene,
+        cam: tuple[float, float, float, float],
+        m: MachineView,
+        time: float,
+        blink_hz: float,
+    ) -> None:
+        x0, y0, _, _ = cam
+        corners = machine_corners(m.pose)
+        tc = _TEAM[m.team]
+        for i in range(4):
+            (ax, ay), (bx, by) = corners[i], corners[(i + 1) % 4]
+            edge_len = math.hypot(bx - ax, by - ay)
+            nx, ny = (by - ay) / edge_len, -(bx - ax) / edge_len  # outward (CCW box)
+            if nx * (x0 - (ax + bx) / 2) + ny * (y0 - (ay + by) / 2) <= 0:
+                continue  # back face
+            # Lambert-like shading against a light from the hall's ceiling corner.
+            shade = 0.65 + 0.35 * max(0.0, 0.6 * nx + 0.8 * ny)
+            body = int(150 * shade)
+            scene.quad((ax, ay), (bx, by), 0.0, MACHINE_HEIGHT, (body, body, body + 4))
+            team = (int(tc[0] * shade), int(tc[1] * shade), int(tc[2] * shade))
+            scene.quad((ax, ay), (bx, by), MACHINE_HEIGHT - 0.12, MACHINE_HEIGHT - 0.06, team)
+            if abs(edge_len - MACHINE_WIDTH) < 1e-6:
+                mx, my = (ax + bx) / 2 + 0.004 * nx, (ay + by) / 2 + 0.004 * ny
+                tx, ty = (bx - ax) / edge_len, (by - ay) / edge_len
+                for half, color in ((TAG_SIZE / 2, (235, 235, 235)), (TAG_SIZE * 0.35, _TAG_INK)):
+                    scene.quad(
+                        (mx - half * tx, my - half * ty),
+                        (mx + half * tx, my + half * ty),
+                        _TAG_HEIGHT - half,
+                        _TAG_HEIGHT + half,
+                        color,
+                    )
+        if self.cfg.mount_height > MACHINE_HEIGHT:
+            scene.polygon([(x, y, MACHINE_HEIGHT) for x, y in corners], (175, 175, 178))
+        self._add_tower(scene, cam, m, time, blink_hz)
+
+    def _add_tower(
+        self,
+        scene: _Scene,
+        cam: tuple[float, float, float, float],
+        m: MachineView,
+        time: float,
+        blink_hz: float,
+    ) -> None:
+        x0, y0, _, _ = cam
+        tx, ty = tower_position(m.pose)
+        vx, vy = tx - x0, ty - y0
+        d = math.hypot(vx, vy)
+        if d < 1e-6:
+            return
+        px, py = -vy / d, vx / d  # across the view ray: the tower's silhouette edges
+
+        def band(
+            z0: float, z1: float, r: float, color: tuple[int, int, int], glow: tuple[int, int, int]
+        ) -> None:
+            scene.quad((tx - r * px, ty - r * py), (tx + r * px, ty + r * py), z0, z1, color, glow)
+
+        band(MACHINE_HEIGHT, TOWER_BASE, 0.012, (45, 45, 45), _DARK)
+        for i, lamp in enumerate(_LAMP_ORDER):
+            z0 = TOWER_BASE + i * LAMP_HEIGHT
+            z1 = z0 + LAMP_HEIGHT - 0.004
+            if lamp_lit(m.lamps.get(lamp, LampState.OFF), time, blink_hz):
+                band(z0, z1, TOWER_RADIUS, _LIT[lamp], _GLOW[lamp])
+                band(z0 + 0.015, z1 - 0.015, TOWER_RADIUS * 0.45, (235, 245, 250), _GLOW[lamp])
+            else:
+                u = _UNLIT[lamp]
+                band(z0, z1, TOWER_RADIUS, u, _DARK)
+                # Specular highlight on the unlit plastic.
+                off = 0.4 * TOWER_RADIUS
+                r = TOWER_RADIUS * 0.15
+                scene.quad(
+                    (tx + (off - r) * px, ty + (off - r) * py),
+                    (tx + (off + r) * px, ty + (off + r) * py),
+                    z0 + 0.01,
+                    z1 - 0.01,
+                    (u[0] + 40, u[1] + 40, u[2] + 40),
+                )
+        top = TOWER_BASE + 3 * LAMP_HEIGHT
+        band(top, top + 0.025, TOWER_RADIUS, (55, 55, 58), _DARK)
+
+    def _add_robot(
+        self, scene: _Scene, cam: tuple[float, float, float, float], r: RobotView
+    ) -> None:
+        x0, y0, _, _ = cam
+        vx, vy = r.x - x0, r.y - y0
+        d = math.hypot(vx, vy)
+        if d <= r.radius:
+            return
+        px, py = -vy / d, vx / d
+        for z0, z1, rad, color in (
+            (0.0, 0.32, r.radius, (45, 45, 48)),
+            (0.32, r.height, r.radius * 0.8, (105, 108, 110)),
+        ):
+            scene.quad((r.x - rad * px, r.y - rad * py), (r.x + rad * px, r.y + rad * py), z0, z1, color)
+
+    # -- sensor effects ---------------------------------------------------------------------
+    def _expose(self, img: Image, glow: Image | None, omega: float) -> Image:
+        cfg = self.cfg
+        gain = self._base_gain * math.exp(self._rng.normal(0.0, cfg.exposure_sigma))
+        out = cv2.convertScaleAbs(img, alpha=gain)
+        if glow is not None:
+            # Bloom: blur at quarter resolution (a full-size wide Gaussian costs ten times more).
+            w, h = cfg.width, cfg.height
+            small = cv2.resize(glow, (max(w // 4, 1), max(h // 4, 1)), interpolation=cv2.INTER_AREA)
+            small = cv2.blur(small, (3, 3))
+            bloom = cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR)
+            out = cv2.addWeighted(out, 1.0, bloom, 1.6 * gain, 0.0)
+            out = cv2.addWeighted(out, 1.0, glow, 0.5 * gain, 0.0)
+        if cfg.blur_sigma > 0.3:
+            out = cv2.GaussianBlur(out, (3, 3), cfg.blur_sigma)
+        smear = abs(omega) * cfg.motion_blur_exposure * self.fx
+        if smear >= 1.5:
+            k = min(int(round(smear)), cfg.width // 4)
+            out = cv2.blur(out, (k, 1))
+        n = out.size
+        off = int(self._rng.integers(0, self._noise.shape[0] - n))
+        noisy = out.astype(np.int16) + self._noise[off : off + n].reshape(out.shape)
+        result: Image = np.clip(noisy, 0, 255).astype(np.uint8)
+        return result
+
+
+def encode_image(image: Image, jpeg: bool, quality: int = 85) -> bytes:
+    """PNG or JPEG bytes of a BGR image."""
+    if jpeg:
+        ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
+    else:
+        ok, buf = cv2.imencode(".png", image)
+    if not ok:
+        raise RuntimeError("OpenCV could not encode the camera image")
+    return bytes(buf.tobytes())
+

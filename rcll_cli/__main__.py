@@ -1,0 +1,3 @@
+from rcll_cli import main
+
+main()
