@@ -20,7 +20,9 @@ from wireformat.msgs.llsf_msgs import BeaconSignal_pb2, GameState_pb2, Pose2D_pb
 
 
 def sample_beacon() -> BeaconSignal_pb2.BeaconSignal:
-    msg = BeaconSignal_pb2.BeaconSignal(seq=4711, team_name="Carologistics", peer_name="R-1", number=1)
+    msg = BeaconSignal_pb2.BeaconSignal(
+        seq=4711, team_name="Carologistics", peer_name="R-1", number=1
+    )
     msg.time.sec, msg.time.nsec = 1450000000, 250000000
     msg.team_color = Team_pb2.CYAN
     msg.pose.CopyFrom(Pose2D_pb2.Pose2D(x=1.5, y=2.25, ori=0.7))
@@ -100,10 +102,14 @@ def main() -> int:
     }
     worst_overhead = max(r["bare"] / r["plain"] for r in results.values())
     slowest_cbc = min(r["cbc"] for r in results.values())
-    print(f"plain framing overhead (worst): {worst_overhead:.2f}x   target <= 1.50x   "
-          f"{'OK' if worst_overhead <= 1.5 else 'MISSED'}")
-    print(f"aes-128-cbc frames/s (slowest): {slowest_cbc:,.0f}   target >= 50,000   "
-          f"{'OK' if slowest_cbc >= 50_000 else 'MISSED'}")
+    print(
+        f"plain framing overhead (worst): {worst_overhead:.2f}x   target <= 1.50x   "
+        f"{'OK' if worst_overhead <= 1.5 else 'MISSED'}"
+    )
+    print(
+        f"aes-128-cbc frames/s (slowest): {slowest_cbc:,.0f}   target >= 50,000   "
+        f"{'OK' if slowest_cbc >= 50_000 else 'MISSED'}"
+    )
     return 0
 
 

@@ -334,7 +334,9 @@ class CameraRenderer:
             (0.0, 0.32, r.radius, (45, 45, 48)),
             (0.32, r.height, r.radius * 0.8, (105, 108, 110)),
         ):
-            scene.quad((r.x - rad * px, r.y - rad * py), (r.x + rad * px, r.y + rad * py), z0, z1, color)
+            scene.quad(
+                (r.x - rad * px, r.y - rad * py), (r.x + rad * px, r.y + rad * py), z0, z1, color
+            )
 
     # -- sensor effects ---------------------------------------------------------------------
     def _expose(self, img: Image, glow: Image | None, omega: float) -> Image:
@@ -353,7 +355,7 @@ class CameraRenderer:
             out = cv2.GaussianBlur(out, (3, 3), cfg.blur_sigma)
         smear = abs(omega) * cfg.motion_blur_exposure * self.fx
         if smear >= 1.5:
-            k = min(int(round(smear)), cfg.width // 4)
+            k = min(round(smear), cfg.width // 4)
             out = cv2.blur(out, (k, 1))
         n = out.size
         off = int(self._rng.integers(0, self._noise.shape[0] - n))
@@ -371,4 +373,3 @@ def encode_image(image: Image, jpeg: bool, quality: int = 85) -> bytes:
     if not ok:
         raise RuntimeError("OpenCV could not encode the camera image")
     return bytes(buf.tobytes())
-

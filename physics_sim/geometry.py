@@ -140,7 +140,7 @@ def _with_openings(
     """Split the wall a-b, leaving out the parameter intervals (t0, t1) of ``openings``."""
     out: list[Segment] = []
     t = 0.0
-    for t0, t1 in sorted(openings) + [(1.0, 1.0)]:
+    for t0, t1 in [*sorted(openings), (1.0, 1.0)]:
         if t0 > t:
             p = (a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t)
             q = (a[0] + (b[0] - a[0]) * t0, a[1] + (b[1] - a[1]) * t0)

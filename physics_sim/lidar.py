@@ -142,12 +142,11 @@ class RayCaster:
         if n_scan == 0:
             return out.reshape(0, beams)
         base = headings + pattern.angle_min  # world angle of beam 0
-        rot = (np.cos(headings), np.sin(headings))
         flat_parts: list[IntArray] = []
         dist_parts: list[FloatArray] = []
-        self._scan_segments(origins, base, rot, pattern, range_max, flat_parts, dist_parts)
+        self._scan_segments(origins, base, pattern, range_max, flat_parts, dist_parts)
         self._scan_circles(
-            origins, base, rot, pattern, circles, circle_of_scanner, flat_parts, dist_parts
+            origins, base, pattern, circles, circle_of_scanner, flat_parts, dist_parts
         )
         if flat_parts:
             flat = np.concatenate(flat_parts)
@@ -160,26 +159,24 @@ class RayCaster:
         self,
         origins: FloatArray,
         base: FloatArray,
-        rot: tuple[FloatArray, FloatArray],
         pattern: BeamPattern,
         range_max: float,
         flat_parts: list[IntArray],
         dist_parts: list[FloatArray],
     ) -> None:
         st = self.static
-        n_seg = st.a.shape[0]
-        if n_seg == 0:
+        if st.a.shape[0] == 0:
             return
-        # Pairs (scanner, segment), flattened scanner-major.
+        # Pairs (scanner, segment) as (R, N) arrays.
         ax = st.a[None, :, 0] - origins[:, None, 0]
         ay = st.a[None, :, 1] - origins[:, None, 1]
         bx = st.b[None, :, 0] - origins[:, None, 0]
         by = st.b[None, :, 1] - origins[:, None, 1]
         dx = st.b[:, 0] - st.a[:, 0]
         dy = st.b[:, 1] - st.a[:, 1]
-        # Cull back faces and segments entirely beyond range (closest point further away).
-        facing = (ax * dy - ay * dx) < 0.0  # origin on the outward-normal side
-        visible = ~st.one_sided[None, :] | facing
+        cross_ad = ax * dy - ay * dx  # < 0: the scanner is on the outward-normal side
+        visible = ~st.one_sided[None, :] | (cross_ad < 0.0)
+        # Cull segments entirely beyond range (closest point further away).
         seg_len2 = dx * dx + dy * dy
         t = np.clip(-(ax * dx + ay * dy) / np.maximum(seg_len2, 1e-12), 0.0, 1.0)
         cx, cy = ax + t * dx, ay + t * dy
@@ -194,30 +191,26 @@ class RayCaster:
         if scan_idx.shape[0] == 0:
             return
         src, k0, count = _beam_ranges(lo[scan_idx, seg_idx], span[scan_idx, seg_idx], pattern)
+        # Per interval: along beam theta the hit distance is cross(a, d) / (|d| sin(phi - theta))
+        # with phi the segment's direction, both relative to the first beam of the interval.
+        r = scan_idx[src]
+        s = seg_idx[src]
+        num = cross_ad[r, s]
+        length = np.sqrt(seg_len2[s])
+        phi = np.arctan2(dy[s], dx[s]) - base[r] - k0 * pattern.increment
         which, offset = _expand(count)
-        pair = src[which]
-        r = scan_idx[pair]
-        s = seg_idx[pair]
-        k = k0[which] + offset
-        ch, sh = rot
-        # Beam direction = heading rotation applied to the pattern's relative direction.
-        ux = pattern.cos[k] * ch[r] - pattern.sin[k] * sh[r]
-        uy = pattern.cos[k] * sh[r] + pattern.sin[k] * ch[r]
-        wx = ax[r, s]
-        wy = ay[r, s]
-        sdx, sdy = dx[s], dy[s]
-        denom = ux * sdy - uy * sdx
+        ang = phi[which] - offset * pattern.increment
         with np.errstate(divide="ignore", invalid="ignore"):
-            dist = (wx * sdy - wy * sdx) / denom
-        ok = np.isfinite(dist) & (dist > 0.0)
-        flat_parts.append((r * pattern.beams + k)[ok])
+            dist = num[which] / (length[which] * np.sin(ang))
+        ok = dist > 0.0
+        flat = (r * pattern.beams + k0)[which] + offset
+        flat_parts.append(flat[ok])
         dist_parts.append(dist[ok])
 
     def _scan_circles(
         self,
         origins: FloatArray,
         base: FloatArray,
-        rot: tuple[FloatArray, FloatArray],
         pattern: BeamPattern,
         circles: Circles,
         circle_of_scanner: IntArray,
@@ -241,43 +234,45 @@ class RayCaster:
         centre = np.arctan2(cy[scan_idx, circ_idx], cx[scan_idx, circ_idx]) - base[scan_idx]
         lo = (centre - half) % _TWO_PI
         src, k0, count = _beam_ranges(lo, 2 * half, pattern)
+        r = scan_idx[src]
+        rho_i = rho_v[src]
+        rad2 = circles.radii[circ_idx[src]] ** 2
+        # Angle between the beam and the direction to the centre, from the interval's first beam.
+        alpha = centre[src] - k0 * pattern.increment
         which, offset = _expand(count)
-        pair = src[which]
-        r = scan_idx[pair]
-        c = circ_idx[pair]
-        k = k0[which] + offset
-        ch, sh = rot
-        ux = pattern.cos[k] * ch[r] - pattern.sin[k] * sh[r]
-        uy = pattern.cos[k] * sh[r] + pattern.sin[k] * ch[r]
-        px, py = cx[r, c], cy[r, c]
-        proj = ux * px + uy * py
-        disc = circles.radii[c] ** 2 - (px * px + py * py - proj * proj)
+        ang = alpha[which] - offset * pattern.increment
+        rw = rho_i[which]
+        proj = rw * np.cos(ang)
+        disc = rad2[which] - (rw * np.sin(ang)) ** 2
         ok = (disc >= 0.0) & (proj > 0.0)
         dist = proj[ok] - np.sqrt(disc[ok])
-        flat_parts.append((r * pattern.beams + k)[ok])
+        flat = (r * pattern.beams + k0)[which] + offset
+        flat_parts.append(flat[ok])
         dist_parts.append(dist)
 
     def blocked(
         self,
-        origin: tuple[float, float],
+        origins: FloatArray,
         targets: FloatArray,
         circles: Circles,
-        skip_circle: int = -1,
+        skip_circle: IntArray,
         skip_owner: IntArray | None = None,
-        ray_heights: tuple[float, FloatArray] | None = None,
+        ray_heights: tuple[FloatArray, FloatArray] | None = None,
     ) -> BoolArray:
-        """For each target (Q, 2): does anything lie on the segment origin -> target?
+        """For each sight line origins[q] -> targets[q] (Q, 2): does anything lie on it?
 
-        ``skip_owner[q]`` excludes the faces of one machine for target q (its own tag face).
-        With ``ray_heights = (h0, h_targets)`` the sight line rises linearly from h0 to the
-        target's height and an obstacle blocks only where it is taller than the line there.
+        ``skip_circle[q]`` is the viewer's own body (or -1); ``skip_owner[q]`` excludes the
+        faces of one machine (the one carrying the target). With ``ray_heights = (h_origin,
+        h_target)`` (Q,) each the line rises linearly and an obstacle blocks only where it is
+        taller than the line there.
         """
         q = targets.shape[0]
         if q == 0:
             return np.zeros(0, dtype=np.bool_)
-        ox, oy = origin
-        ex = targets[:, 0] - ox
-        ey = targets[:, 1] - oy
+        ox = origins[:, 0:1]
+        oy = origins[:, 1:2]
+        ex = targets[:, 0:1] - ox
+        ey = targets[:, 1:2] - oy
         st = self.static
         result = np.zeros(q, dtype=np.bool_)
         if st.a.shape[0]:
@@ -285,33 +280,32 @@ class RayCaster:
             wy = st.a[None, :, 1] - oy
             dx = (st.b[:, 0] - st.a[:, 0])[None, :]
             dy = (st.b[:, 1] - st.a[:, 1])[None, :]
-            denom = ex[:, None] * dy - ey[:, None] * dx
+            denom = ex * dy - ey * dx
             with np.errstate(divide="ignore", invalid="ignore"):
                 t = (wx * dy - wy * dx) / denom  # along the sight line, 0..1
-                s = (wx * ey[:, None] - wy * ex[:, None]) / denom  # along the segment
+                s = (wx * ey - wy * ex) / denom  # along the segment
             hit = (t > 1e-6) & (t < 1.0 - 1e-6) & (s >= 0.0) & (s <= 1.0)
             if skip_owner is not None:
                 hit &= st.owner[None, :] != skip_owner[:, None]
             if ray_heights is not None:
                 h0, ht = ray_heights
-                line_h = h0 + (ht[:, None] - h0) * t
+                line_h = h0[:, None] + (ht - h0)[:, None] * t
                 hit &= st.height[None, :] > line_h
             result |= hit.any(axis=1)
         m = circles.centers.shape[0]
         if m:
             px = circles.centers[None, :, 0] - ox
             py = circles.centers[None, :, 1] - oy
-            len2 = np.maximum(ex * ex + ey * ey, 1e-12)[:, None]
-            t = np.clip((px * ex[:, None] + py * ey[:, None]) / len2, 0.0, 1.0)
-            qx = ex[:, None] * t - px
-            qy = ey[:, None] * t - py
+            len2 = np.maximum(ex * ex + ey * ey, 1e-12)
+            t = np.clip((px * ex + py * ey) / len2, 0.0, 1.0)
+            qx = ex * t - px
+            qy = ey * t - py
             hit = (qx * qx + qy * qy) < circles.radii[None, :] ** 2
             hit &= (t > 0.0) & (t < 1.0)
-            if skip_circle >= 0:
-                hit[:, skip_circle] = False
+            hit &= skip_circle[:, None] != np.arange(m)[None, :]
             if ray_heights is not None:
                 h0, ht = ray_heights
-                line_h = h0 + (ht[:, None] - h0) * t
+                line_h = h0[:, None] + (ht - h0)[:, None] * t
                 hit &= circles.heights[None, :] > line_h
             result |= hit.any(axis=1)
         return result

@@ -31,61 +31,76 @@ class TagTable:
 
 
 class TagSensor:
-    def __init__(self, config: TagSensorConfig, rng: np.random.Generator) -> None:
+    """Detects tags for several robots at once (one vectorised pass per sensor firing)."""
+
+    def __init__(self, config: TagSensorConfig) -> None:
         self._cfg = config
-        self._rng = rng
 
     def detect(
         self,
-        robot: Pose2D,
+        robots: list[tuple[Pose2D, np.random.Generator, int]],
         table: TagTable,
         caster: RayCaster,
         circles: Circles,
-        own_circle: int,
-    ) -> tuple[TagDetection, ...]:
+    ) -> list[tuple[TagDetection, ...]]:
+        """Per robot (true pose, its noise generator, its circle index): what it detects."""
         cfg = self._cfg
-        if table.ids.shape[0] == 0:
-            return ()
-        c, s = math.cos(robot.yaw), math.sin(robot.yaw)
-        cam = (robot.x + cfg.mount_x * c, robot.y + cfg.mount_x * s)
-        dx = table.xy[:, 0] - cam[0]
-        dy = table.xy[:, 1] - cam[1]
+        n_tags = table.ids.shape[0]
+        if n_tags == 0 or not robots:
+            return [() for _ in robots]
+        px = np.array([p.x for p, _, _ in robots])
+        py = np.array([p.y for p, _, _ in robots])
+        yaw = np.array([p.yaw for p, _, _ in robots])
+        cx = px + cfg.mount_x * np.cos(yaw)
+        cy = py + cfg.mount_x * np.sin(yaw)
+        dx = table.xy[None, :, 0] - cx[:, None]
+        dy = table.xy[None, :, 1] - cy[:, None]
         dist = np.hypot(dx, dy)
-        bearing = (np.arctan2(dy, dx) - robot.yaw + math.pi) % (2 * math.pi) - math.pi
+        two_pi = 2 * math.pi
+        bearing = (np.arctan2(dy, dx) - yaw[:, None] + math.pi) % two_pi - math.pi
         # Angle between the tag's normal and the direction from the tag to the camera.
-        view = np.abs((np.arctan2(-dy, -dx) - table.yaw + math.pi) % (2 * math.pi) - math.pi)
+        view = np.abs((np.arctan2(-dy, -dx) - table.yaw[None, :] + math.pi) % two_pi - math.pi)
         cand = (
             (dist <= cfg.max_range)
             & (dist > 0.05)
             & (np.abs(bearing) <= cfg.hfov / 2)
             & (view <= cfg.max_view_angle)
         )
-        idx = np.nonzero(cand)[0]
-        if idx.shape[0] == 0:
-            return ()
-        blocked = caster.blocked(
-            cam, table.xy[idx], circles, skip_circle=own_circle, skip_owner=table.owner[idx]
-        )
-        idx = idx[~blocked]
-        if idx.shape[0] == 0:
-            return ()
-        d = dist[idx]
-        gain = 1.0 + cfg.angle_noise_gain * (view[idx] / (math.pi / 2)) ** 2
-        sig_xy = (cfg.sigma_xy_base + cfg.sigma_xy_per_metre * d) * gain
-        sig_yaw = (cfg.sigma_yaw_base + cfg.sigma_yaw_per_metre * d) * gain
-        n = self._rng.normal(0.0, 1.0, (idx.shape[0], 3))
-        # Depth along the view ray is the least certain direction of a monocular estimate.
-        ux, uy = dx[idx] / d, dy[idx] / d
-        ex = (2.0 * n[:, 0] * ux - n[:, 1] * uy) * sig_xy
-        ey = (2.0 * n[:, 0] * uy + n[:, 1] * ux) * sig_xy
-        gx = table.xy[idx, 0] + ex - robot.x
-        gy = table.xy[idx, 1] + ey - robot.y
-        lx = c * gx + s * gy
-        ly = -s * gx + c * gy
-        lyaw = table.yaw[idx] - robot.yaw + n[:, 2] * sig_yaw
-        out = [
-            TagDetection(int(t), float(x), float(y), wrap_angle(float(a)), cfg.height)
-            for t, x, y, a in zip(table.ids[idx], lx, ly, lyaw, strict=True)
-        ]
-        return tuple(out)
-
+        ri, ti = np.nonzero(cand)
+        if ri.shape[0]:
+            own = np.array([c for _, _, c in robots], dtype=np.int64)
+            origins = np.stack([cx[ri], cy[ri]], axis=1)
+            blocked = caster.blocked(
+                origins, table.xy[ti], circles, own[ri], skip_owner=table.owner[ti]
+            )
+            ri, ti = ri[~blocked], ti[~blocked]
+        out: list[tuple[TagDetection, ...]] = []
+        for k, (pose, rng, _) in enumerate(robots):
+            sel = ti[ri == k]
+            if sel.shape[0] == 0:
+                out.append(())
+                continue
+            d = dist[k, sel]
+            v = view[k, sel]
+            gain = 1.0 + cfg.angle_noise_gain * (v / (math.pi / 2)) ** 2
+            sig_xy = (cfg.sigma_xy_base + cfg.sigma_xy_per_metre * d) * gain
+            sig_yaw = (cfg.sigma_yaw_base + cfg.sigma_yaw_per_metre * d) * gain
+            n = rng.normal(0.0, 1.0, (sel.shape[0], 3))
+            # Depth along the view ray is the least certain direction of a monocular estimate.
+            ux, uy = dx[k, sel] / d, dy[k, sel] / d
+            ex = (2.0 * n[:, 0] * ux - n[:, 1] * uy) * sig_xy
+            ey = (2.0 * n[:, 0] * uy + n[:, 1] * ux) * sig_xy
+            gx = table.xy[sel, 0] + ex - pose.x
+            gy = table.xy[sel, 1] + ey - pose.y
+            c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+            lx = (c * gx + s * gy).tolist()
+            ly = (-s * gx + c * gy).tolist()
+            lyaw = (table.yaw[sel] - pose.yaw + n[:, 2] * sig_yaw).tolist()
+            ids = table.ids[sel].tolist()
+            out.append(
+                tuple(
+                    TagDetection(t, x, y, wrap_angle(a), cfg.height)
+                    for t, x, y, a in zip(ids, lx, ly, lyaw, strict=True)
+                )
+            )
+        return out

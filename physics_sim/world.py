@@ -27,16 +27,23 @@ import pymunk
 
 from field_model import (
     MACHINE_NAMES,
+    MachineType,
     Pose2D,
     Side,
     Team,
-    machine_type,
     start_positions,
     zone_center,
 )
-from physics_sim.camera_types import CameraSettingsState
+from physics_sim.camera_settings import CameraSettingsState
 from physics_sim.clock import RateSchedule, SimClock
-from physics_sim.commands import CameraSettings, CameraShot, Drive, Grip, GripperAction, RobotCommand
+from physics_sim.commands import (
+    CameraSettings,
+    CameraShot,
+    Drive,
+    Grip,
+    GripperAction,
+    RobotCommand,
+)
 from physics_sim.config import SimConfig
 from physics_sim.frames import (
     CameraFrame,
@@ -64,7 +71,8 @@ from physics_sim.machines import Instructions, Lamp, LampState, Machine, lamps_o
 from physics_sim.robot import Robot, RobotId
 from physics_sim.stations import ProductDiscarded, RefboxReport, Station, StationEvent
 from physics_sim.tags import TagSensor, TagTable
-from physics_sim.workpieces import BaseColor, RingColor, Workpiece, WorkpieceFactory
+from physics_sim.workpieces import BaseColor, CapColor, RingColor, Workpiece, WorkpieceFactory
+from wireformat.msgs.llsf_msgs import MachineInfo_pb2
 
 WALL_HEIGHT = 0.6
 
@@ -99,7 +107,7 @@ class _RobotSlot:
     camera_schedule: RateSchedule | None = None
     camera_shots: list[int] = field(default_factory=list)
     lidar_rng: np.random.Generator = field(init=False)
-    tag_sensor: TagSensor = field(init=False)
+    tag_rng: np.random.Generator = field(init=False)
     grip: _PendingGrip | None = None
     seq: int = 0
     last_scan: npt.NDArray[np.float32] | None = None
@@ -168,6 +176,8 @@ class World:
         self.floor: list[FloorWorkpiece] = []
         self._slots: dict[RobotId, _RobotSlot] = {}
         self._order: list[RobotId] = []
+        self._slot_list: list[_RobotSlot] = []
+        self._tag_sensor = TagSensor(self.config.tags)
         self._factory = WorkpieceFactory()
         self._outputs: list[RobotOutput] = []
         self._reports: list[RefboxReport] = []
@@ -215,7 +225,7 @@ class World:
             station = self.stations[name]
             station.job = station.finished = None
             station.awaiting_retrieval = None
-            if old.kind.value == "CS":
+            if old.kind is MachineType.CS:
                 station._refill_shelf()
         self._static_dirty = True
 
@@ -234,45 +244,42 @@ class World:
         x, y = zone_center(zone)
         return Pose2D(x, y, 0.0)
 
-    def on_machine_info(self, info: object) -> None:
+    def on_machine_info(self, info: MachineInfo_pb2.MachineInfo) -> None:
         """Follow a ``llsf_msgs.MachineInfo``: poses (or zones), lamps, states, instructions."""
-        for m in getattr(info, "machines", ()):
+        for m in info.machines:
             self._follow_machine(m)
 
-    def _follow_machine(self, m: object) -> None:  # noqa: C901 - one field after the other
-        msg: object = m
-        name = str(getattr(msg, "name", ""))
+    def _follow_machine(self, msg: MachineInfo_pb2.Machine) -> None:
+        name = msg.name
         if name not in MACHINE_NAMES:
             return
-        has = msg.HasField  # type: ignore[attr-defined]
-        if has("pose"):
-            p = msg.pose  # type: ignore[attr-defined]
+        if msg.HasField("pose"):
+            p = msg.pose
             self.place_machine(name, Pose2D(float(p.x), float(p.y), float(p.ori)))
-        elif has("zone") and int(msg.zone) != 0:  # type: ignore[attr-defined]
-            self.place_machine(name, self.machine_pose_from_zone(name, int(msg.zone)))  # type: ignore[attr-defined]
+        elif msg.HasField("zone") and int(msg.zone) != 0:
+            self.place_machine(name, self.machine_pose_from_zone(name, int(msg.zone)))
         machine = self.machines.get(name)
         if machine is None:
             return
         lamps = lamps_off()
-        for spec in msg.lights:  # type: ignore[attr-defined]
+        for spec in msg.lights:
             lamps[Lamp(int(spec.color))] = LampState(int(spec.state))
         machine.lamps = lamps
         ins = Instructions()
-        if has("instruction_bs"):
-            bs = msg.instruction_bs  # type: ignore[attr-defined]
-            ins.bs_side = Side(int(bs.side))
-            ins.bs_color = BaseColor(int(bs.color))
-        if has("instruction_rs"):
-            ins.rs_ring = RingColor(int(msg.instruction_rs.ring_color))  # type: ignore[attr-defined]
-        if has("instruction_cs"):
-            ins.cs_retrieve = int(msg.instruction_cs.operation) == 1  # type: ignore[attr-defined]
-        if has("instruction_ds"):
-            ins.ds_gate = int(msg.instruction_ds.gate)  # type: ignore[attr-defined]
+        if msg.HasField("instruction_bs"):
+            ins.bs_side = Side(int(msg.instruction_bs.side))
+            ins.bs_color = BaseColor(int(msg.instruction_bs.color))
+        if msg.HasField("instruction_rs"):
+            ins.rs_ring = RingColor(int(msg.instruction_rs.ring_color))
+        if msg.HasField("instruction_cs"):
+            ins.cs_retrieve = int(msg.instruction_cs.operation) == 1  # RETRIEVE_CAP
+        if msg.HasField("instruction_ds"):
+            ins.ds_gate = int(msg.instruction_ds.gate)
         machine.instructions = ins
-        if has("loaded_with") and machine.kind.value == "RS":
+        if msg.HasField("loaded_with") and machine.kind is MachineType.RS:
             # Bases the ring station used up leave the slide.
-            machine.slide_count = min(machine.slide_count, int(msg.loaded_with))  # type: ignore[attr-defined]
-        state = str(msg.state) if has("state") else ""  # type: ignore[attr-defined]
+            machine.slide_count = min(machine.slide_count, int(msg.loaded_with))
+        state = msg.state if msg.HasField("state") else ""
         previous = machine.refbox_state
         machine.refbox_state = state
         if state != previous:
@@ -338,12 +345,16 @@ class World:
         if slot.camera.enabled:
             slot.camera_schedule = RateSchedule(slot.camera.rate_hz, now)
         slot.lidar_rng = _seed(cfg, 2, t, n)
-        slot.tag_sensor = TagSensor(cfg.tags, _seed(cfg, 3, t, n))
+        slot.tag_rng = _seed(cfg, 3, t, n)
         slot.camera.rng = _seed(cfg, 4, t, n)
         robot.last_command_time = self.time
         self._slots[rid] = slot
-        self._order = sorted(self._slots)
+        self._reorder()
         return rid
+
+    def _reorder(self) -> None:
+        self._order = sorted(self._slots)
+        self._slot_list = [self._slots[rid] for rid in self._order]
 
     def _start_pose(self, rid: RobotId) -> Pose2D:
         spots = start_positions(rid.team)
@@ -363,7 +374,7 @@ class World:
             self.floor.append(FloorWorkpiece(r.holding, gx, gy))
             r.holding = None
         r.remove()
-        self._order = sorted(self._slots)
+        self._reorder()
 
     def robots(self) -> list[RobotId]:
         return list(self._order)
@@ -389,8 +400,7 @@ class World:
         dt = self.clock.dt
         now_ns = self.time_ns
         now = now_ns / 1e9
-        for rid in self._order:
-            slot = self._slots[rid]
+        for slot in self._slot_list:
             if slot.commands:
                 cmds, slot.commands = slot.commands, []
                 for cmd in cmds:
@@ -398,11 +408,10 @@ class World:
             slot.robot.before_step(dt, now)
         self.space.step(dt)
         now_ns = self.clock.advance()
-        for rid in self._order:
-            slot = self._slots[rid]
+        for slot in self._slot_list:
             if slot.grip is not None and slot.grip.done_ns <= now_ns:
                 self._finish_grip(slot, slot.grip.command, now_ns)
-        for name in sorted(self.stations):
+        for name in self._machine_order:
             self._station_events(self.stations[name].advance(dt))
         self._sense(now_ns)
 
@@ -462,7 +471,7 @@ class World:
                     best = (d, m)
         return (best[1], point) if best is not None else None
 
-    def _finish_grip(self, slot: _RobotSlot, cmd: Grip, now_ns: int) -> None:  # noqa: C901
+    def _finish_grip(self, slot: _RobotSlot, cmd: Grip, now_ns: int) -> None:
         slot.grip = None
         robot = slot.robot
         robot.gripper_busy_until = None
@@ -543,50 +552,44 @@ class World:
 
     # -- sensors ---------------------------------------------------------------------------------
     def _circles(self) -> Circles:
-        n = len(self._order)
+        n = len(self._slot_list)
         centers = np.empty((n, 2))
-        for i, rid in enumerate(self._order):
-            p = self._slots[rid].robot.body.position
+        for i, slot in enumerate(self._slot_list):
+            p = slot.robot.body.position
             centers[i, 0] = p.x
             centers[i, 1] = p.y
         r = self.config.body
         return Circles(centers, np.full(n, r.radius), np.full(n, r.height))
 
     def _sense(self, now_ns: int) -> None:
-        if not self._order:
+        if not self._slot_list:
             return
-        circles: Circles | None = None
         scanning: list[int] = []
         framing: list[int] = []
-        tagging: set[int] = set()
-        for i, rid in enumerate(self._order):
-            slot = self._slots[rid]
+        tagging: list[int] = []
+        for i, slot in enumerate(self._slot_list):
             scan = slot.lidar.due(now_ns)
             tags = slot.tags.due(now_ns)
-            frame = slot.frame.due(now_ns)
+            if slot.frame.due(now_ns) or scan or tags:
+                framing.append(i)
             if scan:
                 scanning.append(i)
             if tags:
-                tagging.add(i)
-            if scan or tags or frame:
-                framing.append(i)
+                tagging.append(i)
+        circles = self._circles() if scanning or tagging else None
         scans: dict[int, npt.NDArray[np.float32]] = {}
-        if scanning:
-            circles = self._circles()
+        if scanning and circles is not None:
             scans = self._scan(scanning, circles)
+        detections: dict[int, tuple[TagDetection, ...]] = {}
+        if tagging and circles is not None:
+            robots = [
+                (self._slot_list[i].robot.pose, self._slot_list[i].tag_rng, i) for i in tagging
+            ]
+            found = self._tag_sensor.detect(robots, self._tags, self._caster, circles)
+            detections = dict(zip(tagging, found, strict=True))
         for i in framing:
-            rid = self._order[i]
-            tag_list: tuple[TagDetection, ...] | None = None
-            if i in tagging:
-                if circles is None:
-                    circles = self._circles()
-                slot = self._slots[rid]
-                tag_list = slot.tag_sensor.detect(
-                    slot.robot.pose, self._tags, self._caster, circles, i
-                )
-            self._emit_frame(self._slots[rid], now_ns, scans.get(i), tag_list)
-        for rid in self._order:
-            slot = self._slots[rid]
+            self._emit_frame(self._slot_list[i], now_ns, scans.get(i), detections.get(i))
+        for slot in self._slot_list:
             streamed = slot.camera_schedule is not None and slot.camera_schedule.due(now_ns)
             if streamed or slot.camera_shots:
                 self._emit_images(slot, now_ns, streamed)
@@ -594,7 +597,7 @@ class World:
     def _scan(self, indices: list[int], circles: Circles) -> dict[int, npt.NDArray[np.float32]]:
         lid = self.config.lidar
         origins = circles.centers[indices]
-        headings = np.array([self._slots[self._order[i]].robot.body.angle for i in indices])
+        headings = np.array([self._slot_list[i].robot.body.angle for i in indices])
         true = self._caster.scan(
             origins,
             headings,
@@ -605,7 +608,7 @@ class World:
         )
         out: dict[int, npt.NDArray[np.float32]] = {}
         for row, i in enumerate(indices):
-            slot = self._slots[self._order[i]]
+            slot = self._slot_list[i]
             r = true[row]
             noisy = r + slot.lidar_rng.normal(0.0, lid.noise_sigma, r.shape[0])
             noisy[(noisy < lid.range_min) | (noisy > lid.range_max)] = np.inf
@@ -651,14 +654,12 @@ class World:
         from physics_sim.camera import MachineView, RobotView  # OpenCV only when images are used
 
         renderer = slot.camera.renderer()
-        machines = [
-            MachineView(m.pose, m.lamps, m.team) for _, m in sorted(self.machines.items())
-        ]
+        machines = [MachineView(m.pose, m.lamps, m.team) for _, m in sorted(self.machines.items())]
         me = slot.robot
         others = [
             RobotView(p.x, p.y, r.radius, r.height)
-            for rid in self._order
-            if (r := self._slots[rid].robot) is not me
+            for s in self._slot_list
+            if (r := s.robot) is not me
             for p in (r.body.position,)
         ]
         image = renderer.render(
@@ -716,12 +717,12 @@ class World:
                 dict(m.lamps),
                 m.refbox_state,
                 {p: _copy_wp(w) for p, w in m.contents.items()},
-                tuple(_copy_wp(w) for w in self.stations[m.name].in_process() if w),  # type: ignore[misc]
+                tuple(_copy(w) for w in self.stations[m.name].in_process()),
                 m.slide_count,
             )
             for _, m in sorted(self.machines.items())
         )
-        floor = tuple(FloorWorkpiece(_copy_wp(f.workpiece), f.x, f.y) for f in self.floor)  # type: ignore[arg-type]
+        floor = tuple(FloorWorkpiece(_copy(f.workpiece), f.x, f.y) for f in self.floor)
         return WorldSnapshot(self.time_ns, robots, machines, floor, self.hall, self.config.blink_hz)
 
     def put_workpiece(self, machine: str, point: StationPoint, wp: Workpiece) -> None:
@@ -732,17 +733,15 @@ class World:
         m.contents[point] = wp
 
     def new_workpiece(
-        self, base: BaseColor, rings: list[RingColor] | None = None, cap: object = None
+        self, base: BaseColor, rings: list[RingColor] | None = None, cap: CapColor | None = None
     ) -> Workpiece:
         """A workpiece with a world-unique id (for scenario setup)."""
-        from physics_sim.workpieces import CapColor
-
-        return self._factory.make(base, rings, CapColor(cap) if cap is not None else None)
+        return self._factory.make(base, rings, cap)
 
 
 def _copy_wp(wp: Workpiece | None) -> Workpiece | None:
-    return replace(wp, rings=list(wp.rings)) if wp is not None else None
+    return _copy(wp) if wp is not None else None
 
 
-def machine_type_of(name: str) -> str:
-    return machine_type(name).value
+def _copy(wp: Workpiece) -> Workpiece:
+    return replace(wp, rings=list(wp.rings))

@@ -199,6 +199,7 @@ class Machine:
         self.bases_added = 0
         self.bases_used = 0
         self.state_before_down: MachineState | None = None
+        self._since_before_down = 0.0
         self.deferred: list[MpsEvent] = []
         self.broken_reason = ""
 
@@ -292,7 +293,7 @@ class Machine:
             if period is None or not period.contains(t):
                 self._leave_down(t, out)
         elif period is not None and period.contains(t):
-            self.state_before_down = self.state
+            self.state_before_down, self._since_before_down = self.state, self.since
             self._enter(MachineState.DOWN, t, out, "scheduled down time")
             return
         elapsed = t - self.since
@@ -344,7 +345,7 @@ class Machine:
         if self.rerun_entry_after_down:
             self._enter(restored, t, out, "down time over")
         else:
-            old, self.state = self.state, restored
+            old, self.state, self.since = self.state, restored, self._since_before_down
             self.lights = GREEN_ON if restored is MachineState.PREPARED else _STATE_LIGHTS[restored]
             out.changes.append(StateChange(self.name, t, old, restored, "down time over"))
 

@@ -115,17 +115,24 @@ def _xor(a: bytes, b: bytes) -> bytes:
 
 
 # Creating an OpenSSL cipher context costs about 25 times more than encrypting a small frame, so
-# both sides keep one long-lived context per key. CBC encryption chains from the context's last
-# ciphertext block; XOR-ing that block and the wanted IV into the first plaintext block makes the
-# context produce exactly AES-CBC(key, IV, plaintext). CBC decryption is ECB decryption of all
-# blocks XOR-ed with (IV || ciphertext minus its last block).
+# both sides keep one long-lived CBC context per key and steer its chaining:
+# * encryption with a fresh random IV: feed one random block R before the message. The context
+#   outputs X = AES(R ^ chain) and then the message CBC-encrypted with IV = X, so its output *is*
+#   the frame body IV || ciphertext. X is unpredictable because R is.
+# * encryption with a given IV (the C++ counter scheme, or an explicit IV): XOR the wanted IV and
+#   the context's chain into the first plaintext block.
+# * decryption: feed IV || ciphertext; CBC decryption of each block only needs the block before it,
+#   so every output block but the first (dropped) is the plaintext.
+_IV_POOL_BLOCKS = 256
 
 
 class Encryptor:
-    """Encrypts frame bodies with one cipher and key; holds the CBC IV counter.
+    """Encrypts frame bodies with one cipher and key.
 
-    ``counter_seed`` fixes the counter's start (the golden vectors use 0); by default it is drawn
-    from 8 random bytes, as the C++ library does for every new encryptor.
+    CBC IVs: by default fresh random ones (any unpredictable IV interoperates with the C++
+    peers). With ``counter_seed`` the encryptor reproduces the C++ library's IVs exactly: the
+    first 16 bytes of SHA-256 of a 64-bit little-endian counter incremented before each frame
+    (the golden vectors use seed 0).
     """
 
     def __init__(
@@ -144,25 +151,35 @@ class Encryptor:
             self._context = _AesCipher(algorithm, modes.CBC(self._chain)).encryptor()
         else:
             self._context = _AesCipher(algorithm, modes.ECB()).encryptor()
-        if counter_seed is None:
-            counter_seed = _COUNTER.unpack(os.urandom(8))[0]
-        self.counter = counter_seed % _U64
+        self.counter: int | None = None if counter_seed is None else counter_seed % _U64
+        self._pool = b""
+        self._pool_pos = 0
 
     def next_iv(self) -> bytes:
-        self.counter = (self.counter + 1) % _U64
-        return iv_from_counter(self.counter)
+        """The C++ counter IV for the next frame (advances the counter)."""
+        if self.counter is None:
+            raise UnknownCipher("this encryptor uses random IVs; give counter_seed for C++ IVs")
+        self.counter = (self.counter + 1) & _U64_MASK
+        return _sha256(_COUNTER.pack(self.counter)).digest()[:IV_LEN]
 
     def encrypt(self, plaintext: bytes, iv: bytes | None = None) -> bytes:
         """Return the frame body: ``IV || AES(PKCS7(plaintext))`` for CBC, the ciphertext for ECB.
 
-        ``iv`` overrides the counter (for deterministic output); it is ignored for ECB.
+        ``iv`` overrides the IV source (for deterministic output); it is ignored for ECB.
         """
         padded = plaintext + _PADDING[BLOCK - len(plaintext) % BLOCK]
         if not self._cbc:
             return self._context.update(padded)
         if iv is None:
-            self.counter = counter = (self.counter + 1) & _U64_MASK
-            iv = _sha256(_COUNTER.pack(counter)).digest()[:IV_LEN]
+            if self.counter is None:
+                pos = self._pool_pos
+                if pos >= len(self._pool):
+                    self._pool, pos = os.urandom(BLOCK * _IV_POOL_BLOCKS), 0
+                self._pool_pos = pos + BLOCK
+                body = self._context.update(self._pool[pos : pos + BLOCK] + padded)
+                self._chain = body[-BLOCK:]
+                return body
+            iv = self.next_iv()
         elif len(iv) != IV_LEN:
             raise UnknownCipher(f"a CBC IV has 16 bytes, got {len(iv)}")
         first = (
@@ -183,7 +200,7 @@ class Decryptor:
         if not key_string:
             raise UnknownCipher("an empty key string means 'encryption off', not a key")
         self._key_string = key_string
-        # cipher id -> (ECB decryption context, uses an IV); keyed by int for the hot path
+        # cipher id -> (decryption context, uses an IV); keyed by int for the hot path
         self._contexts: dict[int, tuple[CipherContext, bool]] = {}
 
     def decrypt(self, cipher_id: int, body: bytes) -> bytes:
@@ -191,17 +208,12 @@ class Decryptor:
         if entry is None:
             entry = self._context_for(cipher_id)
         context, uses_iv = entry
+        size = len(body)
         if uses_iv:
-            data = body[IV_LEN:]
-            size = len(data)
-            if not size or size % BLOCK:
+            if size < IV_LEN + BLOCK or size % BLOCK:
                 raise DecryptionError("CBC body is not an IV plus a whole number of blocks")
-            # CBC = ECB decryption XOR (IV || all ciphertext blocks but the last)
-            plain = (int.from_bytes(context.update(data)) ^ int.from_bytes(body[:size])).to_bytes(
-                size
-            )
+            plain = context.update(body)[BLOCK:]
         else:
-            size = len(body)
             if not size or size % BLOCK:
                 raise DecryptionError("ciphertext is not a whole number of blocks")
             plain = context.update(body)
@@ -217,6 +229,7 @@ class Decryptor:
         if cipher is Cipher.NONE:
             raise DecryptionError("cipher id 0 is not encrypted")
         algorithm = algorithms.AES(derive_key(self._key_string, cipher))
-        entry = (_AesCipher(algorithm, modes.ECB()).decryptor(), cipher.uses_iv)
+        mode: modes.CBC | modes.ECB = modes.CBC(bytes(BLOCK)) if cipher.uses_iv else modes.ECB()
+        entry = (_AesCipher(algorithm, mode).decryptor(), cipher.uses_iv)
         self._contexts[cipher_id] = entry
         return entry

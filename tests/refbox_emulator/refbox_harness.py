@@ -167,7 +167,11 @@ class Game:
             self.send(MachineCommands_pb2.SetMachineState(machine_name=machine, state=event))
 
     def add_base(self, machine: str, count: int = 1) -> None:
-        for _ in range(count):
+        """Put ``count`` bases on a slide, one per tick (identical point events of one tick
+        would collapse, as in the refbox)."""
+        for i in range(count):
+            if i:
+                self.tick()
             self.send(MachineCommands_pb2.MachineAddBase(machine_name=machine))
 
     def ds(self, team: Team, gate: int) -> None:
@@ -258,19 +262,23 @@ class Game:
 
 
 @cache
-def _production_start() -> Game:
-    game = Game()
-    game.start()
-    game.run_until(0.0, Phase.PRODUCTION)
+def _production_at(game_time: float) -> Game:
+    if game_time > 0:
+        game = _production_at(0.0).clone()
+        game.run_until(game_time)
+    else:
+        game = Game()
+        game.start()
+        game.run_until(0.0, Phase.PRODUCTION)
     game.clear()
     return game
 
 
-def production_game() -> Game:
+def production_game(at: float = 0.0) -> Game:
     """F16 with team names, run from PRE_GAME through SETUP and EXPLORATION (40 ms ticks)
-    to the first PRODUCTION tick; a fresh copy each call."""
-    game = _production_start().clone()
-    return game
+    to the first PRODUCTION tick with game time >= ``at``; a fresh copy each call (the runs
+    are cached per ``at``)."""
+    return _production_at(at).clone()
 
 
 @cache

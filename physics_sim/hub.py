@@ -1,0 +1,249 @@
+"""The simulator as a clock master, still I/O-free: sessions, pacing, lockstep, time sync.
+
+The asyncio shell owns the sockets and one timer; it feeds this hub and writes out what the hub
+returns (the aioquic pattern: the core gets the current wall time and reports its next deadline).
+
+* ``connect()`` / ``receive(sid, msg)`` / ``disconnect(sid)`` for robot links;
+  ``on_machine_info(msg)`` for the referee box link.
+* ``poll(now)`` advances the world as the clock mode allows and returns the wall time at which
+  to call it again (None: only when a message arrives, in lockstep).
+* ``drain_robot_messages()`` -> (session id, message) pairs; ``drain_refbox_messages()`` ->
+  llsf_msgs for the referee box (SetMachineState, MachineAddBase, SetOrderDeliveredByColor,
+  SimTimeSync).
+
+Modes: real time (speed 1), N times faster (speed N), as fast as possible (speed inf), and
+lockstep: a tick is ``steps_per_tick`` physics steps; after each tick every robot gets its
+outputs and a SimTick, and the next tick runs only when every connected robot answered with
+SimTickAck. Messages are applied at tick boundaries in a fixed order (robot by robot), so with
+the same seed and the same commands per tick the run is bit-identical.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+from google.protobuf.message import Message
+
+from physics_sim.clock import NS_PER_S
+from physics_sim.link import LinkProtocolError, RobotSession, SessionState, output_message
+from physics_sim.refbox_messages import sim_time_sync, to_refbox_message
+from physics_sim.robot import RobotId
+from physics_sim.world import World
+from wireformat.msgs.llsf_msgs import MachineInfo_pb2
+from wireformat.msgs.rcll_sim import SimRobotLink_pb2
+
+
+class ClockMode(enum.Enum):
+    PACED = "paced"  # real time or N x, by ``speed``
+    LOCKSTEP = "lockstep"
+
+
+@dataclass(frozen=True, slots=True)
+class HubConfig:
+    mode: ClockMode = ClockMode.PACED
+    speed: float = 1.0  # paced: simulated seconds per wall second (math.inf: flat out)
+    steps_per_tick: int = 3  # lockstep: physics steps per tick (3 = 20 Hz at 60 Hz physics)
+    expected_robots: int = 0  # lockstep: do not start before this many robots said hello
+    time_sync_hz: float = 10.0  # SimTimeSync to the referee box, in simulated time
+    max_lag: float = 0.25  # paced: give up catching up beyond this many wall seconds
+    burst_steps: int = 60  # flat out: steps per poll before yielding to the event loop
+
+
+@dataclass(slots=True)
+class _Pacer:
+    speed: float
+    anchor_wall: float | None = None
+    anchor_steps: int = 0
+    slips: int = 0
+
+
+@dataclass(slots=True)
+class HubStats:
+    ticks: int = 0
+    protocol_errors: int = 0
+    slips: int = 0  # paced mode fell behind and dropped time
+    robot_messages: int = 0
+    refbox_messages: int = 0
+    errors: list[str] = field(default_factory=list)
+
+
+class SimulationHub:
+    """World + robot sessions + clock policy. See the module docstring for the calls."""
+
+    def __init__(self, world: World, config: HubConfig | None = None) -> None:
+        self.world = world
+        self.config = config or HubConfig()
+        self.stats = HubStats()
+        self._sessions: dict[int, RobotSession] = {}
+        self._by_robot: dict[RobotId, int] = {}
+        self._next_sid = 1
+        self._out: list[tuple[int, Message]] = []
+        self._refbox_out: list[Message] = []
+        self._inbox: list[tuple[int, Message]] = []
+        self._machine_info: list[MachineInfo_pb2.MachineInfo] = []
+        self._pacer = _Pacer(self.config.speed)
+        self.tick = 0
+        self._tick_open = False  # lockstep: SimTick sent, waiting for acks
+        self._sync_period_ns = round(NS_PER_S / self.config.time_sync_hz)
+        self._next_sync_ns = 0
+        self.paused = False
+
+    @property
+    def lockstep(self) -> bool:
+        return self.config.mode is ClockMode.LOCKSTEP
+
+    # -- links ------------------------------------------------------------------------------------
+    def connect(self) -> int:
+        """A robot connected; returns the session id the shell uses from now on."""
+        sid = self._next_sid
+        self._next_sid += 1
+        self._sessions[sid] = RobotSession(self.world, lockstep=self.lockstep)
+        return sid
+
+    def receive(self, sid: int, msg: Message) -> None:
+        """A message from a robot link. In lockstep it waits for the tick boundary, except acks
+        (which decide the boundary) and hellos (answered at once)."""
+        session = self._sessions.get(sid)
+        if session is None:
+            return
+        if self.lockstep and not isinstance(
+            msg, SimRobotLink_pb2.SimTickAck | SimRobotLink_pb2.SimRobotHello
+        ):
+            self._inbox.append((sid, msg))
+            return
+        self._deliver(sid, session, msg)
+
+    def _deliver(self, sid: int, session: RobotSession, msg: Message) -> None:
+        try:
+            replies = session.receive(msg)
+        except LinkProtocolError as exc:
+            self.stats.protocol_errors += 1
+            self.stats.errors.append(f"session {sid}: {exc}")
+            return
+        if session.robot is not None:
+            self._by_robot[session.robot] = sid
+        self._out += [(sid, r) for r in replies]
+
+    def disconnect(self, sid: int) -> None:
+        session = self._sessions.pop(sid, None)
+        if session is None:
+            return
+        if session.robot is not None:
+            self._by_robot.pop(session.robot, None)
+        session.close()
+        self._inbox = [(s, m) for s, m in self._inbox if s != sid]
+
+    def on_machine_info(self, msg: MachineInfo_pb2.MachineInfo) -> None:
+        """MachineInfo from the referee box; applied before the next step (tick in lockstep)."""
+        self._machine_info.append(msg)
+
+    def set_paused(self, paused: bool) -> None:
+        """Hold the clock (paced mode); SimTimeSync then says paused."""
+        self.paused = paused
+        self._pacer.anchor_wall = None
+
+    # -- time ---------------------------------------------------------------------------------------
+    def poll(self, now: float) -> float | None:
+        """Advance as far as the mode allows at wall time ``now``; returns the next deadline."""
+        if self.lockstep:
+            self._poll_lockstep()
+            return None
+        if self.paused:
+            self._time_sync(force=False)
+            return now + 1.0 / self.config.time_sync_hz
+        return self._poll_paced(now)
+
+    def _poll_paced(self, now: float) -> float:
+        p = self._pacer
+        clock = self.world.clock
+        if math.isinf(p.speed):
+            self._apply_inputs()
+            for _ in range(self.config.burst_steps):
+                self._step()
+            self._flush()
+            return now
+        if p.anchor_wall is None:
+            p.anchor_wall, p.anchor_steps = now, clock.steps
+        rate = clock.rate_hz * p.speed
+        due = math.floor((now - p.anchor_wall) * rate) + p.anchor_steps - clock.steps
+        if due > self.config.max_lag * rate:
+            # Too far behind (a slow machine): drop the time instead of bursting.
+            self.stats.slips += 1
+            p.anchor_wall, p.anchor_steps = now, clock.steps
+            due = 1
+        if due > 0:
+            self._apply_inputs()
+            for _ in range(due):
+                self._step()
+            self._flush()
+        return p.anchor_wall + (clock.steps - p.anchor_steps + 1) / rate
+
+    def _poll_lockstep(self) -> None:
+        active = [s for s in self._sessions.values() if s.state is SessionState.ACTIVE]
+        if len(active) < max(self.config.expected_robots, 1):
+            return
+        if self._tick_open:
+            if any(s.acked_tick != self.tick for s in active):
+                return
+            self._tick_open = False
+        self._apply_inputs()
+        for _ in range(self.config.steps_per_tick):
+            self._step()
+        self.tick += 1
+        self.stats.ticks += 1
+        self._flush()
+        tick_msg = SimRobotLink_pb2.SimTick(tick=self.tick)
+        t = self.world.time_ns
+        tick_msg.sim_time.sec, tick_msg.sim_time.nsec = t // NS_PER_S, t % NS_PER_S
+        for sid, s in sorted(self._sessions.items()):
+            if s.state is SessionState.ACTIVE:
+                self._out.append((sid, tick_msg))
+        self._tick_open = True
+
+    def _apply_inputs(self) -> None:
+        for info in self._machine_info:
+            self.world.on_machine_info(info)
+        self._machine_info = []
+        if self._inbox:
+            # Deterministic order: by robot, then arrival order within one link.
+            def key(item: tuple[int, Message]) -> tuple[int, int, int]:
+                robot = self._sessions[item[0]].robot
+                return (int(robot.team), robot.number, 0) if robot else (9, item[0], 0)
+
+            inbox, self._inbox = sorted(self._inbox, key=key), []
+            for sid, msg in inbox:
+                session = self._sessions.get(sid)
+                if session is not None:
+                    self._deliver(sid, session, msg)
+
+    def _step(self) -> None:
+        self.world.step()
+        self._time_sync(force=False)
+
+    def _time_sync(self, force: bool) -> None:
+        t = self.world.time_ns
+        if force or t >= self._next_sync_ns:
+            self._next_sync_ns = t + self._sync_period_ns
+            speed = 0.0 if self.lockstep or math.isinf(self.config.speed) else self.config.speed
+            self._refbox_out.append(sim_time_sync(t, speed, self.paused))
+
+    def _flush(self) -> None:
+        for out in self.world.drain_outputs():
+            sid = self._by_robot.get(out.robot)
+            if sid is not None:
+                self._out.append((sid, output_message(out)))
+        for report in self.world.drain_refbox_reports():
+            self._refbox_out.append(to_refbox_message(report))
+
+    # -- draining -------------------------------------------------------------------------------------
+    def drain_robot_messages(self) -> list[tuple[int, Message]]:
+        out, self._out = self._out, []
+        self.stats.robot_messages += len(out)
+        return out
+
+    def drain_refbox_messages(self) -> list[Message]:
+        out, self._refbox_out = self._refbox_out, []
+        self.stats.refbox_messages += len(out)
+        return out

@@ -1,0 +1,113 @@
+"""Delivery judgement (rules-2016.md 5.8) on hand-made order books."""
+
+from __future__ import annotations
+
+import pytest
+
+from field_model import Team
+from refbox_emulator.delivery import (
+    DeliveryDesk,
+    DeliveryOutcome,
+    DeliveryReport,
+    judge_by_colors,
+    lateness_points,
+)
+from refbox_emulator.orders import OrderBook, OrderSpec
+from refbox_emulator.products import BaseColor, CapColor, Product, RingColor
+
+CYAN = Team.CYAN
+COSTS = {RingColor.BLUE: 2, RingColor.GREEN: 1, RingColor.ORANGE: 0, RingColor.YELLOW: 0}
+C0 = Product(BaseColor.RED, (), CapColor.BLACK)
+
+
+def book(*specs: tuple[int, int, int, int, int]) -> OrderBook:
+    """Orders of product C0: (id, quantity, start, end, gate), all active."""
+    orders = OrderBook(tuple(OrderSpec(i, C0, q, s, e, g, 0) for i, q, s, e, g in specs))
+    orders.activate_due(0)
+    return orders
+
+
+def judge(orders: OrderBook, t: float, gate: int = 0, product: Product = C0):  # type: ignore[no-untyped-def]
+    return judge_by_colors(DeliveryReport(CYAN, t, gate, product=product), orders, t, COSTS)
+
+
+@pytest.mark.parametrize(
+    ("lateness", "points"),
+    [(0.0, 20), (0.99, 20), (1.0, 18), (2.5, 17), (3, 15), (4.5, 14), (5, 12), (6, 11),
+     (7, 9), (8, 8), (9.99, 6), (10.0, 5), (300, 5)],
+)  # fmt: skip
+def test_lateness_points(lateness: float, points: int) -> None:
+    assert lateness_points(lateness) == points
+
+
+def test_in_window_prefers_most_remaining_then_earliest_end_then_highest_id() -> None:
+    assert judge(book((1, 1, 0, 900, 1), (2, 2, 0, 900, 1)), 10).order_id == 2
+    assert judge(book((1, 1, 0, 800, 1), (2, 1, 0, 900, 1)), 10).order_id == 1
+    assert judge(book((1, 1, 0, 900, 1), (2, 1, 0, 900, 1)), 10).order_id == 2
+
+
+def test_precedence_in_window_over_late_over_wrong_gate_over_early_over_too_many() -> None:
+    orders = book((1, 1, 0, 100, 2), (2, 1, 200, 300, 2))
+    assert judge(orders, 150, gate=2).outcome is DeliveryOutcome.LATE
+    assert judge(orders, 50, gate=2).outcome is DeliveryOutcome.IN_WINDOW
+    assert judge(orders, 50, gate=3).outcome is DeliveryOutcome.WRONG_GATE
+    orders.orders[1].delivered[CYAN] = 1
+    assert judge(orders, 150, gate=2).outcome is DeliveryOutcome.TOO_EARLY
+    orders.orders[2].delivered[CYAN] = 1
+    verdict = judge(orders, 350, gate=0)
+    assert (verdict.outcome, verdict.counts) == (DeliveryOutcome.TOO_MANY, True)
+
+
+def test_wrong_gate_needs_no_matching_order_with_that_gate() -> None:
+    orders = OrderBook((OrderSpec(1, C0, 1, 0, 900, 1, 0), OrderSpec(2, C0, 1, 900, 1200, 3, 900)))
+    orders.activate_due(0)
+    assert judge(orders, 10, gate=3).outcome is DeliveryOutcome.PENDING
+    assert judge(orders, 10, gate=2).outcome is DeliveryOutcome.WRONG_GATE
+
+
+def test_no_matching_order_is_invalid() -> None:
+    other = Product(BaseColor.BLACK, (), CapColor.GREY)
+    assert judge(book((1, 1, 0, 900, 1)), 10, product=other).outcome is DeliveryOutcome.INVALID
+
+
+def test_pending_report_is_decided_when_an_order_activates_with_the_original_time() -> None:
+    orders = OrderBook((OrderSpec(1, C0, 1, 100, 200, 1, 50),))
+    desk = DeliveryDesk(orders, COSTS)
+    assert (
+        desk.submit(DeliveryReport(CYAN, 20.0, 1, product=C0), 20.0).outcome
+        is DeliveryOutcome.PENDING
+    )
+    assert desk.rejudge(40.0) == []
+    orders.activate_due(50.0)
+    (verdict,) = desk.rejudge(50.0)
+    assert verdict.outcome is DeliveryOutcome.TOO_EARLY
+    assert verdict.report.game_time == 20.0
+    assert desk.pending == []
+
+
+def test_ring_points_collapse_only_through_identical_reasons() -> None:
+    product = Product(BaseColor.SILVER, (RingColor.ORANGE, RingColor.YELLOW), CapColor.BLACK)
+    orders = OrderBook((OrderSpec(6, product, 1, 0, 900, 2, 0),))
+    orders.activate_due(0)
+    verdict = judge(orders, 10, product=product)
+    ring_awards = [a for a in verdict.awards if "ring for" in a.reason]
+    assert len(ring_awards) == 2 and ring_awards[0] == ring_awards[1]
+
+
+def test_by_id_path_scores_in_window_only() -> None:
+    product = Product(BaseColor.SILVER, (RingColor.BLUE, RingColor.YELLOW), CapColor.BLACK)
+    orders = OrderBook((OrderSpec(6, product, 1, 100, 200, 2, 0),))
+    orders.activate_due(0)
+    desk = DeliveryDesk(orders, COSTS)
+    early = desk.submit(DeliveryReport(CYAN, 50.0, order_id=6), 50.0)
+    assert early.outcome is DeliveryOutcome.PENDING
+    (verdict,) = desk.rejudge(100.0)
+    assert sorted(a.points for a in verdict.awards) == [0, 0, 4, 10, 20]  # no pre-cap bonus
+    assert orders.orders[6].delivered[CYAN] == 1
+    again = desk.submit(DeliveryReport(CYAN, 150.0, order_id=6), 150.0)
+    assert [a.points for a in again.awards] == [1]
+    assert orders.orders[6].delivered[CYAN] == 2
+    assert (
+        desk.submit(DeliveryReport(CYAN, 150.0, order_id=99), 150.0).outcome
+        is DeliveryOutcome.INVALID
+    )

@@ -1,0 +1,58 @@
+"""Exploration records (rules-2016.md 4.3) and the ExplorationInfo zone lists (4.2)."""
+
+from __future__ import annotations
+
+import random
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from refbox_harness import exploration_game
+
+from field_model import Team, machine_team, zone_team
+from refbox_emulator.exploration import ExplorationBook, ReportEntry, exploration_zones
+from refbox_emulator.placement import place_machines
+
+CYAN, MAGENTA = Team.CYAN, Team.MAGENTA
+
+
+def test_unknown_name_creates_a_record_without_points() -> None:
+    book = ExplorationBook({"C-BS": 9}, {"BS": "BStype01"})
+    outcome = book.report(CYAN, [ReportEntry("FOO", "x", 3), ReportEntry("C-BS", None, 9)])
+    assert [a.points for a in outcome.awards] == [3]
+    assert book.reported_by(CYAN) == ["FOO", "C-BS"]
+    assert book.reported_by(MAGENTA) == []
+
+
+def test_unknown_name_is_listed_in_machine_report_info() -> None:
+    g = exploration_game()
+    g.report(CYAN, ("FOO", "BStype01", 9))
+    g.run_for(1.1)
+    from refbox_emulator import Channel
+    from wireformat.msgs.llsf_msgs import MachineReport_pb2
+
+    info = g.sent(MachineReport_pb2.MachineReportInfo, Channel.CYAN)[-1]
+    assert list(info.reported_machines) == ["FOO"]
+    assert g.events() == []
+
+
+def test_reports_count_from_any_channel_and_while_paused() -> None:
+    from refbox_emulator import TcpClient
+
+    g = exploration_game()
+    g.pause()
+    g.report(MAGENTA, ("M-BS", "BStype01", 21), origin=TcpClient(5))
+    assert g.points(MAGENTA) == 8
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_each_team_list_holds_its_six_machines_and_six_empty_zones(seed: int) -> None:
+    zones = place_machines(random.Random(seed))
+    for team in Team:
+        listed = exploration_zones(zones, team)
+        assert len(listed) == len(set(listed)) == 12
+        own = {z for n, z in zones.items() if machine_team(n) is team}
+        assert own <= set(listed)
+        others = {z for n, z in zones.items() if machine_team(n) is not team}
+        assert not others & set(listed)
+        assert sum(zone_team(z) is not team for z in listed) == 2

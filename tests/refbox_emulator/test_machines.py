@@ -1,0 +1,157 @@
+"""The MPS state machine (rules-2016.md 5.4-5.6) without an engine."""
+
+from __future__ import annotations
+
+from field_model import MachineType, Side, Team
+from refbox_emulator.lights import GREEN_BLINK, GREEN_ON, RED_ON
+from refbox_emulator.machines import (
+    BsInstruction,
+    CsInstruction,
+    CsOperation,
+    Dispense,
+    DsInstruction,
+    Machine,
+    MachineEffects,
+    MachineState,
+    MpsEvent,
+    RsInstruction,
+)
+from refbox_emulator.parameters import DownPeriod
+from refbox_emulator.products import BaseColor, RingColor
+
+S = MachineState
+COSTS = {RingColor.BLUE: 2, RingColor.GREEN: 1, RingColor.ORANGE: 0, RingColor.YELLOW: 0}
+
+
+def rs(down: DownPeriod | None = None) -> Machine:
+    return Machine(
+        "C-RS1", Team.CYAN, MachineType.RS, 3, (RingColor.BLUE, RingColor.ORANGE), COSTS, down
+    )
+
+
+def test_prepared_blinks_green_for_3_s() -> None:
+    m, fx = rs(), MachineEffects()
+    m.prepare(RsInstruction(RingColor.ORANGE), 10.0, fx)
+    assert m.lights == GREEN_BLINK
+    m.tick(12.9, fx)
+    assert m.lights == GREEN_BLINK
+    m.tick(13.0, fx)
+    assert (m.state, m.lights) == (S.PREPARED, GREEN_ON)
+
+
+def test_prepare_of_a_busy_machine_is_ignored() -> None:
+    m, fx = rs(), MachineEffects()
+    assert m.prepare(RsInstruction(RingColor.ORANGE), 1.0, fx)
+    assert not m.prepare(RsInstruction(RingColor.BLUE), 2.0, fx)
+    assert m.instruction == RsInstruction(RingColor.ORANGE)
+
+
+def test_available_after_processing_breaks_and_reset_returns_to_idle() -> None:
+    m, fx = rs(), MachineEffects()
+    m.prepare(RsInstruction(RingColor.ORANGE), 1.0, fx)
+    m.mps_event(MpsEvent.AVAILABLE, 2.0, fx)
+    m.mps_event(MpsEvent.AVAILABLE, 2.5, fx)  # while PROCESSING: nothing
+    assert m.state is S.PROCESSING
+    m.mps_event(MpsEvent.PROCESSED, 3.0, fx)
+    m.mps_event(MpsEvent.AVAILABLE, 4.0, fx)
+    assert m.state is S.BROKEN
+    m.add_base(5.0, fx)
+    m.mps_event(MpsEvent.RESET, 6.0, fx)
+    assert (m.state, m.loaded, m.instruction) == (S.IDLE, 1, None)  # bases kept by a reset
+
+
+def test_broken_recovery_voids_bases_and_drops_the_cap() -> None:
+    cs, fx = Machine("C-CS1", Team.CYAN, MachineType.CS, 24), MachineEffects()
+    cs.holds_cap = True
+    cs.prepare(CsInstruction(CsOperation.RETRIEVE_CAP), 1.0, fx)
+    assert cs.state is S.BROKEN
+    cs.tick(31.0, fx)
+    assert cs.state is S.BROKEN  # not more than 30 s yet
+    cs.tick(31.04, fx)
+    assert (cs.state, cs.holds_cap) == (S.IDLE, False)
+
+
+def test_bs_dispenses_with_colour_and_side() -> None:
+    bs, fx = Machine("M-BS", Team.MAGENTA, MachineType.BS, 21), MachineEffects()
+    bs.prepare(BsInstruction(Side.OUTPUT, BaseColor.SILVER), 1.0, fx)
+    assert bs.state is S.PROCESSING
+    assert Dispense("M-BS", BaseColor.SILVER, Side.OUTPUT) in fx.commands
+
+
+def test_ds_remembers_gate_and_goes_idle_on_processed() -> None:
+    ds, fx = Machine("C-DS", Team.CYAN, MachineType.DS, 4), MachineEffects()
+    ds.prepare(DsInstruction(0), 1.0, fx)  # gate 0 is accepted
+    assert ds.state is S.PREPARED
+    ds.mps_event(MpsEvent.AVAILABLE, 2.0, fx)
+    ds.mps_event(MpsEvent.PROCESSED, 3.0, fx)
+    assert (ds.state, ds.ds_last_gate) == (S.IDLE, 0)
+
+
+def test_instant_processing_in_simulation_mode() -> None:
+    m, fx = rs(), MachineEffects()
+    m.instant_processing = True
+    m.prepare(RsInstruction(RingColor.ORANGE), 1.0, fx)
+    m.mps_event(MpsEvent.AVAILABLE, 2.0, fx)
+    assert m.state is S.PROCESSED
+
+
+def test_down_is_half_open_and_restores_the_state() -> None:
+    m, fx = rs(DownPeriod(100.0, 130.0)), MachineEffects()
+    m.tick(99.96, fx)
+    assert m.state is S.IDLE
+    m.tick(100.0, fx)
+    assert (m.state, m.lights) == (S.DOWN, RED_ON)
+    m.add_base(110.0, fx)  # the slide counts while DOWN
+    assert m.loaded == 1
+    m.tick(129.99, fx)
+    assert m.state is S.DOWN
+    m.tick(130.0, fx)  # t == end: up again (the refbox livelocks here)
+    assert (m.state, m.lights) == (S.IDLE, GREEN_ON)
+
+
+def test_leaving_down_rerun_subtracts_ring_cost_twice() -> None:
+    m, fx = rs(DownPeriod(100.0, 130.0)), MachineEffects()
+    m.add_base(1.0, fx)
+    m.add_base(2.0, fx)
+    m.add_base(3.0, fx)
+    m.prepare(RsInstruction(RingColor.BLUE), 50.0, fx)
+    m.mps_event(MpsEvent.AVAILABLE, 51.0, fx)
+    m.mps_event(MpsEvent.PROCESSED, 52.0, fx)
+    assert m.loaded == 1
+    m.tick(100.0, fx)
+    m.tick(130.0, fx)
+    assert (m.state, m.loaded) == (S.PROCESSED, -1)  # quirk 4
+
+
+def test_leaving_down_without_rerun_keeps_counters_and_timer() -> None:
+    m, fx = rs(DownPeriod(100.0, 130.0)), MachineEffects()
+    m.rerun_entry_after_down = False
+    m.prepare(RsInstruction(RingColor.GREEN), 90.0, fx)  # breaks: not this station's colour
+    m.tick(100.0, fx)
+    m.tick(129.96, fx)
+    assert m.state is S.DOWN
+    m.tick(130.0, fx)
+    assert m.state is S.IDLE  # back to BROKEN, whose 30 s since t = 90 are over
+
+
+def test_leaving_down_restarts_the_broken_timer() -> None:
+    m, fx = rs(DownPeriod(100.0, 130.0)), MachineEffects()
+    m.prepare(RsInstruction(RingColor.GREEN), 90.0, fx)
+    m.tick(100.0, fx)
+    m.tick(130.0, fx)
+    m.tick(150.0, fx)
+    assert m.state is S.BROKEN
+    m.tick(160.04, fx)
+    assert m.state is S.IDLE
+
+
+def test_deferred_events_apply_in_order_after_down() -> None:
+    m, fx = rs(DownPeriod(100.0, 130.0)), MachineEffects()
+    m.prepare(RsInstruction(RingColor.ORANGE), 90.0, fx)
+    m.tick(100.0, fx)
+    m.mps_event(MpsEvent.AVAILABLE, 110.0, fx)
+    m.mps_event(MpsEvent.PROCESSED, 111.0, fx)
+    assert m.state is S.DOWN
+    m.tick(130.0, fx)
+    assert m.state is S.PROCESSED
+    assert [c.new for c in fx.changes][-3:] == [S.PREPARED, S.PROCESSING, S.PROCESSED]
