@@ -116,7 +116,7 @@ class CameraRenderer:
         n = h * w * 3
         self._noise = rng.normal(0.0, config.noise_sigma, 2 * n).astype(np.int16)
 
-    # -- projection ---------------------------------------------------------------------------
+    # -- projection ----------------------------------------------------------------------------
     def _camera(self, robot: Pose2D) -> tuple[float, float, float, float]:
         c, s = math.cos(robot.yaw), math.sin(robot.yaw)
         return robot.x + self.cfg.mount_x * c, robot.y + self.cfg.mount_x * s, c, s
@@ -139,7 +139,7 @@ class CameraRenderer:
         v = self.cy - self.fx * up / safe
         return np.stack([u, v], axis=1), depth
 
-    # -- scene ----------------------------------------------------------------------------------
+    # -- scene ---------------------------------------------------------------------------------
     def _make_background(self, rng: np.random.Generator) -> Image:
         cfg = self.cfg
         w, h = cfg.width, cfg.height
@@ -338,7 +338,7 @@ class CameraRenderer:
                 (r.x - rad * px, r.y - rad * py), (r.x + rad * px, r.y + rad * py), z0, z1, color
             )
 
-    # -- sensor effects ---------------------------------------------------------------------
+    # -- sensor effects ------------------------------------------------------------------------
     def _expose(self, img: Image, glow: Image | None, omega: float) -> Image:
         cfg = self.cfg
         gain = self._base_gain * math.exp(self._rng.normal(0.0, cfg.exposure_sigma))

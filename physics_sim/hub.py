@@ -94,7 +94,7 @@ class SimulationHub:
     def lockstep(self) -> bool:
         return self.config.mode is ClockMode.LOCKSTEP
 
-    # -- links ------------------------------------------------------------------------------------
+    # -- links ---------------------------------------------------------------------------------
     def connect(self) -> int:
         """A robot connected; returns the session id the shell uses from now on."""
         sid = self._next_sid
@@ -144,7 +144,7 @@ class SimulationHub:
         self.paused = paused
         self._pacer.anchor_wall = None
 
-    # -- time ---------------------------------------------------------------------------------------
+    # -- time ----------------------------------------------------------------------------------
     def poll(self, now: float) -> float | None:
         """Advance as far as the mode allows at wall time ``now``; returns the next deadline."""
         if self.lockstep:
@@ -237,7 +237,7 @@ class SimulationHub:
         for report in self.world.drain_refbox_reports():
             self._refbox_out.append(to_refbox_message(report))
 
-    # -- draining -------------------------------------------------------------------------------------
+    # -- draining ------------------------------------------------------------------------------
     def drain_robot_messages(self) -> list[tuple[int, Message]]:
         out, self._out = self._out, []
         self.stats.robot_messages += len(out)

@@ -101,7 +101,7 @@ class Robot:
         self._loc_bias[2] = rng.normal(0.0, loc.bias_sigma_yaw)
         self._loc_time = 0.0
 
-    # -- commands ---------------------------------------------------------------------------
+    # -- commands ------------------------------------------------------------------------------
     def command_velocity(self, vx: float, vy: float, omega: float, now: float) -> None:
         """Set the target velocity (robot frame); limited to the drive's maxima."""
         d = self._drive
@@ -114,7 +114,7 @@ class Robot:
         self.target = (vx, vy, omega)
         self.last_command_time = now
 
-    # -- stepping ---------------------------------------------------------------------------
+    # -- stepping ------------------------------------------------------------------------------
     def before_step(self, dt: float, now: float) -> None:
         """Ramp the set-point towards the target and hand it to the control body."""
         d = self._drive
@@ -153,7 +153,7 @@ class Robot:
         self._odo_dist += math.hypot(vx, vy) * dt
         self._odo_turn += abs(omega) * dt
 
-    # -- state ------------------------------------------------------------------------------
+    # -- state ---------------------------------------------------------------------------------
     @property
     def pose(self) -> Pose2D:
         """Ground-truth pose."""

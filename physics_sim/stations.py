@@ -107,7 +107,7 @@ class Station:
         if machine.kind is MachineType.CS:
             self._refill_shelf()
 
-    # -- helpers ------------------------------------------------------------------------------
+    # -- helpers -------------------------------------------------------------------------------
     def _duration(self) -> float:
         t = self._cfg.times
         lo, hi = {
@@ -133,7 +133,7 @@ class Station:
         out = [w for w in (self.job.workpiece if self.job else None, self.finished) if w]
         return out
 
-    # -- referee box --------------------------------------------------------------------------
+    # -- referee box ---------------------------------------------------------------------------
     def on_refbox_state(self, previous: str, state: str) -> list[StationEvent]:
         """React to a change of the state string in MachineInfo."""
         m = self.machine
@@ -157,7 +157,7 @@ class Station:
             events += self._take_input()
         return events
 
-    # -- robots ---------------------------------------------------------------------------------
+    # -- robots --------------------------------------------------------------------------------
     def on_placed(self, point: StationPoint) -> list[StationEvent]:
         """A robot put a workpiece on ``point`` (already stored in ``machine.contents``)."""
         if point is StationPoint.RING_SLIDE:
@@ -195,7 +195,7 @@ class Station:
         self._job_params = (m.instructions.rs_ring, m.instructions.cs_retrieve)
         return [MachineStateReport(m.name, MpsEvent.AVAILABLE)]
 
-    # -- time -----------------------------------------------------------------------------------
+    # -- time ----------------------------------------------------------------------------------
     def advance(self, dt: float) -> list[StationEvent]:
         """Let ``dt`` seconds of processing pass (none while the machine is DOWN)."""
         m = self.machine

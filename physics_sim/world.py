@@ -189,7 +189,7 @@ class World:
         self._tags = TagTable([], [])
         self._machine_order: list[str] = []
 
-    # -- time ---------------------------------------------------------------------------------
+    # -- time ----------------------------------------------------------------------------------
     @property
     def time_ns(self) -> int:
         return self.clock.time_ns
@@ -198,7 +198,7 @@ class World:
     def time(self) -> float:
         return self.clock.time
 
-    # -- machines -----------------------------------------------------------------------------
+    # -- machines ------------------------------------------------------------------------------
     def place_machine(self, name: str, pose: Pose2D) -> None:
         """Put (or move) a machine; moving clears what lay on it, as a new game does."""
         if name not in MACHINE_NAMES:
@@ -321,7 +321,7 @@ class World:
         self._tags = TagTable(tags, owners)
         self._static_dirty = False
 
-    # -- robots ---------------------------------------------------------------------------------
+    # -- robots --------------------------------------------------------------------------------
     def add_robot(
         self, team: Team, number: int, name: str = "", pose: Pose2D | None = None
     ) -> RobotId:
@@ -392,7 +392,7 @@ class World:
         """Queue a robot command; it takes effect at the start of the next step."""
         self._slot(rid).commands.append(command)
 
-    # -- stepping -------------------------------------------------------------------------------
+    # -- stepping ------------------------------------------------------------------------------
     def step(self) -> None:
         """Advance the world by one physics step."""
         if self._static_dirty:
@@ -433,7 +433,7 @@ class World:
         elif isinstance(cmd, CameraShot):
             slot.camera_shots.append(cmd.seq)
 
-    # -- gripper ---------------------------------------------------------------------------------
+    # -- gripper -------------------------------------------------------------------------------
     def _start_grip(self, slot: _RobotSlot, cmd: Grip, now_ns: int) -> None:
         robot = slot.robot
         if slot.grip is not None:
@@ -550,7 +550,7 @@ class World:
                 x, y = to_world(machine.pose, lx, ly)
         self.floor.append(FloorWorkpiece(wp, x, y))
 
-    # -- sensors ---------------------------------------------------------------------------------
+    # -- sensors -------------------------------------------------------------------------------
     def _circles(self) -> Circles:
         n = len(self._slot_list)
         centers = np.empty((n, 2))
@@ -679,7 +679,7 @@ class World:
             self._outputs.append(CameraFrame(me.id, now_ns, image, cam.jpeg, cam.jpeg_quality, seq))
         slot.camera_shots = []
 
-    # -- draining ---------------------------------------------------------------------------------
+    # -- draining ------------------------------------------------------------------------------
     def drain_outputs(self) -> list[RobotOutput]:
         """Everything produced for robots since the last call, in production order."""
         out, self._outputs = self._outputs, []
