@@ -139,6 +139,18 @@ class CameraRenderer:
         v = self.cy - self.fx * up / safe
         return np.stack([u, v], axis=1), depth
 
+    def pixel(self, robot: Pose2D, x: float, y: float, z: float) -> tuple[float, float, float]:
+        """Where a field point appears in this robot's image: (u, v, depth); depth <= 0 is
+        behind the camera. For tests and for labelling training images."""
+        uv, depth = self._project(self._camera(robot), np.array([[x, y, z]]))
+        return float(uv[0, 0]), float(uv[0, 1]), float(depth[0])
+
+    def lamp_pixel(self, robot: Pose2D, machine: Pose2D, lamp: Lamp) -> tuple[float, float, float]:
+        """Image position of the centre of one lamp of a machine's signal tower."""
+        tx, ty = tower_position(machine)
+        z = TOWER_BASE + (_LAMP_ORDER.index(lamp) + 0.5) * LAMP_HEIGHT
+        return self.pixel(robot, tx, ty, z)
+
     # -- scene ---------------------------------------------------------------------------------
     def _make_background(self, rng: np.random.Generator) -> Image:
         cfg = self.cfg
@@ -349,8 +361,8 @@ class CameraRenderer:
             small = cv2.resize(glow, (max(w // 4, 1), max(h // 4, 1)), interpolation=cv2.INTER_AREA)
             small = cv2.blur(small, (3, 3))
             bloom = cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR)
-            out = cv2.addWeighted(out, 1.0, bloom, 1.6 * gain, 0.0)
-            out = cv2.addWeighted(out, 1.0, glow, 0.5 * gain, 0.0)
+            out = cv2.addWeighted(out, 1.0, bloom, 0.5 * gain, 0.0)
+            out = cv2.addWeighted(out, 1.0, glow, 0.3 * gain, 0.0)
         if cfg.blur_sigma > 0.3:
             out = cv2.GaussianBlur(out, (3, 3), cfg.blur_sigma)
         smear = abs(omega) * cfg.motion_blur_exposure * self.fx

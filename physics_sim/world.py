@@ -167,7 +167,7 @@ class World:
         self.space = pymunk.Space()
         self.space.iterations = 10
         for a, b in self.hall.segments:
-            wall = pymunk.Segment(self.space.static_body, a, b, 0.02)
+            wall = pymunk.Segment(self.space.static_body, a, b, 0.0)
             wall.friction = 0.6
             wall.elasticity = 0.05
             self.space.add(wall)

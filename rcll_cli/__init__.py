@@ -13,6 +13,8 @@ import click
 #: subcommand name -> "module:attribute" of a click command or group
 SUBCOMMANDS: dict[str, str] = {
     "wire": "wireformat.cli:wire",
+    "refbox": "refbox_emulator.cli:refbox",
+    "referee": "refbox_emulator.referee:referee",
 }
 
 

@@ -13,7 +13,14 @@ import json
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    PlainSerializer,
+    model_validator,
+)
 
 from refbox_emulator.orders import OrderSpec
 from refbox_emulator.parameters import DownPeriod, GameParameters
@@ -27,6 +34,8 @@ def _by_name(enum_type: type[E]) -> BeforeValidator:
     prefix as in the protobuf names) or by value."""
 
     def parse(value: Any) -> Any:
+        if isinstance(value, str) and value.isdigit():
+            return int(value)  # a JSON object key
         if isinstance(value, str):
             key = value.upper().removeprefix("BASE_").removeprefix("RING_").removeprefix("CAP_")
             try:
@@ -46,10 +55,11 @@ def _zone(value: Any) -> Any:
     return value
 
 
-BaseName = Annotated[BaseColor, _by_name(BaseColor)]
-RingName = Annotated[RingColor, _by_name(RingColor)]
-CapName = Annotated[CapColor, _by_name(CapColor)]
-ComplexityName = Annotated[Complexity, _by_name(Complexity)]
+_AS_NAME = PlainSerializer(lambda member: member.name, return_type=str, when_used="json")
+BaseName = Annotated[BaseColor, _by_name(BaseColor), _AS_NAME]
+RingName = Annotated[RingColor, _by_name(RingColor), _AS_NAME]
+CapName = Annotated[CapColor, _by_name(CapColor), _AS_NAME]
+ComplexityName = Annotated[Complexity, _by_name(Complexity), _AS_NAME]
 ZoneName = Annotated[int, BeforeValidator(_zone)]
 
 

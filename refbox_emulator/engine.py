@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import random
 from collections.abc import Callable
-from dataclasses import dataclass
-from functools import partial
 from typing import Any
 
 from google.protobuf.message import Message
@@ -29,6 +27,7 @@ from field_model import (
 )
 from refbox_emulator import constants as c
 from refbox_emulator import messages as m
+from refbox_emulator.broadcasts import Broadcasts
 from refbox_emulator.config import EmulatorConfig, MachineDriver
 from refbox_emulator.delivery import DeliveryDesk, DeliveryOutcome, DeliveryReport, DeliveryVerdict
 from refbox_emulator.exploration import ExplorationBook
@@ -40,8 +39,6 @@ from refbox_emulator.machines import Machine, MachineEffects, MpsEvent
 from refbox_emulator.orders import OrderBook
 from refbox_emulator.outgoing import (
     ALL_TCP,
-    Channel,
-    Destination,
     Effect,
     FromUdp,
     LogEntry,
@@ -51,7 +48,6 @@ from refbox_emulator.outgoing import (
     TcpClient,
 )
 from refbox_emulator.parameters import GameParameters, generate_parameters
-from refbox_emulator.periods import Periodic
 from refbox_emulator.placement import machine_poses, pair_of
 from refbox_emulator.products import Product, Workpiece
 from refbox_emulator.report import GameHistory, GameReport
@@ -69,11 +65,6 @@ from wireformat.msgs.llsf_msgs import (
     SimTimeSync_pb2,
 )
 
-VERSION_BURST_AT_BOOT = 9
-VERSION_BURST_NEW_ROBOT = 10
-ORDER_INFO_BURST = 10
-MACHINE_INFO_BURST = 30
-_TEAM_CHANNELS = (Channel.CYAN, Channel.MAGENTA)
 _CONTROL = (GameState_pb2.SetGameState, GameState_pb2.SetGamePhase, GameInfo_pb2.SetTeamName)
 _TCP_ONLY = (
     *_CONTROL,
@@ -106,9 +97,7 @@ class RefereeBox:
         self.rules = rules or (profile(self.config.rules_profile) if config else RCLL2016)
         self._rng = random.Random(self.config.seed)
         # Separate streams, so cosmetic shuffles never change the next game's field.
-        self._shuffle_rng = random.Random(f"{self.config.seed}/shuffle")
         self._model_rng = random.Random(f"{self.config.seed}/model")
-        self._beacon_seq = 0
         self._last_tick: float | None = None
         self._handlers: dict[type[Message], Callable[[Any, Origin, float, list[Effect]], None]] = {
             BeaconSignal_pb2.BeaconSignal: self._on_beacon,
@@ -124,7 +113,7 @@ class RefereeBox:
             RobotCommands_pb2.SetRobotMaintenance: self._on_robot_maintenance,
             SimTimeSync_pb2.SimTimeSync: self._on_sim_time,
         }
-        self._sender_table = self._senders()
+        self.broadcasts = Broadcasts(self)
         self._boot()
 
     # -- boot and parameterisation -----------------------------------------------------------
@@ -171,24 +160,7 @@ class RefereeBox:
             self.model = self._new_model()
         self._set_instant_processing(self.driver is MachineDriver.SIMULATOR)
         self._points = {Team.CYAN: 0, Team.MAGENTA: 0}
-        self._machine_info_cache: tuple[object, Message] | None = None
-        self._params_time = self._last_tick or 0.0
-        """Clock time of the parameterisation: the timestamp of the machine poses."""
-        self._periodic = {
-            "beacon": Periodic(1.0),
-            "game_state": Periodic(1.0),
-            "version": Periodic(None, 0.5, VERSION_BURST_AT_BOOT),
-            "robots_public": Periodic(2.5),
-            "robots_tcp": Periodic(0.25),
-            "machines_tcp": Periodic(0.25),
-            "exploration": Periodic(1.0),
-            "report_info_cyan": Periodic(1.0),
-            "report_info_magenta": Periodic(1.0),
-            "orders": Periodic(2.0, 0.5),
-            "machines_cyan": Periodic(2.0, 0.5),
-            "machines_magenta": Periodic(2.0, 0.5),
-            "rings": Periodic(2.0),
-        }
+        self.broadcasts.reset(self._last_tick or 0.0)
 
     def _new_model(self) -> MachineModel:
         t = self.config.processing_times
@@ -269,7 +241,7 @@ class RefereeBox:
         notices = RobotNotices()
         self.robots.tick(now, self.flow.continuous_time, notices)
         self._robot_notices(notices, out)
-        self._send_periodic(now, out)
+        self.broadcasts.send_due(now, out)
         return out
 
     def next_deadline(self) -> float | None:
@@ -351,15 +323,11 @@ class RefereeBox:
         elif phase is Phase.EXPLORATION:
             for name in self.machines:
                 self._show_exploration_lights(name)
-            for key in ("exploration", "report_info_cyan", "report_info_magenta"):
-                self._periodic[key].restart()
+            self.broadcasts.exploration_started()
         elif phase is Phase.PRODUCTION:
             for machine in self.machines.values():
                 machine.lights = machine.state_lights()
-            self._periodic["orders"].restart(ORDER_INFO_BURST)
-            self._periodic["machines_cyan"].restart(MACHINE_INFO_BURST)
-            self._periodic["machines_magenta"].restart(MACHINE_INFO_BURST)
-            self._periodic["rings"].restart()
+            self.broadcasts.production_started()
         elif phase is Phase.POST_GAME:
             for machine in self.machines.values():
                 machine.lights = RED_BLINK
@@ -445,7 +413,7 @@ class RefereeBox:
         t = self.flow.game_time
         for order in self.orders.activate_due(t):
             self.history.order_activated(order.id, t)
-            self._periodic["orders"].burst(ORDER_INFO_BURST)
+            self.broadcasts.orders_changed()
         fx = MachineEffects()
         for machine in self.machines.values():
             machine.tick(t, fx)
@@ -612,7 +580,7 @@ class RefereeBox:
             # Stamped with the delivery time, also when a pending report is decided later.
             self._award(award, Phase.PRODUCTION, verdict.report.game_time)
         if verdict.awards:
-            self._periodic["orders"].burst(ORDER_INFO_BURST)
+            self.broadcasts.orders_changed()
 
     # -- robots ------------------------------------------------------------------------------
 
@@ -648,7 +616,7 @@ class RefereeBox:
         for team, text in notices.attentions:
             self._attention(out, team, text)
         if notices.new_robot:
-            self._periodic["version"].burst(VERSION_BURST_NEW_ROBOT)
+            self.broadcasts.robot_appeared()
 
     # -- output ------------------------------------------------------------------------------
 
@@ -658,97 +626,3 @@ class RefereeBox:
     def _attention(self, out: list[Effect], team: Team | None, text: str) -> None:
         # Attention messages go to TCP clients only; robots never get them.
         out.append(Outgoing(ALL_TCP, m.attention_msg(text, team)))
-
-    def _senders(self) -> list[_Sender]:
-        """What is sent periodically, in which phase, to whom (section 3.4)."""
-        pub, cyan, magenta = Channel.PUBLIC, Channel.CYAN, Channel.MAGENTA
-        expl, prod = frozenset({Phase.EXPLORATION}), frozenset({Phase.PRODUCTION})
-        return [
-            _Sender("beacon", None, (pub,), self._beacon),
-            _Sender("game_state", None, (pub, ALL_TCP), self._game_state),
-            _Sender("version", None, (pub,), self._version),
-            _Sender("robots_public", None, (pub,), partial(self._robot_info, False)),
-            _Sender("robots_tcp", None, (ALL_TCP,), partial(self._robot_info, True)),
-            _Sender("machines_tcp", None, (ALL_TCP,), self._full_machine_info),
-            _Sender("exploration", expl, (pub,), self._exploration_info),
-            _Sender("report_info_cyan", expl, (cyan,), partial(self._report_info, Team.CYAN)),
-            _Sender(
-                "report_info_magenta", expl, (magenta,), partial(self._report_info, Team.MAGENTA)
-            ),
-            _Sender("orders", prod, (pub, ALL_TCP), self._order_info),
-            _Sender("machines_cyan", prod, (cyan,), partial(self._team_machine_info, Team.CYAN)),
-            _Sender(
-                "machines_magenta", prod, (magenta,), partial(self._team_machine_info, Team.MAGENTA)
-            ),
-            _Sender("rings", prod, (cyan, magenta), self._ring_info),
-        ]
-
-    def _send_periodic(self, now: float, out: list[Effect]) -> None:
-        phase = self.flow.phase
-        for sender in self._sender_table:
-            if sender.phases is not None and phase not in sender.phases:
-                continue
-            if self._periodic[sender.key].due(now):
-                message = sender.build(now)
-                out.extend(Outgoing(d, message) for d in sender.destinations)
-
-    def _beacon(self, now: float) -> Message:
-        self._beacon_seq += 1
-        return m.beacon_msg(self._beacon_seq, now)
-
-    def _game_state(self, now: float) -> Message:
-        f = self.flow
-        return m.game_state_msg(f.state, f.phase, f.game_time, self._points, self.team_names)
-
-    def _version(self, now: float) -> Message:
-        v = self.config.version
-        return m.version_msg(v.major, v.minor, v.micro, v.string)
-
-    def _robot_info(self, with_poses: bool, now: float) -> Message:
-        return m.robot_info_msg(self.robots.listed(), self.flow.continuous_time, with_poses)
-
-    def _exploration_info(self, now: float) -> Message:
-        return m.exploration_info_msg(self.params, self._shuffle_rng)
-
-    def _report_info(self, team: Team, now: float) -> Message:
-        return m.machine_report_info_msg(team, self.exploration.reported_by(team))
-
-    def _order_info(self, now: float) -> Message:
-        return m.order_info_msg(self.orders.active())
-
-    def _team_machine_info(self, team: Team, now: float) -> Message:
-        return m.machine_info_team(team, self.machines.values())
-
-    def _ring_info(self, now: float) -> Message:
-        return m.ring_info_msg(self.params)
-
-    def _full_machine_info(self, now: float) -> Message:
-        # Rebuilt only when something shown changed: it goes out every 0.25 s.
-        verdicts = {name: self.exploration.verdicts(name) for name in self.machines}
-        shown = self.flow.phase is not Phase.PRE_GAME
-        key = (
-            self.flow.phase,
-            tuple(verdicts.values()),
-            tuple((x.state, x.lights, x.instruction, x.loaded) for x in self.machines.values()),
-        )
-        if self._machine_info_cache is None or self._machine_info_cache[0] != key:
-            poses = self.poses if self.config.publish_machine_poses and shown else None
-            msg = m.machine_info_full(
-                self.machines.values(),
-                self.flow.phase is Phase.PRODUCTION,
-                poses,
-                verdicts,
-                self._params_time,
-                with_zones=shown,
-            )
-            self._machine_info_cache = (key, msg)
-        return self._machine_info_cache[1]
-
-
-@dataclass(frozen=True, slots=True)
-class _Sender:
-    key: str
-    phases: frozenset[Phase] | None
-    """Phases in which it is sent; None: always."""
-    destinations: tuple[Destination, ...]
-    build: Callable[[float], Message]

@@ -155,3 +155,14 @@ def test_deferred_events_apply_in_order_after_down() -> None:
     m.tick(130.0, fx)
     assert m.state is S.PROCESSED
     assert [c.new for c in fx.changes][-3:] == [S.PREPARED, S.PROCESSING, S.PROCESSED]
+
+
+def test_delivery_gate_is_last_processed_then_prepared_then_wildcard() -> None:
+    ds, fx = Machine("C-DS", Team.CYAN, MachineType.DS, 4), MachineEffects()
+    ds.prepare(DsInstruction(3), 1.0, fx)
+    ds.mps_event(MpsEvent.AVAILABLE, 2.0, fx)
+    ds.mps_event(MpsEvent.PROCESSED, 3.0, fx)
+    ds.prepare(DsInstruction(1), 4.0, fx)
+    assert ds.consume_gate() == 3
+    assert ds.consume_gate() == 1  # the prepared one
+    assert ds.consume_gate() == 0

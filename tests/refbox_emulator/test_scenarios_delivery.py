@@ -76,7 +76,8 @@ def test_D05_c3_equal_cost_rings_collapse() -> None:
 def test_D05_distinct_point_events_switch_gives_rulebook_130() -> None:
     g = Game(f16_config(strict={"distinct_point_events": True}))
     g.start()
-    g.run_until(702, Phase.PRODUCTION)
+    g.set_phase(Phase.PRODUCTION)  # the referee skips ahead
+    g.run_until(702)
     g.ds(CYAN, 3)
     g.deliver(CYAN, SILVER, (GREEN, YELLOW, ORANGE), CAP_BLACK)
     assert g.points(CYAN) == 130

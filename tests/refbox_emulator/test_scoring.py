@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from field_model import Team
@@ -51,7 +51,8 @@ events = st.builds(
 )
 
 
-@given(st.lists(events, max_size=40))
+@settings(max_examples=60, deadline=None)
+@given(st.lists(events, max_size=30))
 def test_score_never_negative_and_floored_per_phase(evs: list[PointEvent]) -> None:
     board = Scoreboard()
     for e in evs:

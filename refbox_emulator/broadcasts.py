@@ -1,0 +1,177 @@
+"""What the refbox sends periodically, in which phase, to whom and how often (rules-2016.md
+3.4, wire-spec 6), built from the engine's state when due."""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import partial
+from typing import TYPE_CHECKING
+
+from google.protobuf.message import Message
+
+from field_model import Team
+from refbox_emulator import messages as m
+from refbox_emulator.game_state import Phase
+from refbox_emulator.outgoing import ALL_TCP, Channel, Destination, Effect, Outgoing
+from refbox_emulator.periods import Periodic
+
+if TYPE_CHECKING:
+    from refbox_emulator.engine import RefereeBox
+
+VERSION_BURST_AT_BOOT = 9
+VERSION_BURST_NEW_ROBOT = 10
+ORDER_INFO_BURST = 10
+MACHINE_INFO_BURST = 30
+
+
+@dataclass(frozen=True, slots=True)
+class _Sender:
+    key: str
+    phases: frozenset[Phase] | None
+    """Phases in which it is sent; None: always."""
+    destinations: tuple[Destination, ...]
+    period: float | None
+    """Seconds between sends; None: sent only in bursts."""
+    burst_period: float
+    build: Callable[[float], Message]
+
+
+class Broadcasts:
+    """The periodic messages of one referee box. Messages handed out are shared between
+    destinations (and MachineInfo between sends): treat them as read-only."""
+
+    def __init__(self, box: RefereeBox) -> None:
+        self._box = box
+        self._shuffle_rng = random.Random(f"{box.config.seed}/shuffle")
+        pub, cyan, magenta = Channel.PUBLIC, Channel.CYAN, Channel.MAGENTA
+        expl, prod = frozenset({Phase.EXPLORATION}), frozenset({Phase.PRODUCTION})
+        cyan_only, magenta_only = (cyan,), (magenta,)
+        self._senders = [
+            # key, phases (None: always), destinations, period, burst period, builder
+            _Sender("beacon", None, (pub,), 1.0, 0.0, self._beacon),
+            _Sender("game_state", None, (pub, ALL_TCP), 1.0, 0.0, self._game_state),
+            _Sender("version", None, (pub,), None, 0.5, self._version),
+            _Sender("robots_public", None, (pub,), 2.5, 0.0, partial(self._robots, False)),
+            _Sender("robots_tcp", None, (ALL_TCP,), 0.25, 0.0, partial(self._robots, True)),
+            _Sender("machines_tcp", None, (ALL_TCP,), 0.25, 0.0, self._full_machine_info),
+            _Sender("exploration", expl, (pub,), 1.0, 0.0, self._exploration_info),
+            _Sender("reports_cyan", expl, cyan_only, 1.0, 0.0, partial(self._reports, Team.CYAN)),
+            _Sender(
+                "reports_magenta",
+                expl,
+                magenta_only,
+                1.0,
+                0.0,
+                partial(self._reports, Team.MAGENTA),
+            ),
+            _Sender("orders", prod, (pub, ALL_TCP), 2.0, 0.5, self._order_info),
+            _Sender("machines_cyan", prod, cyan_only, 2.0, 0.5, partial(self._machines, Team.CYAN)),
+            _Sender(
+                "machines_magenta",
+                prod,
+                magenta_only,
+                2.0,
+                0.5,
+                partial(self._machines, Team.MAGENTA),
+            ),
+            _Sender("rings", prod, (cyan, magenta), 2.0, 0.0, self._ring_info),
+        ]
+        self.reset(0.0)
+
+    def reset(self, params_time: float) -> None:
+        """Boot state: nothing sent yet, the VersionInfo burst of a start; ``params_time`` is
+        the clock time of the parameterisation (the machine poses' timestamp)."""
+        self._periodic = {s.key: Periodic(s.period, s.burst_period) for s in self._senders}
+        self._periodic["version"].burst(VERSION_BURST_AT_BOOT)
+        self._beacon_seq = 0
+        self._params_time = params_time
+        self._machine_info_cache: tuple[object, Message] | None = None
+
+    # -- triggers ----------------------------------------------------------------------------
+
+    def exploration_started(self) -> None:
+        for key in ("exploration", "reports_cyan", "reports_magenta"):
+            self._periodic[key].restart()
+
+    def production_started(self) -> None:
+        self._periodic["orders"].restart(ORDER_INFO_BURST)
+        self._periodic["machines_cyan"].restart(MACHINE_INFO_BURST)
+        self._periodic["machines_magenta"].restart(MACHINE_INFO_BURST)
+        self._periodic["rings"].restart()
+
+    def orders_changed(self) -> None:
+        """An order activated or a delivery was scored: OrderInfo goes out faster a while."""
+        self._periodic["orders"].burst(ORDER_INFO_BURST)
+
+    def robot_appeared(self) -> None:
+        self._periodic["version"].burst(VERSION_BURST_NEW_ROBOT)
+
+    # -- sending -----------------------------------------------------------------------------
+
+    def send_due(self, now: float, out: list[Effect]) -> None:
+        """Append every message due at clock time ``now``."""
+        phase = self._box.flow.phase
+        for sender in self._senders:
+            if sender.phases is not None and phase not in sender.phases:
+                continue
+            if self._periodic[sender.key].due(now):
+                message = sender.build(now)
+                out.extend(Outgoing(d, message) for d in sender.destinations)
+
+    def _beacon(self, now: float) -> Message:
+        self._beacon_seq += 1
+        return m.beacon_msg(self._beacon_seq, now)
+
+    def _game_state(self, now: float) -> Message:
+        box = self._box
+        f = box.flow
+        return m.game_state_msg(f.state, f.phase, f.game_time, box.points, box.team_names)
+
+    def _version(self, now: float) -> Message:
+        v = self._box.config.version
+        return m.version_msg(v.major, v.minor, v.micro, v.string)
+
+    def _robots(self, with_poses: bool, now: float) -> Message:
+        box = self._box
+        return m.robot_info_msg(box.robots.listed(), box.flow.continuous_time, with_poses)
+
+    def _exploration_info(self, now: float) -> Message:
+        return m.exploration_info_msg(self._box.params, self._shuffle_rng)
+
+    def _reports(self, team: Team, now: float) -> Message:
+        return m.machine_report_info_msg(team, self._box.exploration.reported_by(team))
+
+    def _order_info(self, now: float) -> Message:
+        return m.order_info_msg(self._box.orders.active())
+
+    def _machines(self, team: Team, now: float) -> Message:
+        return m.machine_info_team(team, self._box.machines.values())
+
+    def _ring_info(self, now: float) -> Message:
+        return m.ring_info_msg(self._box.params)
+
+    def _full_machine_info(self, now: float) -> Message:
+        # Rebuilt only when something shown changed: it goes out every 0.25 s.
+        box = self._box
+        phase = box.flow.phase
+        verdicts = {name: box.exploration.verdicts(name) for name in box.machines}
+        shown = phase is not Phase.PRE_GAME
+        key = (
+            phase,
+            tuple(verdicts.values()),
+            tuple((x.state, x.lights, x.instruction, x.loaded) for x in box.machines.values()),
+        )
+        if self._machine_info_cache is None or self._machine_info_cache[0] != key:
+            poses = box.poses if box.config.publish_machine_poses and shown else None
+            msg = m.machine_info_full(
+                box.machines.values(),
+                phase is Phase.PRODUCTION,
+                poses,
+                verdicts,
+                self._params_time,
+                with_zones=shown,
+            )
+            self._machine_info_cache = (key, msg)
+        return self._machine_info_cache[1]

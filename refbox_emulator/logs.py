@@ -1,0 +1,39 @@
+"""Structured logging of the referee-box process: key-value lines on the console, JSON to a file."""
+
+from __future__ import annotations
+
+import logging
+import sys
+from collections.abc import MutableMapping
+from pathlib import Path
+from typing import Any, TextIO
+
+import structlog
+
+
+def configure_logging(level: str = "info", log_file: Path | None = None) -> None:
+    """Console: readable key=value lines on stderr; file: one JSON object per line."""
+    numeric = logging.getLevelName(level.upper())
+    if not isinstance(numeric, int):
+        raise ValueError(f"unknown log level {level!r}")
+    handlers: list[tuple[TextIO, Any]] = [(sys.stderr, structlog.dev.ConsoleRenderer(colors=False))]
+    if log_file is not None:
+        log_file.parent.mkdir(parents=True, exist_ok=True)
+        handlers.append((log_file.open("a", encoding="utf-8"), structlog.processors.JSONRenderer()))
+
+    def fan_out(_logger: Any, _name: str, event: MutableMapping[str, Any]) -> str:
+        for stream, render in handlers:
+            stream.write(render(_logger, _name, dict(event)) + "\n")
+            stream.flush()
+        raise structlog.DropEvent
+
+    structlog.configure(
+        processors=[
+            structlog.contextvars.merge_contextvars,
+            structlog.processors.add_log_level,
+            structlog.processors.TimeStamper(fmt="iso", utc=True),
+            fan_out,
+        ],
+        wrapper_class=structlog.make_filtering_bound_logger(numeric),
+        cache_logger_on_first_use=True,
+    )

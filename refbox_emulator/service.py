@@ -1,0 +1,227 @@
+"""The referee box as an asyncio process: a thin shell around :class:`RefereeBox`.
+
+It owns the sockets (TCP server, public and team UDP peers) and the clock, feeds the engine
+what arrives, ticks it, and carries out the effects it returns. Bad input from the network
+never stops it: the transports drop and count it, the engine drops what the refbox would.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+from pathlib import Path
+from typing import Any
+
+import structlog
+from google.protobuf.message import Message
+
+from refbox_emulator.clock import RefboxClock
+from refbox_emulator.engine import RefereeBox
+from refbox_emulator.game_state import Phase
+from refbox_emulator.outgoing import (
+    AllTcp,
+    Channel,
+    Effect,
+    FromUdp,
+    LogEntry,
+    Outgoing,
+    RekeyTeamChannel,
+    TcpClient,
+)
+from refbox_emulator.settings import PeerSettings, RefboxSettings
+from wireformat.codec import CryptoSettings
+from wireformat.crypto import Cipher
+from wireformat.errors import ProtocolError, UsageError
+from wireformat.msgs.llsf_msgs import SimTimeSync_pb2
+from wireformat.transport import BroadcastPeer, Received, StreamConnection, StreamServer
+from wireformat.transport.common import Address, format_address
+
+log = structlog.get_logger("refbox")
+
+
+class RefboxService:
+    """Runs one referee box: ``await start()``, then ``await wait_closed()`` or ``close()``."""
+
+    def __init__(
+        self, engine: RefereeBox, settings: RefboxSettings, clock: RefboxClock | None = None
+    ) -> None:
+        self.engine = engine
+        self.settings = settings
+        self.clock = clock or RefboxClock(
+            settings.speed, wait_for_simulator=settings.wait_for_simulator
+        )
+        self.server = StreamServer(
+            settings.tcp_port,
+            settings.tcp_host,
+            on_message=self._on_tcp_message,
+            on_connect=self._on_tcp_connect,
+            on_disconnect=self._on_tcp_disconnect,
+            on_error=self._on_protocol_error,
+        )
+        self.peers: dict[Channel, BroadcastPeer] = {
+            Channel.PUBLIC: self._peer(Channel.PUBLIC, settings.public),
+            Channel.CYAN: self._peer(Channel.CYAN, settings.cyan),
+            Channel.MAGENTA: self._peer(Channel.MAGENTA, settings.magenta),
+        }
+        self._clients: dict[StreamConnection, int] = {}
+        self._by_id: dict[int, StreamConnection] = {}
+        self._next_client = 1
+        self._sim_clients: set[int] = set()
+        self._tick_task: asyncio.Task[None] | None = None
+        self._closed = asyncio.Event()
+        self._last_tick = float("-inf")
+        self.game_over = asyncio.Event()
+
+    def _peer(self, channel: Channel, peer: PeerSettings) -> BroadcastPeer:
+        def on_message(received: Received) -> None:
+            self._feed(received.message, FromUdp(channel, str(received.source[0])))
+
+        return BroadcastPeer(
+            peer.host,
+            peer.send_port,
+            peer.recv_port,
+            on_message=on_message,
+            on_error=self._on_protocol_error,
+        )
+
+    # -- lifecycle ---------------------------------------------------------------------------
+    async def start(self) -> None:
+        await self.server.start()
+        for peer in self.peers.values():
+            await peer.start()
+        self._carry_out(self.engine.tick(self.clock.now()))
+        self._tick_task = asyncio.get_running_loop().create_task(self._tick_loop())
+        log.info(
+            "refbox started",
+            tcp=f"{self.settings.tcp_host}:{self.server.port}",
+            public=_ports(self.settings.public),
+            cyan=_ports(self.settings.cyan),
+            magenta=_ports(self.settings.magenta),
+            seed=self.engine.config.seed,
+        )
+
+    async def close(self) -> None:
+        if self._tick_task is not None:
+            self._tick_task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._tick_task
+            self._tick_task = None
+        for peer in self.peers.values():
+            peer.close()
+        await self.server.close()
+        self.write_report()
+        self._closed.set()
+
+    async def wait_closed(self) -> None:
+        await self._closed.wait()
+
+    # -- time --------------------------------------------------------------------------------
+    async def _tick_loop(self) -> None:
+        """Tick on the wall clock while no simulator drives the time."""
+        while True:
+            await asyncio.sleep(self.settings.tick_period / self.clock.speed)
+            if not (self.clock.sim_driven or self.clock.wait_for_simulator):
+                self._tick(self.clock.now())
+
+    def _tick(self, now: float) -> None:
+        self._last_tick = now
+        self._carry_out(self.engine.tick(now))
+        if self.engine.flow.phase is Phase.POST_GAME and not self.game_over.is_set():
+            self.game_over.set()
+            self.write_report()
+            log.info("game over", points={t.name: p for t, p in self.engine.points.items()})
+
+    # -- input -------------------------------------------------------------------------------
+    def _feed(self, message: Message, origin: FromUdp | TcpClient) -> None:
+        self._carry_out(self.engine.handle(message, origin, self.clock.now()))
+
+    def _on_tcp_connect(self, conn: StreamConnection) -> None:
+        client = self._next_client
+        self._next_client += 1
+        self._clients[conn] = client
+        self._by_id[client] = conn
+        log.info("tcp client connected", client=client, peer=format_address(conn.peer))
+        self._carry_out(self.engine.client_connected(client))
+
+    def _on_tcp_disconnect(self, conn: StreamConnection, reason: str) -> None:
+        client = self._clients.pop(conn, None)
+        if client is None:
+            return
+        self._by_id.pop(client, None)
+        log.info("tcp client disconnected", client=client, reason=reason)
+        if client in self._sim_clients:
+            self._sim_clients.discard(client)
+            if not self._sim_clients:
+                self.clock.release_simulator()
+                log.info("simulator gone: back on the wall clock", time=self.clock.now())
+
+    def _on_tcp_message(self, conn: StreamConnection, received: Received) -> None:
+        client = self._clients.get(conn)
+        if client is None:
+            return
+        message = received.message
+        if isinstance(message, SimTimeSync_pb2.SimTimeSync):
+            self._sim_clients.add(client)
+            sim_time = message.sim_time.sec + message.sim_time.nsec * 1e-9
+            moved = self.clock.follow_simulator(sim_time)
+            self._feed(message, TcpClient(client))
+            if moved:
+                self._tick(self.clock.now())
+            return
+        self._feed(message, TcpClient(client))
+
+    def _on_protocol_error(self, error: ProtocolError, source: Address) -> None:
+        log.warning("dropped frame", peer=format_address(source), error=str(error))
+
+    # -- output ------------------------------------------------------------------------------
+    def _carry_out(self, effects: list[Effect]) -> None:
+        for effect in effects:
+            if isinstance(effect, Outgoing):
+                self._send(effect)
+            elif isinstance(effect, RekeyTeamChannel):
+                channel = Channel.of(effect.team)
+                crypto = (
+                    CryptoSettings(effect.key, Cipher.from_name(effect.cipher))
+                    if effect.key
+                    else CryptoSettings()
+                )
+                self.peers[channel].set_crypto(crypto)
+                log.info("team channel crypto", channel=channel.value, encrypted=crypto.enabled)
+            elif isinstance(effect, LogEntry):
+                log.log(_LEVELS.get(effect.level, 20), effect.event, **effect.fields)
+
+    def _send(self, out: Outgoing) -> None:
+        dest = out.destination
+        try:
+            if isinstance(dest, Channel):
+                self.peers[dest].send(out.message)
+            elif isinstance(dest, AllTcp):
+                self.server.broadcast(out.message)
+            else:
+                conn = self._by_id.get(dest.client)
+                if conn is not None and conn.is_open:
+                    conn.send(out.message)
+        except UsageError as error:  # e.g. a datagram over 1024 bytes: a bug worth seeing
+            log.error("cannot send", type=out.message.DESCRIPTOR.full_name, error=str(error))
+
+    # -- report ------------------------------------------------------------------------------
+    def report(self) -> dict[str, Any]:
+        return self.engine.game_report().to_dict()
+
+    def write_report(self) -> Path | None:
+        path = self.settings.report_path
+        if path is None:
+            return None
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        tmp.write_text(json.dumps(self.report(), indent=2))
+        tmp.replace(path)
+        return path
+
+
+_LEVELS = {"debug": 10, "info": 20, "warning": 30, "error": 40}
+
+
+def _ports(peer: PeerSettings) -> str:
+    return f"{peer.host} send {peer.send_port} recv {peer.recv_port}"

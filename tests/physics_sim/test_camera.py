@@ -1,0 +1,144 @@
+"""Camera images of every lamp pattern, blinking, occlusion and exposure variation."""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from field_model import Pose2D, Team
+from physics_sim import CameraShot, Lamp, LampState, SimConfig, World
+from physics_sim.camera import CameraRenderer, MachineView, RobotView
+from physics_sim.config import CameraConfig
+from physics_sim.frames import CameraFrame
+from physics_sim.geometry import LAMP_HEIGHT, TOWER_RADIUS, tower_position
+from physics_sim.link import camera_image_message
+
+MACHINE = Pose2D(0.0, 0.0, 0.0)
+# In front of the output face at a safe distance, looking at the machine.
+ROBOT = Pose2D(-0.175 - 0.8, 0.15, 0.0)
+# The seven exploration codes of rules-2016.md 4.1, plus all off.
+CODES = {
+    "G": {Lamp.GREEN},
+    "Y": {Lamp.YELLOW},
+    "GY": {Lamp.GREEN, Lamp.YELLOW},
+    "R": {Lamp.RED},
+    "RG": {Lamp.RED, Lamp.GREEN},
+    "RY": {Lamp.RED, Lamp.YELLOW},
+    "RYG": {Lamp.RED, Lamp.YELLOW, Lamp.GREEN},
+    "off": set(),
+}
+
+
+def _renderer(seed: int = 0) -> CameraRenderer:
+    return CameraRenderer(CameraConfig(enabled=True), np.random.default_rng(seed))
+
+
+def _pattern(lit: set[Lamp], state: LampState = LampState.ON) -> dict[Lamp, LampState]:
+    return {lamp: (state if lamp in lit else LampState.OFF) for lamp in Lamp}
+
+
+def _lit_lamps(img: np.ndarray, r: CameraRenderer, robot: Pose2D = ROBOT) -> set[Lamp]:
+    """A crude classifier: a lamp is lit when enough pixels of its box are bright in its hue."""
+    found = set()
+    b, g, red = (img[:, :, i].astype(int) for i in range(3))
+    for lamp in Lamp:
+        u, v, depth = r.lamp_pixel(robot, MACHINE, lamp)
+        half_w = max(1, int(r.fx * TOWER_RADIUS / depth * 0.9))
+        half_h = max(1, int(r.fx * LAMP_HEIGHT / depth * 0.25))
+        ys = slice(int(v) - half_h, int(v) + half_h + 1)
+        xs = slice(int(u) - half_w, int(u) + half_w + 1)
+        bb, gg, rr = b[ys, xs], g[ys, xs], red[ys, xs]
+        if lamp is Lamp.RED:
+            match = (rr > 150) & (rr > gg + 60) & (rr > bb + 60)
+        elif lamp is Lamp.YELLOW:
+            match = (rr > 150) & (gg > 150) & (bb < np.minimum(rr, gg) - 60)
+        else:
+            match = (gg > 150) & (gg > rr + 50) & (gg > bb + 50)
+        if int(match.sum()) >= 3:
+            found.add(lamp)
+    return found
+
+
+@pytest.mark.parametrize("code", sorted(CODES))
+def test_each_lamp_pattern_is_visible(code: str) -> None:
+    r = _renderer()
+    lit = CODES[code]
+    img = r.render(ROBOT, [MachineView(MACHINE, _pattern(lit), Team.CYAN)], [], 1.0, 0.0, 2.0)
+    assert img.shape == (120, 160, 3) and img.dtype == np.uint8
+    assert _lit_lamps(img, r) == lit
+
+
+def test_blinking_lamps_alternate_at_two_hertz() -> None:
+    r = _renderer()
+    m = MachineView(MACHINE, _pattern({Lamp.GREEN}, LampState.BLINK), Team.CYAN)
+    on = r.render(ROBOT, [m], [], 0.10, 0.0, 2.0)
+    off = r.render(ROBOT, [m], [], 0.35, 0.0, 2.0)
+    again = r.render(ROBOT, [m], [], 0.60, 0.0, 2.0)
+    assert _lit_lamps(on, r) == {Lamp.GREEN}
+    assert _lit_lamps(off, r) == set()
+    assert _lit_lamps(again, r) == {Lamp.GREEN}
+
+
+def test_a_robot_in_between_occludes_the_tower() -> None:
+    r = _renderer()
+    m = MachineView(MACHINE, _pattern({Lamp.RED, Lamp.YELLOW, Lamp.GREEN}), Team.CYAN)
+    tx, ty = tower_position(MACHINE)
+    cam_x = ROBOT.x + r.cfg.mount_x
+    blocker = RobotView(cam_x + 0.45 * (tx - cam_x), ROBOT.y + 0.45 * (ty - ROBOT.y), 0.23, 1.6)
+    clear = r.render(ROBOT, [m], [], 1.0, 0.0, 2.0)
+    hidden = r.render(ROBOT, [m], [blocker], 1.0, 0.0, 2.0)
+    assert _lit_lamps(clear, r) == {Lamp.RED, Lamp.YELLOW, Lamp.GREEN}
+    assert _lit_lamps(hidden, r) == set()
+
+
+def test_a_robot_behind_the_machine_does_not_occlude() -> None:
+    r = _renderer()
+    m = MachineView(MACHINE, _pattern({Lamp.RED}), Team.CYAN)
+    behind = RobotView(1.2, 0.25, 0.23, 1.6)
+    img = r.render(ROBOT, [m], [behind], 1.0, 0.0, 2.0)
+    assert _lit_lamps(img, r) == {Lamp.RED}
+
+
+def test_exposure_and_noise_vary_but_the_pattern_stays() -> None:
+    m = MachineView(MACHINE, _pattern({Lamp.RED, Lamp.GREEN}), Team.CYAN)
+    images = []
+    for seed in range(4):
+        r = _renderer(seed)
+        img = r.render(ROBOT, [m], [], 1.0, 0.0, 2.0)
+        assert _lit_lamps(img, r) == {Lamp.RED, Lamp.GREEN}
+        images.append(img.astype(int))
+    means = [float(i.mean()) for i in images]
+    assert max(means) - min(means) > 1.0  # the brightness differs between cameras/frames
+    # Same seed, same scene: the same image (determinism).
+    a = _renderer(9).render(ROBOT, [m], [], 1.0, 0.0, 2.0)
+    b = _renderer(9).render(ROBOT, [m], [], 1.0, 0.0, 2.0)
+    assert np.array_equal(a, b)
+
+
+def test_turning_blurs_the_image() -> None:
+    m = MachineView(MACHINE, _pattern({Lamp.RED}), Team.CYAN)
+    cfg = CameraConfig(enabled=True, noise_sigma=0.0)  # noise would dominate the edge measure
+    still = CameraRenderer(cfg, np.random.default_rng(1)).render(ROBOT, [m], [], 1.0, 0.0, 2.0)
+    turning = CameraRenderer(cfg, np.random.default_rng(1)).render(ROBOT, [m], [], 1.0, 2.0, 2.0)
+    sharpness = [float(cv2.Laplacian(i, cv2.CV_64F).var()) for i in (still, turning)]
+    assert sharpness[1] < 0.7 * sharpness[0]
+
+
+def test_world_camera_request_gives_an_encoded_image() -> None:
+    world = World(SimConfig())
+    world.place_machine("C-BS", MACHINE)
+    world.set_lamps("C-BS", _pattern({Lamp.YELLOW}))
+    rid = world.add_robot(Team.CYAN, 1, pose=ROBOT)
+    world.apply(rid, CameraShot(5))
+    world.step()
+    (frame,) = [o for o in world.drain_outputs() if isinstance(o, CameraFrame)]
+    assert frame.request_seq == 5
+    msg = camera_image_message(frame)
+    decoded = cv2.imdecode(np.frombuffer(msg.data, np.uint8), cv2.IMREAD_COLOR)
+    assert decoded.shape == (msg.height, msg.width, 3)
+    r = world._slots[rid].camera.renderer()
+    assert _lit_lamps(decoded, r) == {Lamp.YELLOW}
+    assert math.isclose(msg.sim_time.nsec / 1e9 + msg.sim_time.sec, world.time)
