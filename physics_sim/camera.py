@@ -38,7 +38,7 @@ _LAMP_ORDER = (Lamp.GREEN, Lamp.YELLOW, Lamp.RED)  # bottom to top
 # BGR colours: a lit lamp, its bloom, and the unlit plastic.
 _LIT = {Lamp.RED: (60, 50, 255), Lamp.YELLOW: (60, 225, 255), Lamp.GREEN: (90, 255, 70)}
 _GLOW = {Lamp.RED: (20, 20, 200), Lamp.YELLOW: (20, 160, 200), Lamp.GREEN: (30, 190, 20)}
-_UNLIT = {Lamp.RED: (48, 42, 88), Lamp.YELLOW: (40, 82, 96), Lamp.GREEN: (50, 84, 46)}
+_UNLIT = {Lamp.RED: (40, 36, 72), Lamp.YELLOW: (34, 68, 80), Lamp.GREEN: (42, 72, 38)}
 _TEAM = {Team.CYAN: (200, 190, 30), Team.MAGENTA: (170, 40, 190)}
 _TAG_HEIGHT = 0.54
 _TAG_INK = (25, 25, 25)
@@ -356,12 +356,12 @@ class CameraRenderer:
         gain = self._base_gain * math.exp(self._rng.normal(0.0, cfg.exposure_sigma))
         out = cv2.convertScaleAbs(img, alpha=gain)
         if glow is not None:
-            # Bloom: blur at quarter resolution (a full-size wide Gaussian costs ten times more).
+            # Bloom: blur at half resolution (a full-size Gaussian costs several times more).
             w, h = cfg.width, cfg.height
-            small = cv2.resize(glow, (max(w // 4, 1), max(h // 4, 1)), interpolation=cv2.INTER_AREA)
+            small = cv2.resize(glow, (max(w // 2, 1), max(h // 2, 1)), interpolation=cv2.INTER_AREA)
             small = cv2.blur(small, (3, 3))
             bloom = cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR)
-            out = cv2.addWeighted(out, 1.0, bloom, 0.5 * gain, 0.0)
+            out = cv2.addWeighted(out, 1.0, bloom, 0.45 * gain, 0.0)
             out = cv2.addWeighted(out, 1.0, glow, 0.3 * gain, 0.0)
         if cfg.blur_sigma > 0.3:
             out = cv2.GaussianBlur(out, (3, 3), cfg.blur_sigma)

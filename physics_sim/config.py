@@ -92,7 +92,7 @@ class CameraConfig:
     mount_x: float = 0.18  # ahead of the robot centre
     mount_height: float = 0.85
     pitch: float = math.radians(15.0)  # tilted up towards the towers
-    exposure_sigma: float = 0.15  # log-normal gain variation per image
+    exposure_sigma: float = 0.12  # log-normal gain variation per image
     noise_sigma: float = 4.0  # grey levels
     blur_sigma: float = 0.6  # pixels of defocus
     motion_blur_exposure: float = 0.02  # s; turning smears the image over this time

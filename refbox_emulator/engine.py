@@ -17,7 +17,6 @@ from typing import Any
 from google.protobuf.message import Message
 
 from field_model import (
-    RCLL2016,
     MachineType,
     RulesProfile,
     Team,
@@ -65,9 +64,10 @@ from wireformat.msgs.llsf_msgs import (
     SimTimeSync_pb2,
 )
 
-_CONTROL = (GameState_pb2.SetGameState, GameState_pb2.SetGamePhase, GameInfo_pb2.SetTeamName)
 _TCP_ONLY = (
-    *_CONTROL,
+    GameState_pb2.SetGameState,
+    GameState_pb2.SetGamePhase,
+    GameInfo_pb2.SetTeamName,
     OrderInfo_pb2.SetOrderDelivered,
     OrderInfo_pb2.SetOrderDeliveredByColor,
     MachineCommands_pb2.SetMachineState,
@@ -94,9 +94,9 @@ class RefereeBox:
         self, config: EmulatorConfig | None = None, rules: RulesProfile | None = None
     ) -> None:
         self.config = config or EmulatorConfig()
-        self.rules = rules or (profile(self.config.rules_profile) if config else RCLL2016)
+        self.rules = rules or profile(self.config.rules_profile)
         self._rng = random.Random(self.config.seed)
-        # Separate streams, so cosmetic shuffles never change the next game's field.
+        # A stream of its own, so processing times never change the next game's field.
         self._model_rng = random.Random(f"{self.config.seed}/model")
         self._last_tick: float | None = None
         self._handlers: dict[type[Message], Callable[[Any, Origin, float, list[Effect]], None]] = {

@@ -41,11 +41,15 @@ def _pattern(lit: set[Lamp], state: LampState = LampState.ON) -> dict[Lamp, Lamp
 
 
 def _lit_lamps(img: np.ndarray, r: CameraRenderer, robot: Pose2D = ROBOT) -> set[Lamp]:
+    return _lit_lamps_at(img, r, robot, MACHINE)
+
+
+def _lit_lamps_at(img: np.ndarray, r: CameraRenderer, robot: Pose2D, machine: Pose2D) -> set[Lamp]:
     """A crude classifier: a lamp is lit when enough pixels of its box are bright in its hue."""
     found = set()
     b, g, red = (img[:, :, i].astype(int) for i in range(3))
     for lamp in Lamp:
-        u, v, depth = r.lamp_pixel(robot, MACHINE, lamp)
+        u, v, depth = r.lamp_pixel(robot, machine, lamp)
         half_w = max(1, int(r.fx * TOWER_RADIUS / depth * 0.9))
         half_h = max(1, int(r.fx * LAMP_HEIGHT / depth * 0.25))
         ys = slice(int(v) - half_h, int(v) + half_h + 1)
@@ -142,3 +146,21 @@ def test_world_camera_request_gives_an_encoded_image() -> None:
     r = world._slots[rid].camera.renderer()
     assert _lit_lamps(decoded, r) == {Lamp.YELLOW}
     assert math.isclose(msg.sim_time.nsec / 1e9 + msg.sim_time.sec, world.time)
+
+
+@pytest.mark.parametrize("machine_yaw", [0.0, math.pi / 4, 2.5])
+@pytest.mark.parametrize("side", [0.0, math.pi])
+def test_patterns_from_both_sides_and_several_distances(machine_yaw: float, side: float) -> None:
+    machine = Pose2D(1.0, 2.0, machine_yaw)
+    face = machine_yaw + side
+    seed = 0
+    for dist, lateral in ((0.45, 0.0), (0.8, -0.2), (1.5, 0.25)):
+        x = machine.x + (0.175 + dist) * math.cos(face) - lateral * math.sin(face)
+        y = machine.y + (0.175 + dist) * math.sin(face) + lateral * math.cos(face)
+        robot = Pose2D(x + 0.18 * math.cos(face), y + 0.18 * math.sin(face), face + math.pi)
+        for lit in CODES.values():
+            seed += 1
+            r = _renderer(seed)
+            view = MachineView(machine, _pattern(lit), Team.MAGENTA)
+            img = r.render(robot, [view], [], 1.0, 0.0, 2.0)
+            assert _lit_lamps_at(img, r, robot, machine) == lit

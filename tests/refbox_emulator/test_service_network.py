@@ -1,0 +1,117 @@
+"""The referee-box process shell on real loopback sockets: the network face of spec sections 3.4
+and 6, team-channel encryption, UDP control rejection, and simulator time."""
+
+from __future__ import annotations
+
+from collections.abc import AsyncIterator
+
+import pytest
+
+from refbox_emulator import Channel
+from tests.refbox_emulator.netgame import NetGame, start_net_game, wait_for
+from tests.wireformat.netutil import eventually
+from wireformat.msgs.llsf_msgs import (
+    BeaconSignal_pb2,
+    GameInfo_pb2,
+    GameState_pb2,
+    MachineReport_pb2,
+    Team_pb2,
+    VersionInfo_pb2,
+)
+
+pytestmark = [pytest.mark.timeout(60), pytest.mark.asyncio(loop_factories=["asyncio"])]
+RUNNING = GameState_pb2.GameState.RUNNING
+
+
+@pytest.fixture
+async def game() -> AsyncIterator[NetGame]:
+    g = await start_net_game()
+    try:
+        yield g
+    finally:
+        await g.close()
+
+
+async def test_tcp_client_gets_version_and_game_info_first(game: NetGame) -> None:
+    await eventually(lambda: len(game.tcp_inbox) >= 2)
+    first, second = game.tcp_inbox[:2]
+    assert isinstance(first, VersionInfo_pb2.VersionInfo)
+    assert isinstance(second, GameInfo_pb2.GameInfo)
+    assert list(second.known_teams) == ["Carologistics"]
+
+
+async def test_public_channel_carries_refbox_beacon_and_game_state(game: NetGame) -> None:
+    await game.advance(1.2)
+    beacon = await wait_for(game.udp_inbox[Channel.PUBLIC], BeaconSignal_pb2.BeaconSignal)
+    assert (beacon.team_name, beacon.peer_name, beacon.number) == ("LLSF", "RefBox", 0)
+    assert not beacon.HasField("team_color")
+    state = await wait_for(game.udp_inbox[Channel.PUBLIC], GameState_pb2.GameState)
+    assert state.phase == GameState_pb2.GameState.PRE_GAME
+    await wait_for(game.udp_inbox[Channel.PUBLIC], VersionInfo_pb2.VersionInfo)
+
+
+async def test_control_messages_over_udp_are_rejected(game: NetGame) -> None:
+    await game.send_udp(Channel.PUBLIC, GameState_pb2.SetGameState(state=RUNNING))
+    await game.send_udp(
+        Channel.CYAN, GameInfo_pb2.SetTeamName(team_name="Carologistics", team_color=Team_pb2.CYAN)
+    )
+    await game.advance(0.2)
+    assert game.box.flow.state.name == "WAIT_START"
+    assert game.box.team_names[0] == ""
+
+
+async def test_set_team_name_switches_the_team_channel_to_aes(game: NetGame) -> None:
+    await game.send_tcp(
+        GameInfo_pb2.SetTeamName(team_name="Carologistics", team_color=Team_pb2.CYAN)
+    )
+    await game.send_tcp(
+        GameInfo_pb2.SetTeamName(team_name="NoKeyTeam", team_color=Team_pb2.MAGENTA)
+    )
+    assert game.service.peers[Channel.CYAN].crypto.enabled
+    assert not game.service.peers[Channel.MAGENTA].crypto.enabled
+    # training start skips nothing here: names are set, so the game goes to SETUP
+    await game.send_tcp(GameState_pb2.SetGameState(state=RUNNING))
+    await game.send_tcp(GameState_pb2.SetGamePhase(phase=GameState_pb2.GameState.EXPLORATION))
+    await game.advance(1.2)
+    # a plaintext robot cannot read the keyed cyan channel; after switching crypto on it can
+    await eventually(lambda: "CryptoModeMismatch" in game.udp_errors[Channel.CYAN])
+    game.robot_crypto(Channel.CYAN, "randomkey")
+    game.udp_inbox[Channel.CYAN].clear()
+    await game.advance(1.2)
+    info = await wait_for(game.udp_inbox[Channel.CYAN], MachineReport_pb2.MachineReportInfo)
+    assert info.team_color == Team_pb2.CYAN
+    # magenta has no key: plaintext
+    await wait_for(game.udp_inbox[Channel.MAGENTA], MachineReport_pb2.MachineReportInfo)
+
+
+async def test_game_time_follows_the_simulator_exactly(game: NetGame) -> None:
+    await game.send_tcp(
+        GameInfo_pb2.SetTeamName(team_name="Carologistics", team_color=Team_pb2.CYAN)
+    )
+    await game.send_tcp(GameState_pb2.SetGameState(state=RUNNING))
+    assert game.box.flow.phase.name == "SETUP"
+    await game.advance(10.0, step=0.5)
+    assert game.box.flow.game_time == pytest.approx(10.0, abs=1e-6)
+    await game.send_tcp(GameState_pb2.SetGameState(state=GameState_pb2.GameState.PAUSED))
+    await game.advance(5.0, step=0.5)
+    assert game.box.flow.game_time == pytest.approx(10.0, abs=1e-6)
+    await game.send_tcp(GameState_pb2.SetGameState(state=RUNNING))
+    await game.advance(290.0 + 0.04, step=1.0)
+    assert game.box.flow.phase.name == "EXPLORATION"
+
+
+async def test_machine_report_on_encrypted_team_channel_scores(game: NetGame) -> None:
+    await game.send_tcp(
+        GameInfo_pb2.SetTeamName(team_name="Carologistics", team_color=Team_pb2.CYAN)
+    )
+    await game.send_tcp(GameState_pb2.SetGameState(state=RUNNING))
+    await game.send_tcp(GameState_pb2.SetGamePhase(phase=GameState_pb2.GameState.EXPLORATION))
+    game.robot_crypto(Channel.CYAN, "randomkey")
+    zone = game.box.params.zones["C-BS"]
+    type_string = game.box.params.type_strings["BS"]
+    report = MachineReport_pb2.MachineReport(team_color=Team_pb2.CYAN)
+    report.machines.add(name="C-BS", type=type_string, zone=zone)
+    await game.send_udp(Channel.CYAN, report)
+    await game.advance(1.2)
+    state = [m for m in game.tcp_inbox if isinstance(m, GameState_pb2.GameState)][-1]
+    assert state.points_cyan == 8
