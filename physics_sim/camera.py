@@ -33,6 +33,9 @@ from physics_sim.geometry import (
 from physics_sim.machines import Lamp, LampPattern, LampState
 
 Image = npt.NDArray[np.uint8]
+# The simulator renders many tiny images on one core; OpenCV's thread pool costs more than it
+# saves on 160 x 120 pixels (measured 2-3x slower per call on a loaded two-core machine).
+cv2.setNumThreads(1)
 _NEAR = 0.03
 _LAMP_ORDER = (Lamp.GREEN, Lamp.YELLOW, Lamp.RED)  # bottom to top
 # BGR colours: a lit lamp, its bloom, and the unlit plastic.
@@ -114,7 +117,12 @@ class CameraRenderer:
         self._base_gain = math.exp(rng.normal(0.0, 0.08))
         self._background = self._make_background(rng)
         n = h * w * 3
-        self._noise = rng.normal(0.0, config.noise_sigma, 2 * n).astype(np.int16)
+        self._defocus = (
+            cv2.getGaussianKernel(3, config.blur_sigma) if config.blur_sigma > 0.3 else None
+        )
+        noise = np.clip(np.round(rng.normal(0.0, config.noise_sigma, 2 * n)), -255, 255)
+        self._noise_up = np.maximum(noise, 0).astype(np.uint8)
+        self._noise_down = np.maximum(-noise, 0).astype(np.uint8)
 
     # -- projection ----------------------------------------------------------------------------
     def _camera(self, robot: Pose2D) -> tuple[float, float, float, float]:
@@ -244,10 +252,10 @@ class CameraRenderer:
             end = start + n
             if drawable[i]:
                 poly = fixed[start:end]
-                cv2.fillConvexPoly(img, poly, color, lineType=cv2.LINE_AA, shift=4)
+                cv2.fillConvexPoly(img, poly, color, lineType=cv2.LINE_8, shift=4)
                 if first_lit is not None and i >= first_lit:
                     # What is painted in front of a lit lamp also hides its bloom.
-                    cv2.fillConvexPoly(glow, poly, glow_color, lineType=cv2.LINE_AA, shift=4)
+                    cv2.fillConvexPoly(glow, poly, glow_color, lineType=cv2.LINE_8, shift=4)
             start = end
         return first_lit is not None
 
@@ -262,6 +270,8 @@ class CameraRenderer:
         x0, y0, _, _ = cam
         corners = machine_corners(m.pose)
         tc = _TEAM[m.team]
+        # Level of detail: beyond this distance stripes and tags are under two pixels tall.
+        detailed = math.hypot(m.pose.x - x0, m.pose.y - y0) * 30.0 < self.fx
         for i in range(4):
             (ax, ay), (bx, by) = corners[i], corners[(i + 1) % 4]
             edge_len = math.hypot(bx - ax, by - ay)
@@ -272,6 +282,8 @@ class CameraRenderer:
             shade = 0.65 + 0.35 * max(0.0, 0.6 * nx + 0.8 * ny)
             body = int(150 * shade)
             scene.quad((ax, ay), (bx, by), 0.0, MACHINE_HEIGHT, (body, body, body + 4))
+            if not detailed:
+                continue
             team = (int(tc[0] * shade), int(tc[1] * shade), int(tc[2] * shade))
             scene.quad((ax, ay), (bx, by), MACHINE_HEIGHT - 0.12, MACHINE_HEIGHT - 0.06, team)
             if abs(edge_len - MACHINE_WIDTH) < 1e-6:
@@ -304,6 +316,7 @@ class CameraRenderer:
         if d < 1e-6:
             return
         px, py = -vy / d, vx / d  # across the view ray: the tower's silhouette edges
+        detailed = d * 12.0 < self.fx  # lamp highlights wider than about a pixel
 
         def band(
             z0: float, z1: float, r: float, color: tuple[int, int, int], glow: tuple[int, int, int]
@@ -316,10 +329,14 @@ class CameraRenderer:
             z1 = z0 + LAMP_HEIGHT - 0.004
             if lamp_lit(m.lamps.get(lamp, LampState.OFF), time, blink_hz):
                 band(z0, z1, TOWER_RADIUS, _LIT[lamp], _GLOW[lamp])
-                band(z0 + 0.015, z1 - 0.015, TOWER_RADIUS * 0.45, (235, 245, 250), _GLOW[lamp])
+                if detailed:
+                    core = TOWER_RADIUS * 0.45
+                    band(z0 + 0.015, z1 - 0.015, core, (235, 245, 250), _GLOW[lamp])
             else:
                 u = _UNLIT[lamp]
                 band(z0, z1, TOWER_RADIUS, u, _DARK)
+                if not detailed:
+                    continue
                 # Specular highlight on the unlit plastic.
                 off = 0.4 * TOWER_RADIUS
                 r = TOWER_RADIUS * 0.15
@@ -361,19 +378,21 @@ class CameraRenderer:
             small = cv2.resize(glow, (max(w // 2, 1), max(h // 2, 1)), interpolation=cv2.INTER_AREA)
             small = cv2.blur(small, (3, 3))
             bloom = cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR)
-            out = cv2.addWeighted(out, 1.0, bloom, 0.45 * gain, 0.0)
-            out = cv2.addWeighted(out, 1.0, glow, 0.3 * gain, 0.0)
-        if cfg.blur_sigma > 0.3:
-            out = cv2.GaussianBlur(out, (3, 3), cfg.blur_sigma)
+            out = cv2.addWeighted(out, 1.0, bloom, 0.6 * gain, 0.0)
+        if self._defocus is not None:
+            out = cv2.sepFilter2D(out, -1, self._defocus, self._defocus)
         smear = abs(omega) * cfg.motion_blur_exposure * self.fx
         if smear >= 1.5:
             k = min(round(smear), cfg.width // 4)
             out = cv2.blur(out, (k, 1))
+        # Sensor noise: a random window of a pre-drawn bank, added and subtracted with
+        # saturation (uint8 OpenCV arithmetic is several times cheaper than int16 numpy).
         n = out.size
-        off = int(self._rng.integers(0, self._noise.shape[0] - n))
-        noisy = out.astype(np.int16) + self._noise[off : off + n].reshape(out.shape)
-        result: Image = np.clip(noisy, 0, 255).astype(np.uint8)
-        return result
+        off = int(self._rng.integers(0, self._noise_up.shape[0] - n))
+        shape = out.shape
+        out = cv2.add(out, self._noise_up[off : off + n].reshape(shape))
+        result = cv2.subtract(out, self._noise_down[off : off + n].reshape(shape))
+        return np.asarray(result, dtype=np.uint8)
 
 
 def encode_image(image: Image, jpeg: bool, quality: int = 85) -> bytes:

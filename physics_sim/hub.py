@@ -47,7 +47,7 @@ class HubConfig:
     steps_per_tick: int = 3  # lockstep: physics steps per tick (3 = 20 Hz at 60 Hz physics)
     expected_robots: int = 0  # lockstep: do not start before this many robots said hello
     time_sync_hz: float = 10.0  # SimTimeSync to the referee box, in simulated time
-    max_lag: float = 0.25  # paced: give up catching up beyond this many wall seconds
+    max_lag: float = 1.0  # paced: give up catching up beyond this many wall seconds
     burst_steps: int = 60  # flat out: steps per poll before yielding to the event loop
 
 
@@ -182,8 +182,9 @@ class SimulationHub:
 
     def _poll_lockstep(self) -> None:
         active = [s for s in self._sessions.values() if s.state is SessionState.ACTIVE]
-        if len(active) < max(self.config.expected_robots, 1):
-            return
+        needed = self.config.expected_robots if self.tick == 0 else 1
+        if not active or len(active) < needed:
+            return  # the start waits for the expected robots; later, for anyone at all
         if self._tick_open:
             if any(s.acked_tick != self.tick for s in active):
                 return

@@ -38,6 +38,10 @@ class StaticGeometry:
     height: FloatArray
     owner: IntArray
 
+    @property
+    def d(self) -> FloatArray:
+        return self.b - self.a
+
     @staticmethod
     def build(
         walls: Sequence[Segment],
@@ -56,6 +60,18 @@ class StaticGeometry:
         owner = np.full(len(segs), -1, dtype=np.int64)
         owner[n_walls:] = [m for _, m in faces]
         return StaticGeometry(a, b, one_sided, height, owner)
+
+
+class _SegmentCache:
+    """Per-segment constants of the scan, computed once per static geometry."""
+
+    def __init__(self, st: StaticGeometry) -> None:
+        self.dx = st.b[:, 0] - st.a[:, 0]
+        self.dy = st.b[:, 1] - st.a[:, 1]
+        self.len2 = self.dx * self.dx + self.dy * self.dy
+        self.inv_len2 = 1.0 / np.maximum(self.len2, 1e-12)
+        self.length = np.sqrt(self.len2)
+        self.angle = np.arctan2(self.dy, self.dx)
 
 
 @dataclass(frozen=True, slots=True)
@@ -121,6 +137,7 @@ class RayCaster:
 
     def __init__(self, static: StaticGeometry) -> None:
         self.static = static
+        self._seg = _SegmentCache(static)
 
     def scan(
         self,
@@ -172,13 +189,12 @@ class RayCaster:
         ay = st.a[None, :, 1] - origins[:, None, 1]
         bx = st.b[None, :, 0] - origins[:, None, 0]
         by = st.b[None, :, 1] - origins[:, None, 1]
-        dx = st.b[:, 0] - st.a[:, 0]
-        dy = st.b[:, 1] - st.a[:, 1]
+        sc = self._seg
+        dx, dy = sc.dx, sc.dy
         cross_ad = ax * dy - ay * dx  # < 0: the scanner is on the outward-normal side
         visible = ~st.one_sided[None, :] | (cross_ad < 0.0)
         # Cull segments entirely beyond range (closest point further away).
-        seg_len2 = dx * dx + dy * dy
-        t = np.clip(-(ax * dx + ay * dy) / np.maximum(seg_len2, 1e-12), 0.0, 1.0)
+        t = np.clip(-(ax * dx + ay * dy) * sc.inv_len2, 0.0, 1.0)
         cx, cy = ax + t * dx, ay + t * dy
         visible &= (cx * cx + cy * cy) <= range_max * range_max
         ta = np.arctan2(ay, ax) - base[:, None]
@@ -196,8 +212,8 @@ class RayCaster:
         r = scan_idx[src]
         s = seg_idx[src]
         num = cross_ad[r, s]
-        length = np.sqrt(seg_len2[s])
-        phi = np.arctan2(dy[s], dx[s]) - base[r] - k0 * pattern.increment
+        length = sc.length[s]
+        phi = sc.angle[s] - base[r] - k0 * pattern.increment
         which, offset = _expand(count)
         ang = phi[which] - offset * pattern.increment
         with np.errstate(divide="ignore", invalid="ignore"):

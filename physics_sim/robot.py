@@ -95,11 +95,17 @@ class Robot:
         self._odo = [pose.x, pose.y, pose.yaw]
         self._odo_dist = 0.0  # path length and rotation since the last noise draw
         self._odo_turn = 0.0
-        self._loc_bias = np.zeros(3)
         loc = config.localisation
-        self._loc_bias[:2] = rng.normal(0.0, loc.bias_sigma_xy, 2)
-        self._loc_bias[2] = rng.normal(0.0, loc.bias_sigma_yaw)
+        start_bias = rng.normal(0.0, 1.0, 3)
+        self._loc_bias = [
+            float(start_bias[0]) * loc.bias_sigma_xy,
+            float(start_bias[1]) * loc.bias_sigma_xy,
+            float(start_bias[2]) * loc.bias_sigma_yaw,
+        ]
         self._loc_time = 0.0
+        # Normal draws in blocks: one generator call per 64 frames instead of two per frame.
+        self._normals = np.empty((0, 9))
+        self._normal_at = 0
 
     # -- commands ------------------------------------------------------------------------------
     def command_velocity(self, vx: float, vy: float, omega: float, now: float) -> None:
@@ -176,11 +182,20 @@ class Robot:
         self.body.each_arbiter(seen)
         return touching
 
+    def _frame_normals(self) -> list[float]:
+        """Nine standard normal draws for one frame (odometry and localisation noise)."""
+        if self._normal_at >= self._normals.shape[0]:
+            self._normals = self._rng.normal(0.0, 1.0, (64, 9))
+            self._normal_at = 0
+        row: list[float] = self._normals[self._normal_at].tolist()
+        self._normal_at += 1
+        return row
+
     def read_odometry(self) -> OdometryReading:
         """The odometry pose, with noise for the path travelled since the last reading."""
         odo = self._cfg.odometry
         if self._odo_dist > 0.0 or self._odo_turn > 0.0:
-            n = self._rng.normal(0.0, 1.0, 3)
+            n = self._frame_normals()
             sig = odo.noise_per_metre * math.sqrt(self._odo_dist)
             self._odo[0] += n[0] * sig
             self._odo[1] += n[1] * sig
@@ -201,7 +216,7 @@ class Robot:
         self._loc_time = now
         decay = math.exp(-dt / loc.bias_time_constant)
         keep = math.sqrt(max(1.0 - decay * decay, 0.0))
-        n = self._rng.normal(0.0, 1.0, 6)
+        n = self._frame_normals()[3:]
         sig_b = (loc.bias_sigma_xy, loc.bias_sigma_xy, loc.bias_sigma_yaw)
         sig_w = (loc.noise_sigma_xy, loc.noise_sigma_xy, loc.noise_sigma_yaw)
         b = self._loc_bias
@@ -209,9 +224,9 @@ class Robot:
             b[i] = b[i] * decay + sig_b[i] * keep * n[i]
         p = self.pose
         return Pose2D(
-            p.x + float(b[0]) + sig_w[0] * float(n[3]),
-            p.y + float(b[1]) + sig_w[1] * float(n[4]),
-            wrap_angle(p.yaw + float(b[2]) + sig_w[2] * float(n[5])),
+            p.x + b[0] + sig_w[0] * n[3],
+            p.y + b[1] + sig_w[1] * n[4],
+            wrap_angle(p.yaw + b[2] + sig_w[2] * n[5]),
         )
 
     def gripper_point(self) -> tuple[float, float]:

@@ -92,10 +92,12 @@ class Broadcasts:
     # -- triggers ----------------------------------------------------------------------------
 
     def exploration_started(self) -> None:
+        """ExplorationInfo and MachineReportInfo start at once."""
         for key in ("exploration", "reports_cyan", "reports_magenta"):
             self._periodic[key].restart()
 
     def production_started(self) -> None:
+        """Production messages start, with the OrderInfo and team MachineInfo bursts."""
         self._periodic["orders"].restart(ORDER_INFO_BURST)
         self._periodic["machines_cyan"].restart(MACHINE_INFO_BURST)
         self._periodic["machines_magenta"].restart(MACHINE_INFO_BURST)
@@ -106,6 +108,7 @@ class Broadcasts:
         self._periodic["orders"].burst(ORDER_INFO_BURST)
 
     def robot_appeared(self) -> None:
+        """A robot not seen before: a VersionInfo burst."""
         self._periodic["version"].burst(VERSION_BURST_NEW_ROBOT)
 
     # -- sending -----------------------------------------------------------------------------

@@ -139,6 +139,7 @@ class OrderFixture(_Strict):
         return self
 
     def to_spec(self) -> OrderSpec:
+        """The order as the engine uses it."""
         return OrderSpec(
             id=self.id,
             product=Product(self.base, tuple(self.rings), self.cap),
@@ -215,6 +216,7 @@ class EmulatorConfig(_Strict):
     version: VersionSpec = VersionSpec()
 
     def key_for(self, team_name: str) -> str | None:
+        """The crypto key of a team name, or None (team channel unencrypted)."""
         return self.crypto_keys.get(team_name)
 
 

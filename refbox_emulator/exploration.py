@@ -39,10 +39,12 @@ class ExplorationRecord:
 
     @property
     def complete(self) -> bool:
+        """Both the type and the zone have been scored."""
         return self.type_correct is not None and self.zone_correct is not None
 
     @property
     def correct(self) -> bool:
+        """Both scored fields were correct."""
         return bool(self.type_correct and self.zone_correct)
 
 

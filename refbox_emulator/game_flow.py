@@ -37,6 +37,7 @@ class GameFlow:
 
     @property
     def running(self) -> bool:
+        """True while the game state is RUNNING."""
         return self.state is GameState.RUNNING
 
     def advance(self, now: float) -> float:

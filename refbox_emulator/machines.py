@@ -61,22 +61,30 @@ class CsOperation(enum.IntEnum):
 
 @dataclass(frozen=True, slots=True)
 class BsInstruction:
+    """Base station: dispense a base of ``color`` at ``side``."""
+
     side: Side
     color: BaseColor
 
 
 @dataclass(frozen=True, slots=True)
 class DsInstruction:
+    """Delivery station: open ``gate`` (any number; 0 is the wildcard)."""
+
     gate: int
 
 
 @dataclass(frozen=True, slots=True)
 class RsInstruction:
+    """Ring station: mount a ring of ``color``."""
+
     color: RingColor
 
 
 @dataclass(frozen=True, slots=True)
 class CsInstruction:
+    """Cap station: retrieve or mount a cap."""
+
     operation: CsOperation
 
 
@@ -86,6 +94,8 @@ Instruction = BsInstruction | DsInstruction | RsInstruction | CsInstruction
 # Commands the refbox sends to an MPS; the emulator's machine model carries them out.
 @dataclass(frozen=True, slots=True)
 class Dispense:
+    """Base station: put a base of ``color`` out at ``side``."""
+
     machine: str
     color: BaseColor
     side: Side
@@ -93,18 +103,24 @@ class Dispense:
 
 @dataclass(frozen=True, slots=True)
 class MountRing:
+    """Ring station: mount a ring of ``color`` on the workpiece at the input."""
+
     machine: str
     color: RingColor
 
 
 @dataclass(frozen=True, slots=True)
 class OperateCap:
+    """Cap station: take the cap off, or put the buffered cap on."""
+
     machine: str
     operation: CsOperation
 
 
 @dataclass(frozen=True, slots=True)
 class DeliverProduct:
+    """Delivery station: take the workpiece in through ``gate``."""
+
     machine: str
     gate: int
 

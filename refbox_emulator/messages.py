@@ -59,6 +59,7 @@ def time_msg(seconds: float) -> Time_pb2.Time:
 
 
 def seconds_of(t: Time_pb2.Time) -> float:
+    """Seconds of a Time."""
     return t.sec + t.nsec * 1e-9
 
 
@@ -98,6 +99,7 @@ def game_state_msg(
     points: dict[Team, int],
     team_names: dict[Team, str],
 ) -> GameState_pb2.GameState:
+    """GameState: game time, state, phase, points and team names (names only if set)."""
     msg = GameState_pb2.GameState(
         game_time=time_msg(game_time),
         state=GameState_pb2.GameState.State.ValueType(int(state)),
@@ -113,18 +115,21 @@ def game_state_msg(
 
 
 def version_msg(major: int, minor: int, micro: int, text: str) -> VersionInfo_pb2.VersionInfo:
+    """VersionInfo."""
     return VersionInfo_pb2.VersionInfo(
         version_major=major, version_minor=minor, version_micro=micro, version_string=text
     )
 
 
 def game_info_msg(known_teams: Iterable[str]) -> GameInfo_pb2.GameInfo:
+    """GameInfo: the team names the refbox knows."""
     return GameInfo_pb2.GameInfo(known_teams=list(known_teams))
 
 
 def attention_msg(
     text: str, team: Team | None, time_to_show: float = 5.0
 ) -> AttentionMessage_pb2.AttentionMessage:
+    """AttentionMessage, for a team if ``team`` is given."""
     msg = AttentionMessage_pb2.AttentionMessage(message=text, time_to_show=time_to_show)
     if team is not None:
         msg.team_color = _team(team)
@@ -180,6 +185,7 @@ def exploration_info_msg(
 def machine_report_info_msg(
     team: Team, names: Iterable[str]
 ) -> MachineReport_pb2.MachineReportInfo:
+    """MachineReportInfo: the names a team has reported."""
     return MachineReport_pb2.MachineReportInfo(
         team_color=_team(team),
         reported_machines=list(names),
@@ -187,6 +193,7 @@ def machine_report_info_msg(
 
 
 def order_info_msg(orders: Iterable[Order]) -> OrderInfo_pb2.OrderInfo:
+    """OrderInfo with per-team delivered quantities."""
     msg = OrderInfo_pb2.OrderInfo()
     for o in orders:
         s = o.spec
@@ -207,6 +214,7 @@ def order_info_msg(orders: Iterable[Order]) -> OrderInfo_pb2.OrderInfo:
 
 
 def ring_info_msg(params: GameParameters) -> RingInfo_pb2.RingInfo:
+    """RingInfo: the additional bases each ring colour needs."""
     msg = RingInfo_pb2.RingInfo()
     for color in RingColor:
         msg.rings.add(ring_color=int(color), raw_material=params.ring_costs[color])
@@ -286,6 +294,7 @@ def machine_info_team(team: Team, machines: Iterable[Machine]) -> MachineInfo_pb
 
 
 def report_entries(msg: MachineReport_pb2.MachineReport) -> list[ReportEntry]:
+    """The entries of a MachineReport in message order."""
     return [
         ReportEntry(
             name=e.name,
@@ -324,6 +333,7 @@ def product_of(base: int, rings: Iterable[int], cap: int) -> Product | None:
 
 
 def beacon_of(msg: BeaconSignal_pb2.BeaconSignal, host: str) -> Beacon:
+    """The fields of a robot's BeaconSignal the refbox uses; ``host`` is the sender."""
     pose = None
     if msg.HasField("pose"):
         pose = Pose2D(msg.pose.x, msg.pose.y, msg.pose.ori)

@@ -32,6 +32,7 @@ class OrderSpec:
 
     @property
     def complexity(self) -> Complexity:
+        """The product's complexity."""
         return self.product.complexity
 
 
@@ -97,9 +98,11 @@ class Order:
 
     @property
     def id(self) -> int:
+        """The order id (1..8 in 2016)."""
         return self.spec.id
 
     def remaining(self, team: Team) -> int:
+        """How many more products the team may deliver for this order in full."""
         return self.spec.quantity - self.delivered[team]
 
 
@@ -118,6 +121,7 @@ class OrderBook:
         return due
 
     def active(self) -> list[Order]:
+        """The active orders, the only ones published in OrderInfo."""
         return [o for o in self.orders.values() if o.active]
 
     def matching(self, product: Product) -> list[Order]:

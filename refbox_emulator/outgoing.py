@@ -58,7 +58,8 @@ Destination = Channel | AllTcp | TcpClient
 
 @dataclass(frozen=True, slots=True)
 class Outgoing:
-    """Send ``message`` to ``destination`` (a UDP channel, every TCP client, or one client)."""
+    """Send ``message`` to ``destination`` (a UDP channel, every TCP client, or one client).
+    One message object may go to several destinations and be sent again later: read-only."""
 
     destination: Destination
     message: Message

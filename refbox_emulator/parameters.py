@@ -29,6 +29,7 @@ class DownPeriod:
     end: float
 
     def contains(self, t: float) -> bool:
+        """Whether production time ``t`` lies in the down time."""
         # Half-open on purpose: the 2016 refbox livelocks at t == end (Appendix B, quirk 3).
         return self.start <= t < self.end
 

@@ -59,6 +59,7 @@ class Product:
 
     @property
     def complexity(self) -> Complexity:
+        """Ck: the number of rings."""
         return Complexity(len(self.rings))
 
     def describe(self) -> str:

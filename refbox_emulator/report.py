@@ -34,9 +34,11 @@ class GameHistory:
     order_events: list[OrderEvent] = field(default_factory=list)
 
     def order_activated(self, order_id: int, game_time: float) -> None:
+        """Record an order activation."""
         self.order_events.append(OrderEvent(game_time, order_id, "activated"))
 
     def delivery_judged(self, verdict: DeliveryVerdict, decided_at: float) -> None:
+        """Record the judgement of a delivery report at production time ``decided_at``."""
         r = verdict.report
         what = verdict.outcome.value
         if verdict.outcome is not DeliveryOutcome.PENDING and decided_at != r.game_time:
@@ -89,6 +91,7 @@ class GameReport:
         seed: int,
         fixture_used: bool,
     ) -> GameReport:
+        """The report of a game from its scoreboard and history."""
         return GameReport(
             team_names=dict(team_names),
             phase=phase,

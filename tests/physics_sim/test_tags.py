@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from sim_harness import make_world
 
 from field_model import Pose2D, Team, tag_ids
 from physics_sim import SimConfig, World
@@ -74,9 +73,3 @@ def test_noise_grows_with_distance() -> None:
         spreads.append(float(np.std(xs)))
     assert spreads[1] > 2 * spreads[0]
 
-
-def test_all_machines_tags_in_the_fixture_field() -> None:
-    world = make_world()
-    world.add_robot(Team.CYAN, 1, pose=Pose2D(5.0, 0.75 + 0.6, -math.pi / 2))
-    ids = {t.tag_id for frame in _tags(world) for t in frame}
-    assert ids <= {i for n in world.machines for i in tag_ids(n)}

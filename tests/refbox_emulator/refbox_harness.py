@@ -11,7 +11,7 @@ from typing import TypeVar
 
 from google.protobuf.message import Message
 
-from field_model import Team
+from field_model import RulesProfile, Team
 from refbox_emulator import (
     ALL_TCP,
     Channel,
@@ -63,8 +63,10 @@ def f16_config(**overrides: object) -> EmulatorConfig:
 class Game:
     """A RefereeBox with its clock; collects every effect it returns."""
 
-    def __init__(self, config: EmulatorConfig | None = None) -> None:
-        self.box = RefereeBox(config or f16_config())
+    def __init__(
+        self, config: EmulatorConfig | None = None, rules: RulesProfile | None = None
+    ) -> None:
+        self.box = RefereeBox(config or f16_config(), rules)
         self.now = 0.0
         self.effects: list[Effect] = []
 

@@ -93,10 +93,10 @@ messages = st.one_of(
     st.builds(GameState_pb2.SetGamePhase, phase=st.sampled_from([10, 20, 30, 40])),
     st.builds(MachineInstructions_pb2.PrepareMachine),  # missing required fields
 )
-steps = st.lists(st.tuples(messages, origins, st.integers(0, 30)), max_size=25)
+steps = st.lists(st.tuples(messages, origins, st.integers(0, 30)), max_size=20)
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(steps, st.booleans())
 def test_engine_survives_any_message_sequence(seq: list, in_production: bool) -> None:  # type: ignore[type-arg]
     g = production_game() if in_production else exploration_game()

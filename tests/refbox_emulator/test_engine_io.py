@@ -212,7 +212,8 @@ def test_production_messages_bursts_and_content() -> None:
 def test_order_info_bursts_after_activation_and_scored_delivery() -> None:
     g = Recorder(f16_config())
     g.start()
-    g.run_until(120, Phase.PRODUCTION)
+    g.set_phase(Phase.PRODUCTION)  # the referee skips ahead
+    g.run_until(120)
     before = len(g.times(OrderInfo_pb2.OrderInfo, Channel.PUBLIC))
     g.run_until(132)  # order 5 activates at 127
     assert len(g.times(OrderInfo_pb2.OrderInfo, Channel.PUBLIC)) - before >= 9

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from refbox_harness import Game, f16_config, production_game
+from refbox_harness import Game, f16_config, f16_fixture
 
-from field_model import Team
+from field_model import RulesProfile, Team
 from refbox_emulator import Channel, FromUdp, MachineState, Phase, StrictModes
 from refbox_emulator.machines import CsOperation
 from refbox_emulator.products import BaseColor
@@ -12,12 +12,16 @@ from refbox_emulator.products import BaseColor
 CYAN, MAGENTA = Team.CYAN, Team.MAGENTA
 
 
-def strict_game(phase: Phase, **switches: bool) -> Game:
-    g = Game(f16_config(strict=StrictModes(**switches)))
+def strict_game(phase: Phase, rules: RulesProfile | None = None, **switches: bool) -> Game:
+    g = Game(f16_config(strict=StrictModes(**switches)), rules)
     g.start()
     g.set_phase(phase)  # the referee skips ahead
     g.tick()
     return g
+
+
+# The overtime rule does not depend on the length of production: a short one keeps tests fast.
+SHORT = RulesProfile("short-production", production_duration=20.0, overtime_end=40.0)
 
 
 def test_defaults_are_faithful() -> None:
@@ -48,27 +52,34 @@ def test_exploration_reports_own_channel_only() -> None:
 
 
 def test_no_overtime_on_zero_tie() -> None:
-    g = strict_game(Phase.PRODUCTION, no_overtime_on_zero_tie=True)
+    g = strict_game(Phase.PRODUCTION, SHORT, no_overtime_on_zero_tie=True)
     g.run_until(0, Phase.POST_GAME)
     assert not g.box.flow.overtime
-    assert 900 <= g.t < 900.1
+    assert 20 <= g.t < 20.1
 
 
 def test_overtime_on_a_non_zero_tie_still_happens() -> None:
-    g = strict_game(Phase.PRODUCTION, no_overtime_on_zero_tie=True)
+    g = strict_game(Phase.PRODUCTION, SHORT, no_overtime_on_zero_tie=True)
     g.run_until(10)
     g.deliver(CYAN, BaseColor.BLACK, (), 2)
     g.deliver(MAGENTA, BaseColor.BLACK, (), 2)
-    g.run_until(900.1)
+    g.run_until(20.1)
     assert g.phase is Phase.PRODUCTION and g.box.flow.overtime
 
 
 def test_down_resume_without_entry_actions_keeps_the_broken_timer() -> None:
-    faithful = production_game(at=600)
-    strict = strict_game(Phase.PRODUCTION, down_resume_without_entry_actions=True)
-    strict.run_until(600)
-    for g in (faithful, strict):
-        g.mps("C-CS1", 2)  # AVAILABLE at IDLE: BROKEN at t = 600; DOWN [621, 691)
-        g.run_until(691)
-    assert faithful.state("C-CS1") is MachineState.BROKEN  # 30 s timer restarted at 691
-    assert strict.state("C-CS1") is MachineState.IDLE  # broken since 600: recovered at once
+    early_down = f16_fixture().model_copy(update={"down_periods": {"CS1": (21.0, 91.0)}})
+    games = []
+    for strict in (False, True):
+        g = Game(
+            f16_config(fixture=early_down, strict={"down_resume_without_entry_actions": strict})
+        )
+        g.start()
+        g.set_phase(Phase.PRODUCTION)
+        g.run_until(1)
+        g.mps("C-CS1", 2)  # AVAILABLE at IDLE: BROKEN at t = 1; DOWN [21, 91)
+        g.run_until(91)
+        games.append(g)
+    faithful, strict_game_ = games
+    assert faithful.state("C-CS1") is MachineState.BROKEN  # 30 s timer restarted at 91
+    assert strict_game_.state("C-CS1") is MachineState.IDLE  # broken since 1: recovered at once

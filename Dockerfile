@@ -1,0 +1,19 @@
+# One image for every process of the framework (referee-box emulator, simulator, and later the
+# team-server and robot agents); docker-compose.yml picks the command per service.
+FROM python:3.11-slim
+
+ENV PYTHONUNBUFFERED=1 PIP_DISABLE_PIP_VERSION_CHECK=1
+WORKDIR /opt/rcll
+COPY pyproject.toml README.md ./
+COPY protos ./protos
+COPY wireformat ./wireformat
+COPY field_model ./field_model
+COPY refbox_emulator ./refbox_emulator
+COPY physics_sim ./physics_sim
+COPY rcll_cli ./rcll_cli
+RUN pip install --no-cache-dir .
+
+# TCP 4444 (refbox control), UDP 4441-4447 (public and team channels), TCP 4450 (robot links)
+EXPOSE 4444/tcp 4441-4447/udp 4450/tcp
+ENTRYPOINT ["rcll"]
+CMD ["--help"]
