@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import math
+import multiprocessing
 import sys
 import time
 from pathlib import Path
@@ -27,13 +28,13 @@ import pymunk
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from field_model import Pose2D, Team, zone_center  # noqa: E402
-from physics_sim import ClockMode, Drive, HubConfig, SimConfig, SimulationHub, World  # noqa: E402
-from physics_sim.config import CameraConfig, LidarConfig, TagSensorConfig  # noqa: E402
-from physics_sim.link import output_message  # noqa: E402
-from wireformat.codec import MessageCodec  # noqa: E402
-from wireformat.frame import StreamDecoder  # noqa: E402
-from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as L  # noqa: E402
+from field_model import Pose2D, Team, zone_center
+from physics_sim import ClockMode, Drive, HubConfig, SimConfig, SimulationHub, World
+from physics_sim.config import CameraConfig, LidarConfig, TagSensorConfig
+from physics_sim.link import output_message
+from wireformat.codec import MessageCodec
+from wireformat.frame import StreamDecoder
+from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as L
 
 F16_ZONES = {
     "C-BS": 9, "C-DS": 4, "C-RS1": 3, "C-RS2": 22, "C-CS1": 24, "C-CS2": 2,
@@ -143,11 +144,37 @@ def bench_lidar(world: World, seconds: float) -> tuple[float, float]:
 # -- lockstep over loopback ---------------------------------------------------------------------
 
 
+async def _clients(port: int, robots: list[tuple[int, int]], ticks: int) -> None:
+    """Trivial robot clients: hello, then a drive command and an ack for every SimTick."""
+    codec = MessageCodec()
+
+    async def client(team: int, number: int) -> None:
+        reader, writer = await asyncio.open_connection("127.0.0.1", port)
+        writer.write(codec.encode(L.SimRobotHello(team_color=team, robot_number=number)))  # type: ignore[arg-type]
+        decoder = StreamDecoder()
+        drive = codec.encode(L.SimDriveCommand(vx=0.3, vy=0.0, omega=0.2))
+        last = 0
+        while last < ticks and (data := await reader.read(1 << 20)):
+            for frame in decoder.feed(data):
+                msg = codec.parse(frame)
+                if isinstance(msg, L.SimTick):
+                    last = msg.tick
+                    writer.write(drive + codec.encode(L.SimTickAck(tick=msg.tick)))
+        writer.close()
+
+    await asyncio.gather(*(client(t, n) for t, n in robots))
+
+
+def _client_process(port: int, robots: list[tuple[int, int]], ticks: int) -> None:
+    asyncio.run(_clients(port, robots, ticks))
+
+
 async def _lockstep(seconds: float) -> tuple[float, int]:
+    """The hub in lockstep behind a minimal asyncio TCP server; the 6 clients run in another
+    process, as robot agents would."""
     world = build_world(bench_config())
-    # The benchmark's robots connect themselves: the world spawns them on hello.
     for rid in world.robots():
-        world.remove_robot(rid)
+        world.remove_robot(rid)  # the clients' hellos spawn them
     hub = SimulationHub(world, HubConfig(mode=ClockMode.LOCKSTEP, expected_robots=6))
     codec = MessageCodec()
     writers: dict[int, asyncio.StreamWriter] = {}
@@ -157,7 +184,7 @@ async def _lockstep(seconds: float) -> tuple[float, int]:
 
     def pump() -> None:
         hub.poll(0.0)
-        if hub.tick == 1 and not started:
+        if hub.tick >= 1 and not started:
             started.append(time.perf_counter())
         for sid, msg in hub.drain_robot_messages():
             w = writers.get(sid)
@@ -176,32 +203,28 @@ async def _lockstep(seconds: float) -> tuple[float, int]:
                 for frame in decoder.feed(data):
                     hub.receive(sid, codec.parse(frame))
                 pump()
+        except (ConnectionError, asyncio.CancelledError):
+            pass
         finally:
             hub.disconnect(sid)
-
-    async def client(team: Team, number: int) -> None:
-        reader, writer = await asyncio.open_connection("127.0.0.1", port)
-        writer.write(codec.encode(L.SimRobotHello(team_color=int(team), robot_number=number)))  # type: ignore[arg-type]
-        decoder = StreamDecoder()
-        while not done.is_set():
-            data = await reader.read(1 << 20)
-            if not data:
-                break
-            for frame in decoder.feed(data):
-                msg = codec.parse(frame)
-                if isinstance(msg, L.SimTick):
-                    out = codec.encode(L.SimDriveCommand(vx=0.3, vy=0.0, omega=0.2))
-                    writer.write(out + codec.encode(L.SimTickAck(tick=msg.tick)))
-        writer.close()
+            writers.pop(sid, None)
+            writer.close()
 
     server = await asyncio.start_server(serve, "127.0.0.1", 0)
     port = server.sockets[0].getsockname()[1]
-    clients = [asyncio.create_task(client(t, n)) for (t, n) in sorted(LOOPS)]
-    await asyncio.wait_for(done.wait(), timeout=600)
-    elapsed = time.perf_counter() - started[0]
-    for c in clients:
-        c.cancel()
-    server.close()
+    robots = [(int(t), n) for (t, n) in sorted(LOOPS)]
+    proc = multiprocessing.get_context("spawn").Process(
+        target=_client_process, args=(port, robots, target_ticks), daemon=True
+    )
+    proc.start()
+    try:
+        await asyncio.wait_for(done.wait(), timeout=600)
+        elapsed = time.perf_counter() - started[0]
+    finally:
+        server.close()
+        proc.join(timeout=10)
+        if proc.is_alive():
+            proc.terminate()
     return elapsed, hub.tick
 
 

@@ -38,10 +38,6 @@ class StaticGeometry:
     height: FloatArray
     owner: IntArray
 
-    @property
-    def d(self) -> FloatArray:
-        return self.b - self.a
-
     @staticmethod
     def build(
         walls: Sequence[Segment],

@@ -15,6 +15,7 @@ SUBCOMMANDS: dict[str, str] = {
     "wire": "wireformat.cli:wire",
     "refbox": "refbox_emulator.cli:refbox",
     "referee": "refbox_emulator.referee:referee",
+    "simulator": "physics_sim.cli:simulator",
 }
 
 

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import click
 
+from rcll_cli.logs import configure_logging
 from refbox_emulator.config import EmulatorConfig, MachineDriver, load_config, load_fixture
 from refbox_emulator.engine import RefereeBox
-from refbox_emulator.logs import configure_logging
 from refbox_emulator.service import RefboxService
 from refbox_emulator.settings import PeerSettings, RefboxSettings
 

@@ -1,4 +1,4 @@
-"""Shared helpers of the physics_sim tests: a world with machines at fixture F16's zones, MachineInfo builders."""
+"""Shared helpers of the physics_sim tests: F16 machine placement, MachineInfo builders."""
 
 from __future__ import annotations
 
@@ -67,5 +67,3 @@ def pose_in_front(world: World, machine: str, point: int, back: float = 0.0) -> 
     px, py, face = m.point_pose(StationPoint(point))
     reach = world.config.gripper.reach + back
     return Pose2D(px + reach * math.cos(face), py + reach * math.sin(face), face + math.pi)
-
-

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from sim_harness import make_world, pose_in_front
-
-from field_model import Team
 import math
 
+from sim_harness import make_world, pose_in_front
+
+from field_model import Pose2D, Team
 from physics_sim import (
     BaseColor,
     Grip,
@@ -16,7 +16,6 @@ from physics_sim import (
     RobotId,
     StationPoint,
 )
-from field_model import Pose2D
 from physics_sim.geometry import MACHINE_DEPTH, MACHINE_WIDTH, to_local
 from physics_sim.world import World
 
@@ -25,7 +24,11 @@ OUTPUT = StationPoint.CONVEYOR_OUTPUT
 
 
 def _grip(
-    world: World, rid: RobotId, action: GripperAction, point: StationPoint, machine: str | None = None
+    world: World,
+    rid: RobotId,
+    action: GripperAction,
+    point: StationPoint,
+    machine: str | None = None,
 ) -> GripResult:
     world.apply(rid, Grip(7, action, point, machine))
     world.run(world.config.gripper.action_time + 0.1)

@@ -34,7 +34,9 @@ def test_hello_then_commands_then_frames() -> None:
     assert all(f.IsInitialized() for f in frames)
     # The robot drove forward (+y from its start spot) and odometry followed.
     assert scans[-1].odometry.y > welcome.start_pose.y + 0.05
-    assert scans[-1].sim_time.sec == 0 and math.isclose(scans[-1].sim_time.nsec, 0.5e9, rel_tol=0.01)
+    assert scans[-1].sim_time.sec == 0 and math.isclose(
+        scans[-1].sim_time.nsec, 0.5e9, rel_tol=0.01
+    )
 
 
 def test_frames_survive_the_wire_codec() -> None:

@@ -144,7 +144,10 @@ def test_cap_station_retrieve_then_mount() -> None:
     _teleport(world, rid, cs, IN)
     assert _grip(world, rid, GripperAction.PLACE, IN).outcome is GripOutcome.SUCCEEDED
     world.run(2.1)
-    assert _states(world) == [(cs, MachineCommands_pb2.AVAILABLE), (cs, MachineCommands_pb2.DELIVERED)]
+    assert _states(world) == [
+        (cs, MachineCommands_pb2.AVAILABLE),
+        (cs, MachineCommands_pb2.DELIVERED),
+    ]
     decapped = world.machines[cs].contents[OUT]
     assert decapped is not None and decapped.cap is None
     _teleport(world, rid, cs, OUT)
@@ -174,7 +177,9 @@ def test_delivery_station_reports_the_product_by_colours() -> None:
     ds.instruction_ds.gate = 2
     world.on_machine_info(info(ds))
     _teleport(world, rid, "M-DS", IN)
-    _hold(world, rid, BaseColor.SILVER, rings=[RingColor.BLUE, RingColor.YELLOW], cap=CapColor.BLACK)
+    _hold(
+        world, rid, BaseColor.SILVER, rings=[RingColor.BLUE, RingColor.YELLOW], cap=CapColor.BLACK
+    )
     assert _grip(world, rid, GripperAction.PLACE, IN).outcome is GripOutcome.SUCCEEDED
     world.run(2.1)
     msgs = _messages(world)

@@ -23,7 +23,11 @@ def _tags(world: World, steps: int = 1) -> list[tuple[TagDetection, ...]]:
     out = []
     for _ in range(steps):
         world.step()
-        out += [o.tags for o in world.drain_outputs() if isinstance(o, SensorFrame) and o.tags is not None]
+        out += [
+            o.tags
+            for o in world.drain_outputs()
+            if isinstance(o, SensorFrame) and o.tags is not None
+        ]
     return out
 
 
@@ -72,4 +76,3 @@ def test_noise_grows_with_distance() -> None:
         assert len(xs) > 10
         spreads.append(float(np.std(xs)))
     assert spreads[1] > 2 * spreads[0]
-

@@ -1,4 +1,4 @@
-"""Structured logging of the referee-box process: key-value lines on the console, JSON to a file."""
+"""Structured logging for every process: key-value lines on the console, JSON lines to a file."""
 
 from __future__ import annotations
 

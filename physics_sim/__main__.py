@@ -1,0 +1,5 @@
+"""``python -m physics_sim``: run the simulator."""
+
+from physics_sim.cli import main
+
+main()

@@ -1,0 +1,159 @@
+"""``python -m physics_sim`` / ``rcll simulator``: run the physics simulator of the RCLL hall."""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+import math
+import signal
+import sys
+from pathlib import Path
+
+import click
+
+from physics_sim.config import SimConfig
+from physics_sim.hub import ClockMode, HubConfig, SimulationHub
+from physics_sim.placement import PlacementError, load_placement
+from physics_sim.service import SimService, SimServiceSettings
+from physics_sim.world import World
+from rcll_cli.logs import configure_logging
+
+
+def _endpoint(text: str) -> tuple[str, int]:
+    host, sep, port = text.rpartition(":")
+    if not sep or not port.isdigit():
+        raise click.BadParameter(f"wants HOST:PORT, got {text!r}")
+    return host.strip("[]") or "localhost", int(port)
+
+
+@click.command(
+    name="simulator",
+    help="Run the 2D physics simulator of the RCLL hall: robots connect to the robot-link port "
+    "(framed protobuf, package rcll_sim); the simulator follows the referee box's MachineInfo "
+    "on its TCP port and reports machine events and its clock (SimTimeSync) there. "
+    "Stop with Ctrl-C.",
+)
+@click.option(
+    "--refbox",
+    "refbox",
+    default="localhost:4444",
+    show_default=True,
+    help="Referee box TCP HOST:PORT (emulator or real 2016 refbox).",
+)
+@click.option(
+    "--no-refbox", is_flag=True, help="Run without a referee box (machines from --placement)."
+)
+@click.option("--robot-host", default="::", show_default=True, help="Address for robot links.")
+@click.option(
+    "--robot-port", type=int, default=4450, show_default=True, help="TCP port for robot links."
+)
+@click.option(
+    "--speed",
+    type=float,
+    default=1.0,
+    show_default=True,
+    help="Simulated seconds per wall second; 0 runs as fast as possible.",
+)
+@click.option(
+    "--lockstep",
+    is_flag=True,
+    help="Advance only when every connected robot acknowledged the tick (reproducible).",
+)
+@click.option(
+    "--expected-robots",
+    type=int,
+    default=0,
+    show_default=True,
+    help="Lockstep: do not start before this many robots said hello.",
+)
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of every noise source.")
+@click.option(
+    "--placement",
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    help="JSON file of machine poses, for a referee box that sends zones only.",
+)
+@click.option(
+    "--picture",
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="Write a top-down PNG of the world here at exit.",
+)
+@click.option(
+    "--time-sync-hz",
+    type=float,
+    default=25.0,
+    show_default=True,
+    help="SimTimeSync messages per simulated second (25 = the refbox's 40 ms tick).",
+)
+@click.option(
+    "--log-level",
+    default="info",
+    show_default=True,
+    type=click.Choice(["debug", "info", "warning", "error"]),
+)
+@click.option(
+    "--log-file",
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="Also write structured JSON log lines to this file.",
+)
+def simulator(
+    refbox: str,
+    no_refbox: bool,
+    robot_host: str,
+    robot_port: int,
+    speed: float,
+    lockstep: bool,
+    expected_robots: int,
+    seed: int,
+    placement: Path | None,
+    picture: Path | None,
+    time_sync_hz: float,
+    log_level: str,
+    log_file: Path | None,
+) -> None:
+    configure_logging(log_level, log_file)
+    try:
+        refbox_host, refbox_port = _endpoint(refbox)
+        poses = load_placement(placement) if placement else None
+    except (click.BadParameter, PlacementError, OSError, ValueError) as error:
+        click.echo(f"error: {error}", err=True)
+        sys.exit(2)
+    if speed < 0:
+        click.echo("error: --speed must be >= 0", err=True)
+        sys.exit(2)
+    world = World(dataclasses.replace(SimConfig(), seed=seed), placement=poses)
+    hub = SimulationHub(
+        world,
+        HubConfig(
+            mode=ClockMode.LOCKSTEP if lockstep else ClockMode.PACED,
+            speed=math.inf if speed == 0 else speed,
+            expected_robots=expected_robots,
+            time_sync_hz=time_sync_hz,
+        ),
+    )
+    settings = SimServiceSettings(
+        robot_host=robot_host,
+        robot_port=robot_port,
+        refbox_host=None if no_refbox else refbox_host,
+        refbox_port=refbox_port,
+        picture_path=picture,
+    )
+    try:
+        asyncio.run(_run(hub, settings))
+    except OSError as error:
+        click.echo(f"error: {error}", err=True)
+        sys.exit(1)
+
+
+async def _run(hub: SimulationHub, settings: SimServiceSettings) -> None:
+    service = SimService(hub, settings)
+    await service.start()
+    stop = asyncio.Event()
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        loop.add_signal_handler(sig, stop.set)
+    await stop.wait()
+    await service.close()
+
+
+def main() -> None:
+    simulator(prog_name="python -m physics_sim")

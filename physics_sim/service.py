@@ -1,0 +1,158 @@
+"""The simulator as an asyncio process: a thin shell around :class:`SimulationHub`.
+
+It owns the sockets and the one timer: a TCP server for the robot links, a TCP client to the
+referee box's port (MachineInfo in; SimTimeSync and machine events out), and a loop that calls
+``hub.poll(now)`` at the deadline the hub asks for, or at once when a message arrives.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import structlog
+
+from physics_sim.hub import SimulationHub
+from physics_sim.render import top_down_png
+from wireformat.errors import ProtocolError, UsageError
+from wireformat.msgs.llsf_msgs import MachineInfo_pb2
+from wireformat.transport import Received, StreamClient, StreamConnection, StreamServer
+from wireformat.transport.common import Address, format_address
+
+log = structlog.get_logger("physics_sim")
+
+
+@dataclass(frozen=True)
+class SimServiceSettings:
+    """Where the simulator listens for robots and where the referee box is."""
+
+    robot_host: str = "::"
+    robot_port: int = 4450
+    refbox_host: str | None = "localhost"  # None: run without a referee box
+    refbox_port: int = 4444
+    picture_path: Path | None = None  # top-down PNG written at exit
+
+
+class SimService:
+    """Runs one simulator: ``await start()``, then ``await close()``."""
+
+    def __init__(self, hub: SimulationHub, settings: SimServiceSettings) -> None:
+        self.hub = hub
+        self.settings = settings
+        self.server = StreamServer(
+            settings.robot_port,
+            settings.robot_host,
+            on_message=self._on_robot_message,
+            on_connect=self._on_robot_connect,
+            on_disconnect=self._on_robot_disconnect,
+            on_error=self._on_protocol_error,
+        )
+        self.refbox: StreamClient | None = None
+        if settings.refbox_host is not None:
+            self.refbox = StreamClient(
+                settings.refbox_host,
+                settings.refbox_port,
+                on_message=self._on_refbox_message,
+                on_connect=lambda: log.info("referee box connected"),
+                on_disconnect=lambda reason: log.warning("referee box lost", reason=reason),
+                on_error=self._on_protocol_error,
+            )
+        self._sessions: dict[StreamConnection, int] = {}
+        self._connections: dict[int, StreamConnection] = {}
+        self._wake = asyncio.Event()
+        self._task: asyncio.Task[None] | None = None
+        self.refbox_dropped = 0  # messages for a referee box that was not connected
+
+    async def start(self) -> None:
+        await self.server.start()
+        if self.refbox is not None:
+            await self.refbox.start()
+        self._task = asyncio.get_running_loop().create_task(self._run())
+        log.info(
+            "simulator started",
+            robots=f"{self.settings.robot_host}:{self.server.port}",
+            refbox=f"{self.settings.refbox_host}:{self.settings.refbox_port}",
+            mode=self.hub.config.mode.value,
+            speed=self.hub.config.speed,
+        )
+
+    async def close(self) -> None:
+        if self._task is not None:
+            self._task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._task
+            self._task = None
+        if self.settings.picture_path is not None:
+            self.write_picture(self.settings.picture_path)
+        if self.refbox is not None:
+            await self.refbox.close()
+        await self.server.close()
+
+    def write_picture(self, path: Path) -> Path:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(top_down_png(self.hub.world.snapshot()))
+        return path
+
+    # -- the one timer -----------------------------------------------------------------------
+    async def _run(self) -> None:
+        loop = asyncio.get_running_loop()
+        while True:
+            deadline = self.hub.poll(loop.time())
+            self._flush()
+            self._wake.clear()
+            if deadline is None:  # lockstep: only a message can move time on
+                await self._wake.wait()
+                continue
+            delay = deadline - loop.time()
+            if delay <= 0 or math.isinf(self.hub.config.speed):
+                await asyncio.sleep(0)  # flat out, but let the sockets in
+                continue
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(self._wake.wait(), delay)
+
+    def _flush(self) -> None:
+        for sid, message in self.hub.drain_robot_messages():
+            conn = self._connections.get(sid)
+            if conn is not None and conn.is_open:
+                conn.send(message)
+        for message in self.hub.drain_refbox_messages():
+            if self.refbox is not None and self.refbox.connected:
+                try:
+                    self.refbox.send(message)
+                except UsageError:  # the link went down between the check and the send
+                    self.refbox_dropped += 1
+            else:
+                self.refbox_dropped += 1
+
+    # -- robot links -------------------------------------------------------------------------
+    def _on_robot_connect(self, conn: StreamConnection) -> None:
+        sid = self.hub.connect()
+        self._sessions[conn] = sid
+        self._connections[sid] = conn
+        log.info("robot link connected", session=sid, peer=format_address(conn.peer))
+
+    def _on_robot_disconnect(self, conn: StreamConnection, reason: str) -> None:
+        sid = self._sessions.pop(conn, None)
+        if sid is not None:
+            self._connections.pop(sid, None)
+            self.hub.disconnect(sid)
+            log.info("robot link closed", session=sid, reason=reason)
+            self._wake.set()
+
+    def _on_robot_message(self, conn: StreamConnection, received: Received) -> None:
+        sid = self._sessions.get(conn)
+        if sid is not None:
+            self.hub.receive(sid, received.message)
+            self._wake.set()
+
+    # -- referee box -------------------------------------------------------------------------
+    def _on_refbox_message(self, received: Received) -> None:
+        if isinstance(received.message, MachineInfo_pb2.MachineInfo):
+            self.hub.on_machine_info(received.message)
+            self._wake.set()
+
+    def _on_protocol_error(self, error: ProtocolError, source: Address) -> None:
+        log.warning("dropped frame", peer=format_address(source), error=str(error))
