@@ -5,7 +5,17 @@ Pure data and functions; no I/O and no protobuf (numbers match the llsf_msgs enu
 ``Team(msg.team_color)`` and ``Zone(msg.zone)`` work directly).
 """
 
-from field_model.geometry import Pose2D, mirror_pose
+from field_model.geometry import Pose2D, mirror_pose, normalize_angle
+from field_model.machine_frame import (
+    MACHINE_DEPTH,
+    MACHINE_WIDTH,
+    StationPoint,
+    approach_pose,
+    point_world,
+    tag_pose,
+    to_local,
+    to_world,
+)
 from field_model.machines import (
     MACHINE_NAMES,
     MachineType,
@@ -36,7 +46,9 @@ from field_model.zones import (
 __all__ = [
     "FIELD_X",
     "FIELD_Y",
+    "MACHINE_DEPTH",
     "MACHINE_NAMES",
+    "MACHINE_WIDTH",
     "RCLL2016",
     "ZONES",
     "ZONE_HEIGHT",
@@ -45,7 +57,9 @@ __all__ = [
     "Pose2D",
     "RulesProfile",
     "Side",
+    "StationPoint",
     "Team",
+    "approach_pose",
     "counterpart",
     "insertion_area",
     "machine_of_tag",
@@ -53,9 +67,14 @@ __all__ = [
     "machine_type",
     "mirror_pose",
     "mirror_zone",
+    "normalize_angle",
+    "point_world",
     "profile",
     "start_positions",
     "tag_ids",
+    "tag_pose",
+    "to_local",
+    "to_world",
     "zone_bounds",
     "zone_center",
     "zone_of",

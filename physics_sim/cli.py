@@ -78,6 +78,13 @@ def _endpoint(text: str) -> tuple[str, int]:
     help="Write a top-down PNG of the world here at exit.",
 )
 @click.option(
+    "--processing-time-scale",
+    type=float,
+    default=1.0,
+    show_default=True,
+    help="Scale the stations' physical processing times (rulebook ranges at 1.0).",
+)
+@click.option(
     "--time-sync-hz",
     type=float,
     default=25.0,
@@ -106,6 +113,7 @@ def simulator(
     seed: int,
     placement: Path | None,
     picture: Path | None,
+    processing_time_scale: float,
     time_sync_hz: float,
     log_level: str,
     log_file: Path | None,
@@ -117,10 +125,10 @@ def simulator(
     except (click.BadParameter, PlacementError, OSError, ValueError) as error:
         click.echo(f"error: {error}", err=True)
         sys.exit(2)
-    if speed < 0:
-        click.echo("error: --speed must be >= 0", err=True)
+    if speed < 0 or processing_time_scale <= 0:
+        click.echo("error: --speed must be >= 0 and --processing-time-scale > 0", err=True)
         sys.exit(2)
-    world = World(dataclasses.replace(SimConfig(), seed=seed), placement=poses)
+    world = World(_sim_config(seed, processing_time_scale), placement=poses)
     hub = SimulationHub(
         world,
         HubConfig(
@@ -142,6 +150,20 @@ def simulator(
     except OSError as error:
         click.echo(f"error: {error}", err=True)
         sys.exit(1)
+
+
+def _sim_config(seed: int, time_scale: float) -> SimConfig:
+    base = SimConfig()
+    t = base.stations.times
+
+    def scaled(r: tuple[float, float]) -> tuple[float, float]:
+        return (r[0] * time_scale, r[1] * time_scale)
+
+    times = dataclasses.replace(
+        t, bs=scaled(t.bs), rs=scaled(t.rs), cs=scaled(t.cs), ds=scaled(t.ds)
+    )
+    stations = dataclasses.replace(base.stations, times=times)
+    return dataclasses.replace(base, seed=seed, stations=stations)
 
 
 async def _run(hub: SimulationHub, settings: SimServiceSettings) -> None:

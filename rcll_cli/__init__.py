@@ -16,6 +16,7 @@ SUBCOMMANDS: dict[str, str] = {
     "refbox": "refbox_emulator.cli:refbox",
     "referee": "refbox_emulator.referee:referee",
     "simulator": "physics_sim.cli:simulator",
+    "sim": "match_runner.cli:sim",
 }
 
 

@@ -33,7 +33,7 @@ from refbox_emulator.settings import PeerSettings, RefboxSettings
 from wireformat.codec import CryptoSettings
 from wireformat.crypto import Cipher
 from wireformat.errors import ProtocolError, UsageError
-from wireformat.msgs.llsf_msgs import SimTimeSync_pb2
+from wireformat.msgs.llsf_msgs import SimTimeSync_pb2, Time_pb2
 from wireformat.transport import BroadcastPeer, Received, StreamConnection, StreamServer
 from wireformat.transport.common import Address, format_address
 
@@ -90,7 +90,11 @@ class RefboxService:
         await self.server.start()
         for peer in self.peers.values():
             await peer.start()
-        self._carry_out(self.engine.tick(self.clock.now()))
+        if not self.clock.wait_for_simulator:
+            # Waiting for a simulator, the first tick is at its first SimTimeSync: a tick at
+            # the stand-still time 0 would make the engine count the jump to the simulator's
+            # time (0 -> sim_time) as game time if the game was started before that sync.
+            self._carry_out(self.engine.tick(self.clock.now()))
         self._tick_task = asyncio.get_running_loop().create_task(self._tick_loop())
         log.info(
             "refbox started",
@@ -163,10 +167,10 @@ class RefboxService:
         message = received.message
         if isinstance(message, SimTimeSync_pb2.SimTimeSync):
             self._sim_clients.add(client)
-            sim_time = message.sim_time.sec + message.sim_time.nsec * 1e-9
-            moved = self.clock.follow_simulator(sim_time)
+            first = self._last_tick == float("-inf")
+            moved = self.clock.follow_simulator(_seconds(message.sim_time))
             self._feed(message, TcpClient(client))
-            if moved:
+            if moved or first:
                 self._tick(self.clock.now())
             return
         self._feed(message, TcpClient(client))
@@ -221,6 +225,13 @@ class RefboxService:
 
 
 _LEVELS = {"debug": 10, "info": 20, "warning": 30, "error": 40}
+
+
+def _seconds(t: Time_pb2.Time) -> float:
+    """The double nearest to a Time's exact value: integer nanoseconds, divided once (``sec +
+    nsec * 1e-9`` is off by an ulp for many times, e.g. 0.12 s, so the engine's clock would not
+    be exactly the simulator's)."""
+    return (t.sec * 1_000_000_000 + t.nsec) / 1e9
 
 
 def _ports(peer: PeerSettings) -> str:

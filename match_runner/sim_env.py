@@ -1,0 +1,270 @@
+"""The RCLL simulation environment: the referee-box emulator and the simulator as one product.
+
+``SimEnvironment`` starts both as child processes with matching settings, waits until both
+answer, tells where robots and team software connect, follows the game over the referee box's
+TCP port, and stops both when asked or when either dies, leaving a run folder:
+
+    run/refbox.out, run/refbox.log.jsonl        the emulator's console and structured log
+    run/simulator.out, run/simulator.log.jsonl  the simulator's
+    run/refbox-report.json                       the emulator's game report
+    run/field.png                                top-down picture of the field at the end
+    run/summary.json                             points per team, phase, exit codes
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from match_runner.processes import Child, python_module
+from wireformat.msgs.llsf_msgs import GameInfo_pb2, GameState_pb2, Team_pb2
+from wireformat.transport import Received, StreamClient
+
+
+class EnvironmentError_(RuntimeError):
+    """The environment could not be brought up (a process died or never answered)."""
+
+
+@dataclass(frozen=True)
+class Ports:
+    """Every port of one environment; the defaults are the real refbox's local setup."""
+
+    refbox_tcp: int = 4444
+    public: tuple[int, int] = (4444, 4445)  # the refbox's send / receive port
+    cyan: tuple[int, int] = (4441, 4446)
+    magenta: tuple[int, int] = (4442, 4447)
+    robots: int = 4450
+
+    @staticmethod
+    def offset(base: int) -> Ports:
+        """All ports shifted by ``base - 4440`` (several environments on one host)."""
+        d = base - 4440
+        return Ports(
+            4444 + d, (4444 + d, 4445 + d), (4441 + d, 4446 + d), (4442 + d, 4447 + d), 4450 + d
+        )
+
+
+@dataclass(frozen=True)
+class SimEnvSettings:
+    run_dir: Path
+    seed: int = 0
+    fixture: Path | None = None
+    speed: float = 1.0  # 0: as fast as possible
+    lockstep: bool = False
+    expected_robots: int = 0
+    ports: Ports = field(default_factory=Ports)
+    cyan: str | None = None
+    magenta: str | None = None
+    team_keys: tuple[tuple[str, str], ...] = ()  # (team name, key); default Carologistics
+    processing_time_scale: float = 1.0
+    host: str = "127.0.0.1"
+    startup_timeout: float = 20.0
+
+
+@dataclass
+class GameView:
+    """What the environment last heard about the game."""
+
+    phase: str = "PRE_GAME"
+    state: str = "INIT"
+    game_time: float = 0.0
+    team_cyan: str = ""
+    team_magenta: str = ""
+    points_cyan: int = 0
+    points_magenta: int = 0
+
+    def line(self) -> str:
+        return (
+            f"{self.phase:<11} {self.state:<10} t={self.game_time:7.1f}s  "
+            f"cyan {self.team_cyan or '-'} {self.points_cyan}  "
+            f"magenta {self.team_magenta or '-'} {self.points_magenta}"
+        )
+
+
+class SimEnvironment:
+    """Emulator + simulator as child processes; ``async with`` starts and stops them."""
+
+    def __init__(
+        self, settings: SimEnvSettings, on_progress: Callable[[GameView], None] | None = None
+    ) -> None:
+        self.settings = settings
+        self.run_dir = settings.run_dir
+        self.view = GameView()
+        self._on_progress = on_progress
+        self.refbox = Child("refbox", self._refbox_args(), self.run_dir / "refbox.out")
+        self.simulator = Child("simulator", self._simulator_args(), self.run_dir / "simulator.out")
+        self._watch: StreamClient | None = None
+        self.died = asyncio.Event()
+        self._monitor: asyncio.Task[None] | None = None
+        self._started_at = 0.0
+        self.game_over = asyncio.Event()
+
+    # -- command lines ---------------------------------------------------------------------
+    def _refbox_args(self) -> list[str]:
+        s, p = self.settings, self.settings.ports
+        args = [
+            "--tcp-port", str(p.refbox_tcp),
+            "--public", f"{p.public[0]}/{p.public[1]}",
+            "--cyan", f"{p.cyan[0]}/{p.cyan[1]}",
+            "--magenta", f"{p.magenta[0]}/{p.magenta[1]}",
+            "--host", s.host,
+            "--report", str(self.run_dir / "refbox-report.json"),
+            "--log-file", str(self.run_dir / "refbox.log.jsonl"),
+            "--wait-for-simulator",
+            "--machines", "simulator",
+        ]  # fmt: skip
+        args += ["--fixture", str(s.fixture)] if s.fixture else ["--seed", str(s.seed)]
+        for name, key in s.team_keys:
+            args += ["--team-key", f"{name}={key}"]
+        for name in {n for n in (s.cyan, s.magenta) if n}:
+            args += ["--team", name]
+        return python_module("refbox_emulator", *args)
+
+    def _simulator_args(self) -> list[str]:
+        s, p = self.settings, self.settings.ports
+        args = [
+            "--refbox", f"{s.host}:{p.refbox_tcp}",
+            "--robot-port", str(p.robots),
+            "--seed", str(s.seed),
+            "--speed", str(s.speed),
+            "--picture", str(self.run_dir / "field.png"),
+            "--log-file", str(self.run_dir / "simulator.log.jsonl"),
+            "--processing-time-scale", str(s.processing_time_scale),
+        ]  # fmt: skip
+        if s.lockstep:
+            args += ["--lockstep", "--expected-robots", str(s.expected_robots)]
+        return python_module("physics_sim", *args)
+
+    # -- lifecycle -------------------------------------------------------------------------
+    async def start(self) -> None:
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        self._started_at = time.time()
+        await self.refbox.start()
+        await self._wait_port(self.settings.ports.refbox_tcp, self.refbox)
+        await self.simulator.start()
+        await self._wait_port(self.settings.ports.robots, self.simulator)
+        self._watch = StreamClient(
+            self.settings.host, self.settings.ports.refbox_tcp, on_message=self._on_refbox
+        )
+        await self._watch.start()
+        await self._watch.wait_connected(self.settings.startup_timeout)
+        for name, color in (
+            (self.settings.cyan, Team_pb2.CYAN),
+            (self.settings.magenta, Team_pb2.MAGENTA),
+        ):
+            if name:
+                self._watch.send(GameInfo_pb2.SetTeamName(team_name=name, team_color=color))
+        self._monitor = asyncio.get_running_loop().create_task(self._watch_children())
+
+    async def _wait_port(self, port: int, child: Child) -> None:
+        deadline = time.monotonic() + self.settings.startup_timeout
+        while time.monotonic() < deadline:
+            if not child.running:
+                raise EnvironmentError_(
+                    f"{child.name} exited with code {child.returncode}:\n{child.tail()}"
+                )
+            try:
+                _, writer = await asyncio.open_connection(self.settings.host, port)
+            except OSError:
+                await asyncio.sleep(0.1)
+                continue
+            writer.close()
+            with contextlib.suppress(OSError):
+                await writer.wait_closed()
+            return
+        raise EnvironmentError_(f"{child.name} did not open port {port} in time:\n{child.tail()}")
+
+    async def _watch_children(self) -> None:
+        while self.refbox.running and self.simulator.running:
+            await asyncio.sleep(0.2)
+        self.died.set()
+
+    async def stop(self) -> dict[str, Any]:
+        if self._monitor is not None:
+            self._monitor.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._monitor
+        if self._watch is not None:
+            await self._watch.close()
+        sim_code = await self.simulator.stop()
+        refbox_code = await self.refbox.stop()
+        summary = self.summary(refbox_code, sim_code)
+        (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+        return summary
+
+    async def __aenter__(self) -> SimEnvironment:
+        try:
+            await self.start()
+        except BaseException:
+            await self.stop()
+            raise
+        return self
+
+    async def __aexit__(self, *exc_info: object) -> None:
+        await self.stop()
+
+    # -- the game --------------------------------------------------------------------------
+    def _on_refbox(self, received: Received) -> None:
+        msg = received.message
+        if not isinstance(msg, GameState_pb2.GameState):
+            return
+        v = self.view
+        v.phase = GameState_pb2.GameState.Phase.Name(msg.phase)
+        v.state = GameState_pb2.GameState.State.Name(msg.state)
+        v.game_time = msg.game_time.sec + msg.game_time.nsec * 1e-9
+        v.team_cyan, v.team_magenta = msg.team_cyan, msg.team_magenta
+        v.points_cyan, v.points_magenta = msg.points_cyan, msg.points_magenta
+        if v.phase == "POST_GAME":
+            self.game_over.set()
+        if self._on_progress is not None:
+            self._on_progress(v)
+
+    def report(self) -> dict[str, Any] | None:
+        """The emulator's game report, once it has written one."""
+        path = self.run_dir / "refbox-report.json"
+        try:
+            return json.loads(path.read_text())  # type: ignore[no-any-return]
+        except (OSError, ValueError):
+            return None
+
+    def summary(self, refbox_code: int | None, sim_code: int | None) -> dict[str, Any]:
+        report = self.report() or {}
+        return {
+            "run_dir": str(self.run_dir),
+            "started": self._started_at,
+            "wall_seconds": round(time.time() - self._started_at, 3),
+            "settings": {
+                k: (str(v) if isinstance(v, Path) else v)
+                for k, v in asdict(self.settings).items()
+                if k != "ports"
+            },
+            "last_game_state": asdict(self.view),
+            "score": report.get("score"),
+            "phase_totals": report.get("phase_totals"),
+            "exit_codes": {"refbox": refbox_code, "simulator": sim_code},
+        }
+
+    def connection_help(self) -> str:
+        s, p = self.settings, self.settings.ports
+        return "\n".join(
+            [
+                f"run folder:       {self.run_dir}",
+                f"referee box TCP:  {s.host}:{p.refbox_tcp} (rcll referee --port {p.refbox_tcp})",
+                f"public channel:   send to {p.public[1]}, listen on {p.public[0]} (UDP, {s.host})",
+                f"cyan channel:     send to {p.cyan[1]}, listen on {p.cyan[0]} (AES once named)",
+                f"magenta channel:  send to {p.magenta[1]}, listen on {p.magenta[0]}",
+                f"robot links:      {s.host}:{p.robots} (TCP, rcll_sim; docs/robot-link.md)",
+                "clock:            "
+                + (
+                    "lockstep"
+                    if s.lockstep
+                    else ("as fast as possible" if s.speed == 0 else f"{s.speed:g}x real time")
+                ),
+            ]
+        )
