@@ -49,6 +49,10 @@ class HubConfig:
     time_sync_hz: float = 10.0  # SimTimeSync to the referee box, in simulated time
     max_lag: float = 1.0  # paced: give up catching up beyond this many wall seconds
     burst_steps: int = 60  # flat out: steps per poll before yielding to the event loop
+    # lockstep: once the referee box acknowledges SimTimeSync (the emulator echoes it; a real
+    # 2016 refbox does not), the next tick waits until it has handled the last sync, so its
+    # MachineInfo reaches the world at the same tick in every run.
+    refbox_barrier: bool = True
 
 
 @dataclass(slots=True)
@@ -88,6 +92,8 @@ class SimulationHub:
         self._tick_open = False  # lockstep: SimTick sent, waiting for acks
         self._sync_period_ns = round(NS_PER_S / self.config.time_sync_hz)
         self._next_sync_ns = 0
+        self._last_sync_ns = -1
+        self._refbox_acked_ns: int | None = None  # None: the referee box never acknowledged
         self.paused = False
 
     @property
@@ -139,6 +145,22 @@ class SimulationHub:
         """MachineInfo from the referee box; applied before the next step (tick in lockstep)."""
         self._machine_info.append(msg)
 
+    def on_refbox_time(self, time_ns: int) -> None:
+        """The referee box acknowledged our SimTimeSync up to ``time_ns`` (emulator extension)."""
+        if self._refbox_acked_ns is None or time_ns > self._refbox_acked_ns:
+            self._refbox_acked_ns = time_ns
+
+    @property
+    def waiting_for_refbox(self) -> bool:
+        """Lockstep barrier: the last sync sent has not been acknowledged yet."""
+        acked = self._refbox_acked_ns
+        return (
+            self.config.refbox_barrier
+            and acked is not None
+            and self._last_sync_ns >= 0
+            and acked < self._last_sync_ns
+        )
+
     def set_paused(self, paused: bool) -> None:
         """Hold the clock (paced mode); SimTimeSync then says paused."""
         self.paused = paused
@@ -186,7 +208,7 @@ class SimulationHub:
         if not active or len(active) < needed:
             return  # the start waits for the expected robots; later, for anyone at all
         if self._tick_open:
-            if any(s.acked_tick != self.tick for s in active):
+            if any(s.acked_tick != self.tick for s in active) or self.waiting_for_refbox:
                 return
             self._tick_open = False
         self._apply_inputs()
@@ -227,6 +249,7 @@ class SimulationHub:
         t = self.world.time_ns
         if force or t >= self._next_sync_ns:
             self._next_sync_ns = t + self._sync_period_ns
+            self._last_sync_ns = t
             speed = 0.0 if self.lockstep or math.isinf(self.config.speed) else self.config.speed
             self._refbox_out.append(sim_time_sync(t, speed, self.paused))
 

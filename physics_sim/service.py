@@ -18,7 +18,7 @@ import structlog
 from physics_sim.hub import SimulationHub
 from physics_sim.render import top_down_png
 from wireformat.errors import ProtocolError, UsageError
-from wireformat.msgs.llsf_msgs import MachineInfo_pb2
+from wireformat.msgs.llsf_msgs import MachineInfo_pb2, SimTimeSync_pb2
 from wireformat.transport import Received, StreamClient, StreamConnection, StreamServer
 from wireformat.transport.common import Address, format_address
 
@@ -150,8 +150,12 @@ class SimService:
 
     # -- referee box -------------------------------------------------------------------------
     def _on_refbox_message(self, received: Received) -> None:
-        if isinstance(received.message, MachineInfo_pb2.MachineInfo):
-            self.hub.on_machine_info(received.message)
+        msg = received.message
+        if isinstance(msg, MachineInfo_pb2.MachineInfo):
+            self.hub.on_machine_info(msg)
+            self._wake.set()
+        elif isinstance(msg, SimTimeSync_pb2.SimTimeSync):  # the emulator's acknowledgement
+            self.hub.on_refbox_time(msg.sim_time.sec * 1_000_000_000 + msg.sim_time.nsec)
             self._wake.set()
 
     def _on_protocol_error(self, error: ProtocolError, source: Address) -> None:
