@@ -11,6 +11,8 @@ blur while turning, drawn from the robot's seeded generator.
 
 from __future__ import annotations
 
+import functools
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -50,14 +52,32 @@ Color = tuple[int, int, int]
 
 
 class _Scene:
-    """Polygons in painting order (far to near), with their 3-D points in one flat list so
-    that one numpy projection serves the whole image."""
+    """Quads in painting order (far to near): their 3-D corners as blocks of (4 k, 3) arrays,
+    so that one numpy projection serves the whole image, and their colours."""
 
-    __slots__ = ("points", "polys")
+    __slots__ = ("blocks", "colors", "glows")
 
     def __init__(self) -> None:
-        self.points: list[tuple[float, float, float]] = []
-        self.polys: list[tuple[int, Color, Color]] = []
+        self.blocks: list[npt.NDArray[np.float64]] = []
+        self.colors: list[Color] = []
+        self.glows: list[Color] = []
+
+    def add(self, block: _Quads) -> None:
+        self.blocks.append(block.points)
+        self.colors += block.colors
+        self.glows += block.glows
+
+
+class _Quads:
+    """Vertical (or flat) quads: corners (4 k, 3) and a colour and bloom colour per quad."""
+
+    __slots__ = ("_pts", "colors", "glows", "points")
+
+    def __init__(self) -> None:
+        self.colors: list[Color] = []
+        self.glows: list[Color] = []
+        self._pts: list[tuple[float, float, float]] = []
+        self.points = np.empty((0, 3))
 
     def quad(
         self,
@@ -66,15 +86,156 @@ class _Scene:
         z0: float,
         z1: float,
         color: Color,
-        glow: Color = _DARK,
+        glow: Color = (0, 0, 0),
     ) -> None:
         """A vertical rectangle from a to b between heights z0 and z1."""
-        self.points += [(a[0], a[1], z0), (b[0], b[1], z0), (b[0], b[1], z1), (a[0], a[1], z1)]
-        self.polys.append((4, color, glow))
+        self._pts += [(a[0], a[1], z0), (b[0], b[1], z0), (b[0], b[1], z1), (a[0], a[1], z1)]
+        self.colors.append(color)
+        self.glows.append(glow)
 
-    def polygon(self, pts: list[tuple[float, float, float]], color: Color) -> None:
-        self.points += pts
-        self.polys.append((len(pts), color, _DARK))
+    def flat(self, pts: list[tuple[float, float, float]], color: Color) -> None:
+        self._pts += pts
+        self.colors.append(color)
+        self.glows.append((0, 0, 0))
+
+    def done(self) -> _Quads:
+        self.points = np.array(self._pts, dtype=np.float64).reshape(-1, 3)
+        return self
+
+
+class _Silhouette:
+    """Quads across the view ray of an upright body of revolution (tower, robot): corner
+    j lies at centre + r_j * (unit vector across the ray), at height z_j."""
+
+    __slots__ = ("colors", "glows", "r", "z")
+
+    def __init__(self, bands: list[tuple[float, float, float, float, Color, Color]]) -> None:
+        # (z0, z1, r_lo, r_hi, colour, glow) per quad; corners as in _Quads.quad(a, b, ...).
+        self.r = np.array([[lo, hi, hi, lo] for _, _, lo, hi, _, _ in bands]).reshape(-1, 1)
+        self.z = np.array([[z0, z0, z1, z1] for z0, z1, _, _, _, _ in bands]).reshape(-1)
+        self.colors = [b[4] for b in bands]
+        self.glows = [b[5] for b in bands]
+
+    def place(self, x: float, y: float, px: float, py: float) -> _Quads:
+        q = _Quads()
+        pts = np.empty((self.z.shape[0], 3))
+        pts[:, 0:2] = self.r * (px, py)
+        pts[:, 0] += x
+        pts[:, 1] += y
+        pts[:, 2] = self.z
+        q.points = pts
+        q.colors = self.colors
+        q.glows = self.glows
+        return q
+
+
+def _tower_bands(
+    lit: tuple[bool, bool, bool], detailed: bool
+) -> list[tuple[float, float, float, float, Color, Color]]:
+    bands: list[tuple[float, float, float, float, Color, Color]] = [
+        (MACHINE_HEIGHT, TOWER_BASE, -0.012, 0.012, (45, 45, 45), _DARK)
+    ]
+    for i, lamp in enumerate(_LAMP_ORDER):
+        z0 = TOWER_BASE + i * LAMP_HEIGHT
+        z1 = z0 + LAMP_HEIGHT - 0.004
+        if lit[i]:
+            bands.append((z0, z1, -TOWER_RADIUS, TOWER_RADIUS, _LIT[lamp], _GLOW[lamp]))
+            if detailed:
+                core = TOWER_RADIUS * 0.45
+                bands.append((z0 + 0.015, z1 - 0.015, -core, core, (235, 245, 250), _GLOW[lamp]))
+        else:
+            u = _UNLIT[lamp]
+            bands.append((z0, z1, -TOWER_RADIUS, TOWER_RADIUS, u, _DARK))
+            if detailed:
+                # Specular highlight on the unlit plastic.
+                off = 0.4 * TOWER_RADIUS
+                r = TOWER_RADIUS * 0.15
+                shine = (u[0] + 40, u[1] + 40, u[2] + 40)
+                bands.append((z0 + 0.01, z1 - 0.01, off - r, off + r, shine, _DARK))
+    top = TOWER_BASE + 3 * LAMP_HEIGHT
+    bands.append((top, top + 0.025, -TOWER_RADIUS, TOWER_RADIUS, (55, 55, 58), _DARK))
+    return bands
+
+
+_TOWERS = {
+    ((g, y, r), detailed): _Silhouette(_tower_bands((g, y, r), detailed))
+    for g, y, r in itertools.product((False, True), repeat=3)
+    for detailed in (False, True)
+}
+
+
+class _MachineModel:
+    """A machine's box quads in the field frame, per set of visible faces and level of detail
+    (a machine's pose rarely changes, so the camera builds these once, not per image)."""
+
+    __slots__ = ("_boxes", "corners", "mids", "normals", "shades", "team", "tower", "x", "y")
+
+    def __init__(self, pose: Pose2D, team: Team) -> None:
+        self.x, self.y = pose.x, pose.y
+        self.corners = machine_corners(pose)
+        self.team = team
+        self.tower = tower_position(pose)
+        self.normals: list[tuple[float, float]] = []
+        self.mids: list[tuple[float, float]] = []
+        for i in range(4):
+            (ax, ay), (bx, by) = self.corners[i], self.corners[(i + 1) % 4]
+            edge_len = math.hypot(bx - ax, by - ay)
+            self.normals.append(((by - ay) / edge_len, -(bx - ax) / edge_len))  # outward
+            self.mids.append(((ax + bx) / 2, (ay + by) / 2))
+        self._boxes: dict[tuple[int, bool, bool], _Quads] = {}
+
+    def visible_faces(self, x0: float, y0: float) -> int:
+        mask = 0
+        for i in range(4):
+            (nx, ny), (mx, my) = self.normals[i], self.mids[i]
+            if nx * (x0 - mx) + ny * (y0 - my) > 0:
+                mask |= 1 << i
+        return mask
+
+    def box(self, faces: int, detailed: bool, top: bool) -> _Quads:
+        key = (faces, detailed, top)
+        quads = self._boxes.get(key)
+        if quads is None:
+            quads = self._boxes[key] = self._build_box(faces, detailed, top)
+        return quads
+
+    def _build_box(self, faces: int, detailed: bool, top: bool) -> _Quads:
+        q = _Quads()
+        corners = self.corners
+        tc = _TEAM[self.team]
+        for i in range(4):
+            if not faces & (1 << i):
+                continue  # back face
+            (ax, ay), (bx, by) = corners[i], corners[(i + 1) % 4]
+            nx, ny = self.normals[i]
+            edge_len = math.hypot(bx - ax, by - ay)
+            # Lambert-like shading against a light from the hall's ceiling corner.
+            shade = 0.65 + 0.35 * max(0.0, 0.6 * nx + 0.8 * ny)
+            body = int(150 * shade)
+            q.quad((ax, ay), (bx, by), 0.0, MACHINE_HEIGHT, (body, body, body + 4))
+            if not detailed:
+                continue
+            team = (int(tc[0] * shade), int(tc[1] * shade), int(tc[2] * shade))
+            q.quad((ax, ay), (bx, by), MACHINE_HEIGHT - 0.12, MACHINE_HEIGHT - 0.06, team)
+            if abs(edge_len - MACHINE_WIDTH) < 1e-6:
+                mx, my = (ax + bx) / 2 + 0.004 * nx, (ay + by) / 2 + 0.004 * ny
+                tx, ty = (bx - ax) / edge_len, (by - ay) / edge_len
+                for half, color in ((TAG_SIZE / 2, (235, 235, 235)), (TAG_SIZE * 0.35, _TAG_INK)):
+                    q.quad(
+                        (mx - half * tx, my - half * ty),
+                        (mx + half * tx, my + half * ty),
+                        _TAG_HEIGHT - half,
+                        _TAG_HEIGHT + half,
+                        color,
+                    )
+        if top:
+            q.flat([(x, y, MACHINE_HEIGHT) for x, y in corners], (175, 175, 178))
+        return q.done()
+
+
+@functools.lru_cache(maxsize=128)
+def _machine_model(pose: Pose2D, team: Team) -> _MachineModel:
+    return _MachineModel(pose, team)
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,6 +277,7 @@ class CameraRenderer:
         self._tint = np.exp(rng.normal(0.0, 0.04, 3))
         self._base_gain = math.exp(rng.normal(0.0, 0.08))
         self._background = self._make_background(rng)
+        self._robot_bodies: dict[tuple[float, float], _Silhouette] = {}
         n = h * w * 3
         self._defocus = (
             cv2.getGaussianKernel(3, config.blur_sigma) if config.blur_sigma > 0.3 else None
@@ -211,9 +373,8 @@ class CameraRenderer:
             else:
                 self._add_robot(scene, cam, obj)
         img = self._background.copy()
-        glow = np.zeros_like(img)
-        lit = self._paint(scene, cam, img, glow)
-        return self._expose(img, glow if lit else None, omega)
+        glow = self._paint(scene, cam, img)
+        return self._expose(img, glow, omega)
 
     @staticmethod
     def _distance(cam: tuple[float, float, float, float], x: float, y: float) -> float:
@@ -236,28 +397,53 @@ class CameraRenderer:
         return bearing - math.asin(min(radius / d, 1.0)) <= half_fov
 
     def _paint(
-        self, scene: _Scene, cam: tuple[float, float, float, float], img: Image, glow: Image
-    ) -> bool:
-        """Fill the polygons into ``img``; lamps' bloom into ``glow``. True if a lamp is lit."""
-        if not scene.polys:
-            return False
-        uv, depth = self._project(cam, np.asarray(scene.points, dtype=np.float64))
-        fixed = np.clip(np.round(uv * 16), -(2**24), 2**24).astype(np.int32)
-        first_lit = next((i for i, p in enumerate(scene.polys) if p[2] != _DARK), None)
-        counts = np.array([p[0] for p in scene.polys])
-        starts = np.cumsum(counts) - counts
-        drawable = (np.minimum.reduceat(depth, starts) > _NEAR).tolist()
-        start = 0
-        for i, (n, color, glow_color) in enumerate(scene.polys):
-            end = start + n
-            if drawable[i]:
-                poly = fixed[start:end]
-                cv2.fillConvexPoly(img, poly, color, lineType=cv2.LINE_8, shift=4)
-                if first_lit is not None and i >= first_lit:
-                    # What is painted in front of a lit lamp also hides its bloom.
-                    cv2.fillConvexPoly(glow, poly, glow_color, lineType=cv2.LINE_8, shift=4)
-            start = end
-        return first_lit is not None
+        self, scene: _Scene, cam: tuple[float, float, float, float], img: Image
+    ) -> Image | None:
+        """Fill the quads into ``img``; returns the lamps' bloom image if a lamp is lit."""
+        colors, glows = scene.colors, scene.glows
+        if not colors:
+            return None
+        pts = scene.blocks[0] if len(scene.blocks) == 1 else np.concatenate(scene.blocks)
+        uv, depth = self._project(cam, pts)
+        fixed = np.clip(np.round(uv * 16), -(2**24), 2**24).astype(np.int32).reshape(-1, 4, 2)
+        # In front of the camera and overlapping the image (fixed point: 16 per pixel).
+        lo_px = fixed.min(axis=1)
+        hi_px = fixed.max(axis=1)
+        w16, h16 = 16 * self.cfg.width, 16 * self.cfg.height
+        on_image = (
+            (depth.reshape(-1, 4).min(axis=1) > _NEAR)
+            & (hi_px[:, 0] >= -16)
+            & (lo_px[:, 0] < w16 + 16)
+            & (hi_px[:, 1] >= -16)
+            & (lo_px[:, 1] < h16 + 16)
+        )
+        drawable = np.flatnonzero(on_image).tolist()
+        for i in drawable:
+            cv2.fillConvexPoly(img, fixed[i], colors[i], lineType=cv2.LINE_8, shift=4)
+        first_lit = next((i for i in drawable if glows[i] != _DARK), None)
+        if first_lit is None:
+            return None
+        # What is painted in front of a lit lamp also hides its bloom; a quad that overlaps no
+        # bloom painted before it changes nothing there, so only those near the lamps are drawn.
+        glow = np.zeros_like(img)
+        lo = lo_px.tolist()
+        hi = hi_px.tolist()
+        box: list[int] | None = None
+        for i in drawable:
+            if i < first_lit:
+                continue
+            g = glows[i]
+            (x0, y0), (x1, y1) = lo[i], hi[i]
+            if g != _DARK:
+                box = (
+                    [x0, y0, x1, y1]
+                    if box is None
+                    else [min(box[0], x0), min(box[1], y0), max(box[2], x1), max(box[3], y1)]
+                )
+            elif box is None or x0 > box[2] or x1 < box[0] or y0 > box[3] or y1 < box[1]:
+                continue
+            cv2.fillConvexPoly(glow, fixed[i], g, lineType=cv2.LINE_8, shift=4)
+        return glow
 
     def _add_machine(
         self,
@@ -268,87 +454,30 @@ class CameraRenderer:
         blink_hz: float,
     ) -> None:
         x0, y0, _, _ = cam
-        corners = machine_corners(m.pose)
-        tc = _TEAM[m.team]
+        model = _machine_model(m.pose, m.team)
         # Level of detail: beyond this distance stripes and tags are under two pixels tall.
-        detailed = math.hypot(m.pose.x - x0, m.pose.y - y0) * 30.0 < self.fx
-        for i in range(4):
-            (ax, ay), (bx, by) = corners[i], corners[(i + 1) % 4]
-            edge_len = math.hypot(bx - ax, by - ay)
-            nx, ny = (by - ay) / edge_len, -(bx - ax) / edge_len  # outward (CCW box)
-            if nx * (x0 - (ax + bx) / 2) + ny * (y0 - (ay + by) / 2) <= 0:
-                continue  # back face
-            # Lambert-like shading against a light from the hall's ceiling corner.
-            shade = 0.65 + 0.35 * max(0.0, 0.6 * nx + 0.8 * ny)
-            body = int(150 * shade)
-            scene.quad((ax, ay), (bx, by), 0.0, MACHINE_HEIGHT, (body, body, body + 4))
-            if not detailed:
-                continue
-            team = (int(tc[0] * shade), int(tc[1] * shade), int(tc[2] * shade))
-            scene.quad((ax, ay), (bx, by), MACHINE_HEIGHT - 0.12, MACHINE_HEIGHT - 0.06, team)
-            if abs(edge_len - MACHINE_WIDTH) < 1e-6:
-                mx, my = (ax + bx) / 2 + 0.004 * nx, (ay + by) / 2 + 0.004 * ny
-                tx, ty = (bx - ax) / edge_len, (by - ay) / edge_len
-                for half, color in ((TAG_SIZE / 2, (235, 235, 235)), (TAG_SIZE * 0.35, _TAG_INK)):
-                    scene.quad(
-                        (mx - half * tx, my - half * ty),
-                        (mx + half * tx, my + half * ty),
-                        _TAG_HEIGHT - half,
-                        _TAG_HEIGHT + half,
-                        color,
-                    )
-        if self.cfg.mount_height > MACHINE_HEIGHT:
-            scene.polygon([(x, y, MACHINE_HEIGHT) for x, y in corners], (175, 175, 178))
-        self._add_tower(scene, cam, m, time, blink_hz)
-
-    def _add_tower(
-        self,
-        scene: _Scene,
-        cam: tuple[float, float, float, float],
-        m: MachineView,
-        time: float,
-        blink_hz: float,
-    ) -> None:
-        x0, y0, _, _ = cam
-        tx, ty = tower_position(m.pose)
+        detailed = math.hypot(model.x - x0, model.y - y0) * 30.0 < self.fx
+        box = model.box(
+            model.visible_faces(x0, y0), detailed, self.cfg.mount_height > MACHINE_HEIGHT
+        )
+        if box.colors:
+            scene.add(box)
+        tx, ty = model.tower
         vx, vy = tx - x0, ty - y0
         d = math.hypot(vx, vy)
         if d < 1e-6:
             return
-        px, py = -vy / d, vx / d  # across the view ray: the tower's silhouette edges
-        detailed = d * 12.0 < self.fx  # lamp highlights wider than about a pixel
-
-        def band(
-            z0: float, z1: float, r: float, color: tuple[int, int, int], glow: tuple[int, int, int]
-        ) -> None:
-            scene.quad((tx - r * px, ty - r * py), (tx + r * px, ty + r * py), z0, z1, color, glow)
-
-        band(MACHINE_HEIGHT, TOWER_BASE, 0.012, (45, 45, 45), _DARK)
-        for i, lamp in enumerate(_LAMP_ORDER):
-            z0 = TOWER_BASE + i * LAMP_HEIGHT
-            z1 = z0 + LAMP_HEIGHT - 0.004
-            if lamp_lit(m.lamps.get(lamp, LampState.OFF), time, blink_hz):
-                band(z0, z1, TOWER_RADIUS, _LIT[lamp], _GLOW[lamp])
-                if detailed:
-                    core = TOWER_RADIUS * 0.45
-                    band(z0 + 0.015, z1 - 0.015, core, (235, 245, 250), _GLOW[lamp])
-            else:
-                u = _UNLIT[lamp]
-                band(z0, z1, TOWER_RADIUS, u, _DARK)
-                if not detailed:
-                    continue
-                # Specular highlight on the unlit plastic.
-                off = 0.4 * TOWER_RADIUS
-                r = TOWER_RADIUS * 0.15
-                scene.quad(
-                    (tx + (off - r) * px, ty + (off - r) * py),
-                    (tx + (off + r) * px, ty + (off + r) * py),
-                    z0 + 0.01,
-                    z1 - 0.01,
-                    (u[0] + 40, u[1] + 40, u[2] + 40),
-                )
-        top = TOWER_BASE + 3 * LAMP_HEIGHT
-        band(top, top + 0.025, TOWER_RADIUS, (55, 55, 58), _DARK)
+        lamps = m.lamps
+        off = LampState.OFF
+        lit = (
+            lamp_lit(lamps.get(Lamp.GREEN, off), time, blink_hz),
+            lamp_lit(lamps.get(Lamp.YELLOW, off), time, blink_hz),
+            lamp_lit(lamps.get(Lamp.RED, off), time, blink_hz),
+        )
+        # The tower's silhouette edges lie across the view ray; highlights only when they are
+        # wider than about a pixel.
+        tower = _TOWERS[(lit, d * 12.0 < self.fx)]
+        scene.add(tower.place(tx, ty, -vy / d, vx / d))
 
     def _add_robot(
         self, scene: _Scene, cam: tuple[float, float, float, float], r: RobotView
@@ -358,29 +487,37 @@ class CameraRenderer:
         d = math.hypot(vx, vy)
         if d <= r.radius:
             return
-        px, py = -vy / d, vx / d
-        for z0, z1, rad, color in (
-            (0.0, 0.32, r.radius, (45, 45, 48)),
-            (0.32, r.height, r.radius * 0.8, (105, 108, 110)),
-        ):
-            scene.quad(
-                (r.x - rad * px, r.y - rad * py), (r.x + rad * px, r.y + rad * py), z0, z1, color
+        key = (r.radius, r.height)
+        body = self._robot_bodies.get(key)
+        if body is None:
+            rad, top = r.radius, r.height
+            body = self._robot_bodies[key] = _Silhouette(
+                [
+                    (0.0, 0.32, -rad, rad, (45, 45, 48), _DARK),
+                    (0.32, top, -0.8 * rad, 0.8 * rad, (105, 108, 110), _DARK),
+                ]
             )
+        scene.add(body.place(r.x, r.y, -vy / d, vx / d))
 
     # -- sensor effects ------------------------------------------------------------------------
     def _expose(self, img: Image, glow: Image | None, omega: float) -> Image:
         cfg = self.cfg
         gain = self._base_gain * math.exp(self._rng.normal(0.0, cfg.exposure_sigma))
-        out = cv2.convertScaleAbs(img, alpha=gain)
+        # The gain rides on a pass that runs anyway (bloom mix or defocus), not one of its own.
+        kernel = self._defocus
         if glow is not None:
             # Bloom: blur at half resolution (a full-size Gaussian costs several times more).
             w, h = cfg.width, cfg.height
             small = cv2.resize(glow, (max(w // 2, 1), max(h // 2, 1)), interpolation=cv2.INTER_AREA)
             small = cv2.blur(small, (3, 3))
             bloom = cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR)
-            out = cv2.addWeighted(out, 1.0, bloom, 0.6 * gain, 0.0)
-        if self._defocus is not None:
-            out = cv2.sepFilter2D(out, -1, self._defocus, self._defocus)
+            out = cv2.addWeighted(img, gain, bloom, 0.6 * gain, 0.0)
+            if kernel is not None:
+                out = cv2.sepFilter2D(out, -1, kernel, kernel)
+        elif kernel is not None:
+            out = cv2.sepFilter2D(img, -1, kernel * gain, kernel)
+        else:
+            out = cv2.convertScaleAbs(img, alpha=gain)
         smear = abs(omega) * cfg.motion_blur_exposure * self.fx
         if smear >= 1.5:
             k = min(round(smear), cfg.width // 4)

@@ -82,6 +82,8 @@ class Robot:
         self._space = space
 
         self.target = (0.0, 0.0, 0.0)  # commanded (vx, vy, omega), robot frame
+        self._control_moving = False  # the control body's velocity was last set non-zero
+        self._control_omega = 0.0
         self.setpoint = (0.0, 0.0, 0.0)  # after the acceleration limits: what the wheels do
         self.last_command_time = 0.0
         self.holding: Workpiece | None = None
@@ -138,11 +140,17 @@ class Robot:
         ew = max(-dw, min(dw, tw - sw))
         sx, sy, sw = sx + ex, sy + ey, sw + ew
         self.setpoint = (sx, sy, sw)
-        angle = self.body.angle
-        c, s = math.cos(angle), math.sin(angle)
-        self.control.velocity = (c * sx - s * sy, s * sx + c * sy)
-        self.control.angular_velocity = sw
-        self._integrate_odometry(dt, sx, sy, sw)
+        # pymunk's attribute setters cost microseconds each: skip the ones that change nothing.
+        if sx or sy or self._control_moving:
+            angle = self.body.angle
+            c, s = math.cos(angle), math.sin(angle)
+            self.control.velocity = (c * sx - s * sy, s * sx + c * sy)
+            self._control_moving = bool(sx or sy)
+        if sw != self._control_omega:
+            self.control.angular_velocity = sw
+            self._control_omega = sw
+        if sx or sy or sw:
+            self._integrate_odometry(dt, sx, sy, sw)
 
     def _integrate_odometry(self, dt: float, vx: float, vy: float, omega: float) -> None:
         # Wheel odometry integrates what the wheels turn (the set-point), not what the body
@@ -222,11 +230,11 @@ class Robot:
         b = self._loc_bias
         for i in range(3):
             b[i] = b[i] * decay + sig_b[i] * keep * n[i]
-        p = self.pose
+        p = self.body.position
         return Pose2D(
             p.x + b[0] + sig_w[0] * n[3],
             p.y + b[1] + sig_w[1] * n[4],
-            wrap_angle(p.yaw + b[2] + sig_w[2] * n[5]),
+            wrap_angle(wrap_angle(self.body.angle) + b[2] + sig_w[2] * n[5]),
         )
 
     def gripper_point(self) -> tuple[float, float]:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from typing import cast
 
 import numpy as np
 import numpy.typing as npt
@@ -111,6 +112,18 @@ class _RobotSlot:
     grip: _PendingGrip | None = None
     seq: int = 0
     last_scan: npt.NDArray[np.float32] | None = None
+    lidar_noise: npt.NDArray[np.float64] | None = None
+    lidar_noise_at: int = 0
+
+    def lidar_noise_row(self, sigma: float, beams: int) -> npt.NDArray[np.float64]:
+        """The range noise of this robot's next scan (drawn 16 scans at a time)."""
+        noise = self.lidar_noise
+        if noise is None or self.lidar_noise_at >= noise.shape[0]:
+            noise = self.lidar_noise = self.lidar_rng.normal(0.0, sigma, (16, beams))
+            self.lidar_noise_at = 0
+        row: npt.NDArray[np.float64] = noise[self.lidar_noise_at]
+        self.lidar_noise_at += 1
+        return row
 
 
 @dataclass(frozen=True, slots=True)
@@ -188,6 +201,14 @@ class World:
         self._caster = RayCaster(StaticGeometry.build([], 0.0, [], 0.0))
         self._tags = TagTable([], [])
         self._machine_order: list[str] = []
+        loc = self.config.localisation
+        self._loc_sigma = (
+            math.hypot(loc.bias_sigma_xy, loc.noise_sigma_xy),
+            math.hypot(loc.bias_sigma_yaw, loc.noise_sigma_yaw),
+        )
+        # No sensor of any robot is due before this time (0: look at every schedule).
+        self._next_sense_ns = 0
+        self._views: tuple[int, list[object]] | None = None  # camera machine views per step
 
     # -- time ----------------------------------------------------------------------------------
     @property
@@ -350,6 +371,7 @@ class World:
         robot.last_command_time = self.time
         self._slots[rid] = slot
         self._reorder()
+        self._next_sense_ns = 0
         return rid
 
     def _reorder(self) -> None:
@@ -375,6 +397,7 @@ class World:
             r.holding = None
         r.remove()
         self._reorder()
+        self._next_sense_ns = 0
 
     def robots(self) -> list[RobotId]:
         return list(self._order)
@@ -413,7 +436,8 @@ class World:
                 self._finish_grip(slot, slot.grip.command, now_ns)
         for name in self._machine_order:
             self._station_events(self.stations[name].advance(dt))
-        self._sense(now_ns)
+        if now_ns >= self._next_sense_ns:
+            self._sense(now_ns)
 
     def run(self, seconds: float) -> None:
         """Step for ``seconds`` of simulated time (convenience for tests and tools)."""
@@ -430,8 +454,10 @@ class World:
             cam = slot.camera.update(cmd)
             slot.camera = cam
             slot.camera_schedule = RateSchedule(cam.rate_hz, now_ns) if cam.enabled else None
+            self._next_sense_ns = 0
         elif isinstance(cmd, CameraShot):
             slot.camera_shots.append(cmd.seq)
+            self._next_sense_ns = 0
 
     # -- gripper -------------------------------------------------------------------------------
     def _start_grip(self, slot: _RobotSlot, cmd: Grip, now_ns: int) -> None:
@@ -593,6 +619,12 @@ class World:
             streamed = slot.camera_schedule is not None and slot.camera_schedule.due(now_ns)
             if streamed or slot.camera_shots:
                 self._emit_images(slot, now_ns, streamed)
+        self._next_sense_ns = min(
+            min(s.frame.next_ns, s.lidar.next_ns, s.tags.next_ns)
+            if s.camera_schedule is None
+            else min(s.frame.next_ns, s.lidar.next_ns, s.tags.next_ns, s.camera_schedule.next_ns)
+            for s in self._slot_list
+        )
 
     def _scan(self, indices: list[int], circles: Circles) -> dict[int, npt.NDArray[np.float32]]:
         lid = self.config.lidar
@@ -606,14 +638,16 @@ class World:
             np.asarray(indices, dtype=np.int64),
             lid.range_max,
         )
+        # Each robot's own generator, drawn in blocks of scans; one array op for all robots.
+        true += np.stack(
+            [self._slot_list[i].lidar_noise_row(lid.noise_sigma, lid.beams) for i in indices]
+        )
+        true[(true < lid.range_min) | (true > lid.range_max)] = np.inf
+        scans = true.astype(np.float32)
         out: dict[int, npt.NDArray[np.float32]] = {}
         for row, i in enumerate(indices):
-            slot = self._slot_list[i]
-            r = true[row]
-            noisy = r + slot.lidar_rng.normal(0.0, lid.noise_sigma, r.shape[0])
-            noisy[(noisy < lid.range_min) | (noisy > lid.range_max)] = np.inf
-            scan = noisy.astype(np.float32)
-            slot.last_scan = scan
+            scan = scans[row]
+            self._slot_list[i].last_scan = scan
             out[i] = scan
         return out
 
@@ -625,7 +659,6 @@ class World:
         tags: tuple[TagDetection, ...] | None,
     ) -> None:
         robot = slot.robot
-        loc = self.config.localisation
         if slot.grip is not None:
             state = GripperState.BUSY
         elif robot.holding is not None:
@@ -640,8 +673,8 @@ class World:
                 seq=slot.seq,
                 odometry=robot.read_odometry(),
                 localisation=robot.read_localisation(now_ns / 1e9),
-                loc_sigma_xy=math.hypot(loc.bias_sigma_xy, loc.noise_sigma_xy),
-                loc_sigma_yaw=math.hypot(loc.bias_sigma_yaw, loc.noise_sigma_yaw),
+                loc_sigma_xy=self._loc_sigma[0],
+                loc_sigma_yaw=self._loc_sigma[1],
                 ranges=scan,
                 tags=tags,
                 gripper=state,
@@ -654,7 +687,11 @@ class World:
         from physics_sim.camera import MachineView, RobotView  # OpenCV only when images are used
 
         renderer = slot.camera.renderer()
-        machines = [MachineView(m.pose, m.lamps, m.team) for _, m in sorted(self.machines.items())]
+        # All cameras of a step see the same machines: build their views once per step.
+        if self._views is None or self._views[0] != now_ns:
+            views = [MachineView(m.pose, m.lamps, m.team) for _, m in sorted(self.machines.items())]
+            self._views = (now_ns, list(views))
+        machines = cast(list[MachineView], self._views[1])
         me = slot.robot
         others = [
             RobotView(p.x, p.y, r.radius, r.height)

@@ -172,6 +172,11 @@ class RefboxService:
             self._feed(message, TcpClient(client))
             if moved or first:
                 self._tick(self.clock.now())
+            # Emulator extension: echo the sync once its tick is done, so that a lockstep
+            # simulator can wait for what the refbox sent up to that time (a real refbox does
+            # not answer; the simulator then runs without this barrier).
+            if conn.is_open:
+                conn.send(message)
             return
         self._feed(message, TcpClient(client))
 

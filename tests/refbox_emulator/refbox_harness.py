@@ -1,13 +1,15 @@
-"""Test harness: drives a RefereeBox with a 40 ms clock and builds the messages of the
-scenario stimuli of rules-2016.md section 8 (no sockets)."""
+"""Test harness: builds the messages of the scenario stimuli of rules-2016.md section 8 and
+drives a RefereeBox with a 40 ms clock by direct calls (:class:`Game`, no sockets); the same
+scenarios run over real sockets with ``netgame.NetworkGame`` (both are :class:`GameBase`)."""
 
 from __future__ import annotations
 
 import copy
+from abc import ABC, abstractmethod
 from collections.abc import Iterable
 from functools import cache
 from pathlib import Path
-from typing import TypeVar
+from typing import Protocol, TypeVar
 
 from google.protobuf.message import Message
 
@@ -44,6 +46,8 @@ from wireformat.msgs.llsf_msgs import (
 
 F16_PATH = Path(__file__).resolve().parents[2] / "refbox_emulator" / "fixtures" / "f16.yaml"
 TICK = 0.04
+MAX_CLOCK = 10_000.0
+"""Clock time after which ``run_until`` gives up."""
 SHELL = TcpClient(1)
 M = TypeVar("M", bound=Message)
 
@@ -60,38 +64,42 @@ def f16_config(**overrides: object) -> EmulatorConfig:
     return EmulatorConfig(**fields)
 
 
-class Game:
-    """A RefereeBox with its clock; collects every effect it returns."""
+class GameBase(ABC):
+    """What a scenario drives and looks at, independent of how the stimuli reach the refbox.
 
-    def __init__(
-        self, config: EmulatorConfig | None = None, rules: RulesProfile | None = None
-    ) -> None:
-        self.box = RefereeBox(config or f16_config(), rules)
-        self.now = 0.0
-        self.effects: list[Effect] = []
+    The stimuli build the messages of rules-2016.md section 8 and hand them to :meth:`send`
+    with the origin the scenario names; the clock is advanced by :meth:`tick`,
+    :meth:`run_for` and :meth:`run_until` (40 ms ticks). State observations read the engine
+    (``box``); what the refbox *sends* is seen through :meth:`sent`.
+    """
 
-    # -- clock -----------------------------------------------------------------------------
+    now: float
 
-    def tick(self) -> list[Effect]:
-        self.now = round(self.now + TICK, 6)
-        out = self.box.tick(self.now)
-        self.effects.extend(out)
-        return out
+    @property
+    @abstractmethod
+    def box(self) -> RefereeBox: ...
 
+    @abstractmethod
+    def send(self, msg: Message, origin: Origin = SHELL) -> list[Effect] | None: ...
+
+    @abstractmethod
+    def tick(self) -> list[Effect] | None: ...
+
+    @abstractmethod
     def run_for(self, seconds: float) -> None:
         """Tick for ``seconds`` of clock time."""
-        end = self.now + seconds - 1e-9
-        while self.now < end:
-            self.tick()
 
+    @abstractmethod
     def run_until(self, game_time: float, phase: Phase | None = None) -> None:
         """Tick until the first tick with game time >= ``game_time`` (in ``phase``)."""
-        while (
-            phase is not None and self.phase is not phase
-        ) or self.box.flow.game_time < game_time:
-            if self.now > 10_000:
-                raise AssertionError("game does not get there")
-            self.tick()
+
+    @abstractmethod
+    def sent(self, kind: type[M], destination: Destination | None = None) -> list[M]:
+        """Messages of ``kind`` the refbox sent (to ``destination``) since the last clear."""
+
+    @abstractmethod
+    def clear(self) -> None:
+        """Forget what was sent so far."""
 
     @property
     def phase(self) -> Phase:
@@ -102,11 +110,6 @@ class Game:
         return self.box.flow.game_time
 
     # -- messages --------------------------------------------------------------------------
-
-    def send(self, msg: Message, origin: Origin = SHELL) -> list[Effect]:
-        out = self.box.handle(msg, origin, self.now)
-        self.effects.extend(out)
-        return out
 
     def set_state(self, state: int) -> None:
         self.send(GameState_pb2.SetGameState(state=state))
@@ -152,7 +155,7 @@ class Game:
         rs: RingColor | None = None,
         cs: int | None = None,
         channel: Channel | None = None,
-    ) -> list[Effect]:
+    ) -> None:
         msg = MachineInstructions_pb2.PrepareMachine(team_color=int(team), machine=machine)
         if bs is not None:
             msg.instruction_bs.side, msg.instruction_bs.color = bs[0], int(bs[1])
@@ -162,7 +165,7 @@ class Game:
             msg.instruction_rs.ring_color = int(rs)
         if cs is not None:
             msg.instruction_cs.operation = cs
-        return self.send(msg, FromUdp(channel or Channel.of(team)))
+        self.send(msg, FromUdp(channel or Channel.of(team)))
 
     def mps(self, machine: str, *events: int) -> None:
         for event in events:
@@ -198,7 +201,7 @@ class Game:
     def deliver_order(self, team: Team, order_id: int) -> None:
         self.send(OrderInfo_pb2.SetOrderDelivered(team_color=int(team), order_id=order_id))
 
-    def beacon(self, team: Team | None, number: int, name: str = "", seq: int = 1) -> list[Effect]:
+    def beacon(self, team: Team | None, number: int, name: str = "", seq: int = 1) -> None:
         msg = BeaconSignal_pb2.BeaconSignal(
             time=Time_pb2.Time(sec=int(self.now), nsec=0),
             seq=seq,
@@ -208,7 +211,8 @@ class Game:
         )
         if team is not None:
             msg.team_color = int(team)
-        return self.send(msg, FromUdp(Channel.of(team or Team.CYAN), host="10.0.0.1"))
+        # On the network the sender's host is the loopback address the datagram comes from.
+        self.send(msg, FromUdp(Channel.of(team or Team.CYAN), host="10.0.0.1"))
 
     def maintenance(self, team: Team, number: int, on: bool) -> None:
         self.send(
@@ -244,6 +248,54 @@ class Game:
             e.points for e in self.box.scoreboard.events[mark:] if team is None or e.team is team
         ]
 
+    def attentions(self) -> list[str]:
+        return [m.message for m in self.sent(AttentionMessage_pb2.AttentionMessage, ALL_TCP)]
+
+
+class Game(GameBase):
+    """A RefereeBox with its clock, driven by direct calls; collects every effect it returns."""
+
+    def __init__(
+        self, config: EmulatorConfig | None = None, rules: RulesProfile | None = None
+    ) -> None:
+        self._box = RefereeBox(config or f16_config(), rules)
+        self.now = 0.0
+        self.effects: list[Effect] = []
+
+    @property
+    def box(self) -> RefereeBox:
+        return self._box
+
+    # -- clock -----------------------------------------------------------------------------
+
+    def tick(self) -> list[Effect]:
+        self.now = next_tick(self.now)
+        out = self.box.tick(self.now)
+        self.effects.extend(out)
+        return out
+
+    def run_for(self, seconds: float) -> None:
+        end = self.now + seconds - 1e-9
+        while self.now < end:
+            self.tick()
+
+    def run_until(self, game_time: float, phase: Phase | None = None) -> None:
+        while (
+            phase is not None and self.phase is not phase
+        ) or self.box.flow.game_time < game_time:
+            if self.now > MAX_CLOCK:
+                raise AssertionError("game does not get there")
+            self.tick()
+
+    # -- messages --------------------------------------------------------------------------
+
+    def send(self, msg: Message, origin: Origin = SHELL) -> list[Effect]:
+        out = self.box.handle(msg, origin, self.now)
+        self.effects.extend(out)
+        return out
+
+    # -- observation -----------------------------------------------------------------------
+
     def sent(self, kind: type[M], destination: Destination | None = None) -> list[M]:
         return [
             e.message
@@ -253,14 +305,25 @@ class Game:
             and (destination is None or e.destination == destination)
         ]
 
-    def attentions(self) -> list[str]:
-        return [m.message for m in self.sent(AttentionMessage_pb2.AttentionMessage, ALL_TCP)]
-
     def clear(self) -> None:
         self.effects.clear()
 
     def clone(self) -> Game:
         return copy.deepcopy(self)
+
+
+def next_tick(now: float) -> float:
+    """The clock time of the tick after ``now`` (rounded so that both modes agree exactly)."""
+    return round(now + TICK, 6)
+
+
+def ticks_for(now: float, seconds: float) -> list[float]:
+    """The clock times of the ticks :meth:`Game.run_for` makes from ``now``."""
+    end, times = now + seconds - 1e-9, []
+    while now < end:
+        now = next_tick(now)
+        times.append(now)
+    return times
 
 
 @cache
@@ -296,3 +359,40 @@ def exploration_game() -> Game:
     """F16 at the first EXPLORATION tick after a full SETUP; a fresh copy each call."""
     game = _exploration_start().clone()
     return game
+
+
+class Games(Protocol):
+    """Makes the games a scenario starts from, in one mode (``direct`` or ``network``)."""
+
+    mode: str
+
+    def new(
+        self, config: EmulatorConfig | None = None, rules: RulesProfile | None = None
+    ) -> GameBase:
+        """A fresh game in PRE_GAME."""
+
+    def exploration(self) -> GameBase:
+        """The game at the first EXPLORATION tick after a full SETUP."""
+
+    def production(self, at: float = 0.0) -> GameBase:
+        """The game at the first PRODUCTION tick with game time >= ``at``."""
+
+    def close(self) -> None: ...
+
+
+class DirectGames:
+    """The direct mode: games driven by calls, start states deep-copied from cached runs."""
+
+    mode = "direct"
+
+    def new(self, config: EmulatorConfig | None = None, rules: RulesProfile | None = None) -> Game:
+        return Game(config, rules)
+
+    def exploration(self) -> Game:
+        return exploration_game()
+
+    def production(self, at: float = 0.0) -> Game:
+        return production_game(at)
+
+    def close(self) -> None:
+        pass

@@ -1,25 +1,28 @@
-"""Scenarios D01-D12 of rules-2016.md section 8.4 (delivery scoring, fixture F16)."""
+"""Scenarios D01-D12 of rules-2016.md section 8.4 (delivery scoring, fixture F16).
+Each runs twice, direct and over the network (the ``games`` fixture, conftest.py)."""
 
 from __future__ import annotations
 
-from refbox_harness import Game, f16_config, f16_fixture, production_game
+import pytest
+from refbox_harness import GameBase, Games, f16_config, f16_fixture
 
 from field_model import Team
 from refbox_emulator import Phase
 from refbox_emulator.products import BaseColor, CapColor, RingColor
 
+pytestmark = pytest.mark.timeout(60)
 CYAN, MAGENTA = Team.CYAN, Team.MAGENTA
 BLACK, RED, SILVER = BaseColor.BLACK, BaseColor.RED, BaseColor.SILVER
 GREY, CAP_BLACK = CapColor.GREY, CapColor.BLACK
 BLUE, GREEN, ORANGE, YELLOW = RingColor.BLUE, RingColor.GREEN, RingColor.ORANGE, RingColor.YELLOW
 
 
-def delivered(g: Game, order: int, team: Team) -> int:
+def delivered(g: GameBase, order: int, team: Team) -> int:
     return g.box.orders.orders[order].delivered[team]
 
 
-def test_D01_standing_order_then_too_many() -> None:
-    g = production_game()
+def test_D01_standing_order_then_too_many(games: Games) -> None:
+    g = games.production()
     g.run_until(8)
     g.ds(CYAN, 2)
     mark = g.mark()
@@ -33,8 +36,8 @@ def test_D01_standing_order_then_too_many() -> None:
     assert delivered(g, 1, CYAN) == 2
 
 
-def test_D02_too_early_is_a_zero_point_event() -> None:
-    g = production_game()
+def test_D02_too_early_is_a_zero_point_event(games: Games) -> None:
+    g = games.production()
     g.run_until(200)
     g.ds(CYAN, 2)
     mark = g.mark()
@@ -44,8 +47,8 @@ def test_D02_too_early_is_a_zero_point_event() -> None:
     assert delivered(g, 5, CYAN) == 0
 
 
-def test_D03_c1_in_window() -> None:
-    g = production_game()
+def test_D03_c1_in_window(games: Games) -> None:
+    g = games.production()
     g.run_until(600)
     g.ds(CYAN, 2)
     mark = g.mark()
@@ -54,8 +57,8 @@ def test_D03_c1_in_window() -> None:
     assert delivered(g, 5, CYAN) == 1
 
 
-def test_D04_c2_in_window() -> None:
-    g = production_game(at=700)
+def test_D04_c2_in_window(games: Games) -> None:
+    g = games.production(at=700)
     g.ds(CYAN, 2)
     mark = g.mark()
     g.deliver(CYAN, SILVER, (BLUE, YELLOW), CAP_BLACK)
@@ -63,8 +66,8 @@ def test_D04_c2_in_window() -> None:
     assert sum(g.points_since(mark)) == 85
 
 
-def test_D05_c3_equal_cost_rings_collapse() -> None:
-    g = production_game(at=700)
+def test_D05_c3_equal_cost_rings_collapse(games: Games) -> None:
+    g = games.production(at=700)
     g.run_until(702)
     g.ds(CYAN, 3)
     mark = g.mark()
@@ -73,8 +76,8 @@ def test_D05_c3_equal_cost_rings_collapse() -> None:
     assert sum(g.points_since(mark)) == 125
 
 
-def test_D05_distinct_point_events_switch_gives_rulebook_130() -> None:
-    g = Game(f16_config(strict={"distinct_point_events": True}))
+def test_D05_distinct_point_events_switch_gives_rulebook_130(games: Games) -> None:
+    g = games.new(f16_config(strict={"distinct_point_events": True}))
     g.start()
     g.set_phase(Phase.PRODUCTION)  # the referee skips ahead
     g.run_until(702)
@@ -83,8 +86,8 @@ def test_D05_distinct_point_events_switch_gives_rulebook_130() -> None:
     assert g.points(CYAN) == 130
 
 
-def test_D06_late_deliveries_then_too_many() -> None:
-    g = production_game()
+def test_D06_late_deliveries_then_too_many(games: Games) -> None:
+    g = games.production()
     g.run_until(553.5)
     g.ds(MAGENTA, 3)
     mark = g.mark()
@@ -103,8 +106,8 @@ def test_D06_late_deliveries_then_too_many() -> None:
     assert delivered(g, 3, MAGENTA) == 3
 
 
-def test_D07_wrong_gate() -> None:
-    g = production_game(at=380)
+def test_D07_wrong_gate(games: Games) -> None:
+    g = games.production(at=380)
     g.run_until(382)
     g.ds(CYAN, 2)
     mark = g.mark()
@@ -113,16 +116,16 @@ def test_D07_wrong_gate() -> None:
     assert delivered(g, 2, CYAN) == 0
 
 
-def test_D08_unprepared_ds_is_a_wildcard_gate() -> None:
-    g = production_game(at=380)
+def test_D08_unprepared_ds_is_a_wildcard_gate(games: Games) -> None:
+    g = games.production(at=380)
     mark = g.mark()
     g.deliver(MAGENTA, RED, (), CAP_BLACK)
     assert sum(g.points_since(mark)) == 30
     assert delivered(g, 2, MAGENTA) == 1
 
 
-def test_D09_no_order_with_these_colours() -> None:
-    g = production_game(at=700)
+def test_D09_no_order_with_these_colours(games: Games) -> None:
+    g = games.production(at=700)
     mark = g.mark()
     g.deliver(CYAN, SILVER, (YELLOW, BLUE), CAP_BLACK)
     assert g.points_since(mark) == []
@@ -130,8 +133,8 @@ def test_D09_no_order_with_these_colours() -> None:
     assert g.box.desk.pending == []
 
 
-def test_D10_pending_delivery_scores_when_overtime_order_activates() -> None:
-    g = production_game(at=380)
+def test_D10_pending_delivery_scores_when_overtime_order_activates(games: Games) -> None:
+    g = games.production(at=380)
     g.run_until(381)
     g.ds(CYAN, 3)
     delivered_at = g.t
@@ -150,7 +153,7 @@ def test_D10_pending_delivery_scores_when_overtime_order_activates() -> None:
     assert g.box.points[CYAN] == 30
 
 
-def test_D11_in_window_preferred_over_late_and_too_early() -> None:
+def test_D11_in_window_preferred_over_late_and_too_early(games: Games) -> None:
     fixture = f16_fixture()
     orders = []
     for o in fixture.orders:
@@ -159,7 +162,7 @@ def test_D11_in_window_preferred_over_late_and_too_early() -> None:
         elif o.id == 4:
             o = o.model_copy(update={"base": SILVER, "activation": 0})
         orders.append(o)
-    g = Game(f16_config(fixture=fixture.model_copy(update={"orders": orders})))
+    g = games.new(f16_config(fixture=fixture.model_copy(update={"orders": orders})))
     g.start()
     g.run_until(601, Phase.PRODUCTION)
     g.ds(CYAN, 3)
@@ -169,8 +172,8 @@ def test_D11_in_window_preferred_over_late_and_too_early() -> None:
     assert (delivered(g, 2, CYAN), delivered(g, 3, CYAN), delivered(g, 4, CYAN)) == (1, 0, 0)
 
 
-def test_D12_ds_gate_is_consumed_by_a_delivery() -> None:
-    g = production_game()
+def test_D12_ds_gate_is_consumed_by_a_delivery(games: Games) -> None:
+    g = games.production()
     g.run_until(10)
     g.ds(MAGENTA, 2)
     mark = g.mark()
@@ -183,9 +186,9 @@ def test_D12_ds_gate_is_consumed_by_a_delivery() -> None:
     assert g.points_since(mark) == [1]
 
 
-def test_D12_consumed_gate_is_a_wildcard_for_the_next_report() -> None:
+def test_D12_consumed_gate_is_a_wildcard_for_the_next_report(games: Games) -> None:
     # Gate 2 still in use would make RED/BLACK a wrong-gate +1; the wildcard finds order 2.
-    g = production_game(at=380)
+    g = games.production(at=380)
     g.ds(MAGENTA, 2)
     g.deliver(MAGENTA, BLACK, (), GREY)
     g.tick()

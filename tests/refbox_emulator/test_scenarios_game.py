@@ -1,8 +1,10 @@
-"""Scenarios G01-G06 of rules-2016.md section 8.2 (game flow, fixture F16)."""
+"""Scenarios G01-G06 of rules-2016.md section 8.2 (game flow, fixture F16).
+Each runs twice, direct and over the network (the ``games`` fixture, conftest.py)."""
 
 from __future__ import annotations
 
-from refbox_harness import TICK, Game, exploration_game, production_game
+import pytest
+from refbox_harness import TICK, Games
 
 from field_model import Team
 from refbox_emulator import GameState, MachineState, Phase
@@ -10,11 +12,12 @@ from refbox_emulator.lights import RED_BLINK
 from refbox_emulator.products import BaseColor, CapColor
 from wireformat.msgs.llsf_msgs import MachineCommands_pb2
 
+pytestmark = pytest.mark.timeout(60)
 CYAN, MAGENTA = Team.CYAN, Team.MAGENTA
 
 
-def test_G01_full_game_flow_with_team_names() -> None:
-    g = Game()
+def test_G01_full_game_flow_with_team_names(games: Games) -> None:
+    g = games.new()
     assert (g.box.flow.state, g.phase) == (GameState.WAIT_START, Phase.PRE_GAME)
     g.start()
     assert g.phase is Phase.SETUP
@@ -32,15 +35,15 @@ def test_G01_full_game_flow_with_team_names() -> None:
     assert g.t > 0
 
 
-def test_G02_training_game_without_team_names_skips_setup() -> None:
-    g = Game()
+def test_G02_training_game_without_team_names_skips_setup(games: Games) -> None:
+    g = games.new()
     g.start(names=False)
     assert g.phase is Phase.EXPLORATION
     assert g.box.flow.state is GameState.RUNNING
 
 
-def test_G03_pause_freezes_game_time_and_machine_timers() -> None:
-    g = production_game()
+def test_G03_pause_freezes_game_time_and_machine_timers(games: Games) -> None:
+    g = games.production()
     g.run_until(10)
     g.mps("M-CS2", MachineCommands_pb2.AVAILABLE)  # breaks it: input while not prepared
     broken_at = g.t
@@ -65,8 +68,8 @@ def test_G03_pause_freezes_game_time_and_machine_timers() -> None:
     assert g.state("M-CS2") is MachineState.IDLE
 
 
-def test_G04_different_score_ends_game_at_900() -> None:
-    g = production_game()
+def test_G04_different_score_ends_game_at_900(games: Games) -> None:
+    g = games.production()
     g.run_until(8)
     g.ds(CYAN, 2)
     g.deliver(CYAN, BaseColor.BLACK, (), CapColor.GREY)
@@ -80,8 +83,8 @@ def test_G04_different_score_ends_game_at_900() -> None:
     assert not g.box.orders.orders[8].active
 
 
-def test_G05_tie_goes_to_overtime_until_1200() -> None:
-    g = production_game()
+def test_G05_tie_goes_to_overtime_until_1200(games: Games) -> None:
+    g = games.production()
     g.run_until(900)
     assert g.phase is Phase.PRODUCTION
     assert g.box.flow.overtime
@@ -94,8 +97,8 @@ def test_G05_tie_goes_to_overtime_until_1200() -> None:
     assert 1200 <= g.t < 1200 + TICK + 1e-9
 
 
-def test_G06_exploration_floored_separately_from_production() -> None:
-    g = exploration_game()
+def test_G06_exploration_floored_separately_from_production(games: Games) -> None:
+    g = games.exploration()
     g.report(MAGENTA, ("M-BS", "wrongtyp", 20))
     g.run_until(10, Phase.PRODUCTION)
     g.deliver(MAGENTA, BaseColor.BLACK, (), CapColor.GREY)  # DS never prepared: gate 0

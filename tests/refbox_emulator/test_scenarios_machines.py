@@ -1,8 +1,10 @@
-"""Scenarios M01-M12 of rules-2016.md section 8.3 (machines in PRODUCTION, fixture F16)."""
+"""Scenarios M01-M12 of rules-2016.md section 8.3 (machines in PRODUCTION, fixture F16).
+Each runs twice, direct and over the network (the ``games`` fixture, conftest.py)."""
 
 from __future__ import annotations
 
-from refbox_harness import TICK, production_game
+import pytest
+from refbox_harness import TICK, Games
 
 from field_model import Team
 from refbox_emulator import Channel, MachineState, Phase
@@ -18,6 +20,7 @@ from refbox_emulator.machines import CsOperation
 from refbox_emulator.products import BaseColor, RingColor
 from wireformat.msgs.llsf_msgs import AttentionMessage_pb2, MachineCommands_pb2
 
+pytestmark = pytest.mark.timeout(60)
 CYAN, MAGENTA = Team.CYAN, Team.MAGENTA
 AVAILABLE, PROCESSED = MachineCommands_pb2.AVAILABLE, MachineCommands_pb2.PROCESSED
 DELIVERED, RETRIEVED = MachineCommands_pb2.DELIVERED, MachineCommands_pb2.RETRIEVED
@@ -25,8 +28,8 @@ RETRIEVE, MOUNT = int(CsOperation.RETRIEVE_CAP), int(CsOperation.MOUNT_CAP)
 S = MachineState
 
 
-def test_M01_base_station_cycle() -> None:
-    g = production_game()
+def test_M01_base_station_cycle(games: Games) -> None:
+    g = games.production()
     g.run_until(5)
     g.prepare(CYAN, "C-BS", bs=(1, BaseColor.RED))
     m = g.box.machines["C-BS"]
@@ -44,8 +47,8 @@ def test_M01_base_station_cycle() -> None:
     assert (m.state, m.lights) == (S.IDLE, GREEN_ON)
 
 
-def test_M02_ring_colour_of_the_other_station_breaks() -> None:
-    g = production_game()
+def test_M02_ring_colour_of_the_other_station_breaks(games: Games) -> None:
+    g = games.production()
     g.prepare(CYAN, "C-RS1", rs=RingColor.GREEN)
     m = g.box.machines["C-RS1"]
     assert (m.state, m.lights) == (S.BROKEN, BROKEN_LIGHTS)
@@ -54,14 +57,14 @@ def test_M02_ring_colour_of_the_other_station_breaks() -> None:
     assert attention.team_color == CYAN
 
 
-def test_M03_mount_cap_without_cap_breaks() -> None:
-    g = production_game()
+def test_M03_mount_cap_without_cap_breaks(games: Games) -> None:
+    g = games.production()
     g.prepare(CYAN, "C-CS2", cs=MOUNT)
     assert g.state("C-CS2") is S.BROKEN
 
 
-def test_M04_retrieve_cap_cycle_then_retrieve_again_breaks() -> None:
-    g = production_game()
+def test_M04_retrieve_cap_cycle_then_retrieve_again_breaks(games: Games) -> None:
+    g = games.production()
     g.prepare(CYAN, "C-CS1", cs=RETRIEVE)
     assert g.state("C-CS1") is S.PREPARED
     g.prepare(CYAN, "C-CS1", cs=RETRIEVE)
@@ -81,14 +84,14 @@ def test_M04_retrieve_cap_cycle_then_retrieve_again_breaks() -> None:
     assert g.state("C-CS1") is S.BROKEN
 
 
-def test_M05_delivery_station_without_instruction_breaks() -> None:
-    g = production_game()
+def test_M05_delivery_station_without_instruction_breaks(games: Games) -> None:
+    g = games.production()
     g.prepare(CYAN, "C-DS")
     assert g.state("C-DS") is S.BROKEN
 
 
-def test_M06_prepare_of_other_team_or_on_other_channel_changes_nothing() -> None:
-    g = production_game()
+def test_M06_prepare_of_other_team_or_on_other_channel_changes_nothing(games: Games) -> None:
+    g = games.production()
     g.prepare(CYAN, "M-DS", ds=1)
     assert g.state("M-DS") is S.IDLE
     g.prepare(CYAN, "C-DS", ds=1, channel=Channel.MAGENTA)
@@ -98,16 +101,16 @@ def test_M06_prepare_of_other_team_or_on_other_channel_changes_nothing() -> None
     assert all(m.state is S.IDLE for m in g.box.machines.values())
 
 
-def test_M07_input_while_not_prepared_breaks() -> None:
-    g = production_game()
+def test_M07_input_while_not_prepared_breaks(games: Games) -> None:
+    g = games.production()
     g.mps("M-CS2", AVAILABLE)
     m = g.box.machines["M-CS2"]
     assert m.state is S.BROKEN
     assert "input while not prepared" in m.broken_reason
 
 
-def test_M08_slide_base_points_stay_after_insufficient_bases() -> None:
-    g = production_game()
+def test_M08_slide_base_points_stay_after_insufficient_bases(games: Games) -> None:
+    g = games.production()
     g.run_until(1)
     g.add_base("C-RS1")
     assert g.events(CYAN) == [(2, "Added additional base to C-RS1")]
@@ -123,8 +126,8 @@ def test_M08_slide_base_points_stay_after_insufficient_bases() -> None:
     assert g.points(CYAN) == 2
 
 
-def test_M09_fourth_base_breaks_without_points() -> None:
-    g = production_game()
+def test_M09_fourth_base_breaks_without_points(games: Games) -> None:
+    g = games.production()
     g.run_until(1)
     g.add_base("M-RS2", 3)
     assert g.points_since(0, MAGENTA) == [2, 2, 2]
@@ -133,8 +136,8 @@ def test_M09_fourth_base_breaks_without_points() -> None:
     assert g.state("M-RS2") is S.BROKEN
 
 
-def test_M10_ring_mount_uses_loaded_bases() -> None:
-    g = production_game()
+def test_M10_ring_mount_uses_loaded_bases(games: Games) -> None:
+    g = games.production()
     g.run_until(1)
     g.add_base("M-RS1", 2)
     g.prepare(MAGENTA, "M-RS1", rs=RingColor.BLUE)
@@ -148,8 +151,8 @@ def test_M10_ring_mount_uses_loaded_bases() -> None:
     assert g.points(MAGENTA) == 4
 
 
-def test_M11_prepare_while_paused_is_dropped() -> None:
-    g = production_game()
+def test_M11_prepare_while_paused_is_dropped(games: Games) -> None:
+    g = games.production()
     g.run_until(3)
     g.pause()
     g.prepare(MAGENTA, "M-DS", ds=1)
@@ -159,8 +162,8 @@ def test_M11_prepare_while_paused_is_dropped() -> None:
     assert g.state("M-DS") is S.IDLE
 
 
-def test_M12_scheduled_down_time_defers_events() -> None:
-    g = production_game()
+def test_M12_scheduled_down_time_defers_events(games: Games) -> None:
+    g = games.production()
     g.run_until(615)
     g.prepare(CYAN, "C-CS1", cs=RETRIEVE)
     assert g.state("C-CS1") is S.PREPARED

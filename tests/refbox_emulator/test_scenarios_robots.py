@@ -1,24 +1,27 @@
-"""Scenarios R01-R03 of rules-2016.md section 8.5 (robots)."""
+"""Scenarios R01-R03 of rules-2016.md section 8.5 (robots).
+Each runs twice, direct and over the network (the ``games`` fixture, conftest.py)."""
 
 from __future__ import annotations
 
-from refbox_harness import production_game
+import pytest
+from refbox_harness import GameBase, Games
 
 from field_model import Team
 from refbox_emulator import ALL_TCP, Channel
 from refbox_emulator.robots import RobotState
 from wireformat.msgs.llsf_msgs import RobotInfo_pb2
 
+pytestmark = pytest.mark.timeout(60)
 CYAN = Team.CYAN
 
 
-def robot_state(g, number: int) -> tuple[RobotState, int]:  # type: ignore[no-untyped-def]
+def robot_state(g: GameBase, number: int) -> tuple[RobotState, int]:
     robot = g.box.robots.find(CYAN, number)
     return robot.state, robot.maintenance_cycles
 
 
-def test_R01_second_maintenance_disqualifies() -> None:
-    g = production_game()
+def test_R01_second_maintenance_disqualifies(games: Games) -> None:
+    g = games.production()
     g.beacon(CYAN, 1)
     assert robot_state(g, 1) == (RobotState.ACTIVE, 0)
     g.maintenance(CYAN, 1, True)
@@ -30,8 +33,8 @@ def test_R01_second_maintenance_disqualifies() -> None:
     assert robot_state(g, 1) == (RobotState.DISQUALIFIED, 2)
 
 
-def test_R02_maintenance_longer_than_135_s_disqualifies() -> None:
-    g = production_game()
+def test_R02_maintenance_longer_than_135_s_disqualifies(games: Games) -> None:
+    g = games.production()
     g.beacon(CYAN, 2)
     g.maintenance(CYAN, 2, True)
     g.run_for(120)
@@ -46,8 +49,8 @@ def test_R02_maintenance_longer_than_135_s_disqualifies() -> None:
     assert any("return refused" in a for a in g.attentions())
 
 
-def test_R02_paused_time_does_not_count() -> None:
-    g = production_game()
+def test_R02_paused_time_does_not_count(games: Games) -> None:
+    g = games.production()
     g.beacon(CYAN, 2)
     g.maintenance(CYAN, 2, True)
     g.run_for(100)
@@ -59,8 +62,8 @@ def test_R02_paused_time_does_not_count() -> None:
     assert robot_state(g, 2)[0] is RobotState.ACTIVE
 
 
-def test_R03_lost_robot_warned_once_and_still_listed() -> None:
-    g = production_game()
+def test_R03_lost_robot_warned_once_and_still_listed(games: Games) -> None:
+    g = games.production()
     g.beacon(CYAN, 3, "Alice")
     g.run_for(6)
     lost = [a for a in g.attentions() if "lost" in a]

@@ -85,6 +85,7 @@ async def test_set_team_name_switches_the_team_channel_to_aes(game: NetGame) -> 
 
 
 async def test_game_time_follows_the_simulator_exactly(game: NetGame) -> None:
+    await game.sync([0.0])  # the simulator's clock starts: the refbox's first tick
     await game.send_tcp(
         GameInfo_pb2.SetTeamName(team_name="Carologistics", team_color=Team_pb2.CYAN)
     )
@@ -115,3 +116,24 @@ async def test_machine_report_on_encrypted_team_channel_scores(game: NetGame) ->
     await game.advance(1.2)
     state = [m for m in game.tcp_inbox if isinstance(m, GameState_pb2.GameState)][-1]
     assert state.points_cyan == 8
+
+
+async def test_first_sync_starts_the_clock_without_counting_the_jump_to_it(game: NetGame) -> None:
+    # The referee starts the game before the simulator connects; the simulator has run a
+    # while. Standing time (0 before the first sync) must not jump to 100 s of setup.
+    await game.send_tcp(
+        GameInfo_pb2.SetTeamName(team_name="Carologistics", team_color=Team_pb2.CYAN)
+    )
+    await game.send_tcp(GameState_pb2.SetGameState(state=RUNNING))
+    await game.sync([100.0])
+    assert game.service.clock.now() == 100.0
+    assert (game.box.flow.phase.name, game.box.flow.game_time) == ("SETUP", 0.0)
+    await game.sync([100.5])
+    assert game.box.flow.game_time == 0.5
+
+
+async def test_sim_time_is_taken_to_the_nanosecond(game: NetGame) -> None:
+    # sec + nsec * 1e-9 would give 0.12000000000000001 and 7.5600000000000005
+    for sim_time in (0.12, 0.24, 7.56, 540.04, 1234.56):
+        await game.sync([sim_time])
+        assert game.service.clock.now() == sim_time
