@@ -14,7 +14,9 @@ Production (order 1 of F16: base BLACK, no rings, cap GREY, gate 2; the grey cap
 4. prepare C-CS1 MOUNT_CAP, feed the base, take the capped product from the output;
 5. prepare C-DS with gate 2 and put the product on its input: the simulator reports the delivery.
 
-Every action starts on a 1-second grid of simulated time, so the game plays the same at any speed.
+Every action the referee box can see (phase changes, reports, prepares, puts and takes) happens at
+a planned time of a fixed schedule of simulated time, and the driving in between has to fit its
+budget; so the game plays the same in real time, at any speed-up and in lockstep.
 """
 
 from __future__ import annotations
@@ -84,11 +86,28 @@ class Referee:
         return Pose2D(m.pose.x, m.pose.y, m.pose.ori)
 
 
+class Schedule:
+    """Planned times for actions: ``await schedule.step(budget)`` waits until the previous
+    planned time plus ``budget`` (simulated seconds); a step that overran its budget raises."""
+
+    def __init__(self, robot: ExampleRobot) -> None:
+        self.robot = robot
+        self.time = float(math.ceil(robot.sim_time + 1e-9))
+
+    async def step(self, budget: float) -> None:
+        self.time += budget
+        late = self.robot.sim_time - self.time
+        if late > 0:
+            raise RuntimeError(f"a step overran its budget by {late:.2f} s (at t={self.time})")
+        await self.robot.wait_until(self.time)
+
+
 @dataclass
 class Outcome:
     """What the robot saw and did, for the caller to check."""
 
     seen_lamps: set[str] = field(default_factory=set)
+    world_lamps: dict[str, set[str]] = field(default_factory=dict)  # simulator truth, exploration
     reported: tuple[str, str, int] | None = None  # name, type string, zone
     delivered: bool = False
     log: list[str] = field(default_factory=list)
@@ -142,7 +161,7 @@ async def _wait_state(robot: ExampleRobot, machine: str, state: str, timeout: fl
     await robot.wait_for(reached, timeout)
 
 
-async def explore(robot: ExampleRobot, referee: Referee, out: Outcome) -> None:
+async def explore(robot: ExampleRobot, referee: Referee, out: Outcome, plan: Schedule) -> None:
     """Look at C-BS from its output side and report what was seen."""
     bs = referee.pose("C-BS")
     view = approach_pose(bs, OUT, 0.65)
@@ -150,7 +169,12 @@ async def explore(robot: ExampleRobot, referee: Referee, out: Outcome) -> None:
     await robot.drive_to(here.x, view.y, view.yaw)
     await robot.drive_to(view.x, view.y, view.yaw)
     await robot.wait_for(lambda: bool(robot.tags()), 5)
-    await robot.on_grid()
+    await plan.step(20)
+    snapshot = await robot.world_snapshot()
+    out.world_lamps = {
+        m.name: {LAMPS[spec.color] for spec in m.lights if spec.state == 1}
+        for m in snapshot.machines
+    }
     image = await robot.camera_image()
     out.seen_lamps = lamps_on(image)
     tag = min(robot.tags(), key=lambda t: math.hypot(t.x, t.y))
@@ -168,65 +192,64 @@ async def explore(robot: ExampleRobot, referee: Referee, out: Outcome) -> None:
         for s in robot.exploration.signals
         if {LAMPS[spec.color] for spec in s.lights if spec.state == 1} == out.seen_lamps
     )
-    await robot.on_grid()
+    await plan.step(2)
     robot.report(name, signal.type, zone)
     out.reported = (name, signal.type, zone)
     out.log.append(f"t={robot.sim_time:.1f} reported {out.reported}")
 
 
-async def produce_c0(robot: ExampleRobot, referee: Referee, out: Outcome) -> None:
+async def produce_c0(robot: ExampleRobot, referee: Referee, out: Outcome, plan: Schedule) -> None:
     """Make BLACK base + GREY cap at C-CS1 and deliver it at C-DS through gate 2."""
     cs, ds, bs = "C-CS1", "C-DS", "C-BS"
     # 1. a capped base from the shelf into the CS, which retrieves the cap
     await _at(robot, cs, StationPoint.SHELF_LEFT, referee)
-    await robot.on_grid()
+    await plan.step(60)
     assert (await robot.grip("PICK", StationPoint.SHELF_LEFT, cs)).outcome == 1
     await robot.move_by(-BACK_OFF, 0.0, 0.0)
     await align(robot, cs, IN)
-    await robot.on_grid()
+    await plan.step(15)
     robot.prepare(cs, cs=MachineInstructions_pb2.RETRIEVE_CAP)
     await _wait_state(robot, cs, "PREPARED")
-    await robot.on_grid()
+    await plan.step(4)
     assert (await robot.grip("PLACE", IN, cs)).outcome == 1
     out.log.append(f"t={robot.sim_time:.1f} fed {cs} for RETRIEVE_CAP")
     # 2. the decapped base out of the CS, thrown away on the corridor
     await _at(robot, cs, OUT, referee)
     await _wait_state(robot, cs, "READY-AT-OUTPUT")
-    await robot.on_grid()
+    await plan.step(30)
     assert (await robot.grip("PICK", OUT, cs)).outcome == 1
     here = robot.pose
     await robot.drive_to(here.x, CORRIDOR_Y, here.yaw)
-    await robot.on_grid()
     await robot.grip("RELEASE")
     out.log.append(f"t={robot.sim_time:.1f} disposed of the decapped base")
     # 3. a black base from the BS output
     await _at(robot, bs, OUT, referee)
-    await robot.on_grid()
+    await plan.step(60)
     robot.prepare(bs, bs=(MachineInstructions_pb2.OUTPUT, ProductColor_pb2.BASE_BLACK))
     await _wait_state(robot, bs, "READY-AT-OUTPUT")
-    await robot.on_grid()
+    await plan.step(4)
     assert (await robot.grip("PICK", OUT, bs)).outcome == 1
     out.log.append(f"t={robot.sim_time:.1f} took a black base")
     # 4. mount the grey cap
     await _at(robot, cs, IN, referee)
     await _wait_state(robot, cs, "IDLE")
-    await robot.on_grid()
+    await plan.step(70)
     robot.prepare(cs, cs=MachineInstructions_pb2.MOUNT_CAP)
     await _wait_state(robot, cs, "PREPARED")
-    await robot.on_grid()
+    await plan.step(4)
     assert (await robot.grip("PLACE", IN, cs)).outcome == 1
     await _at(robot, cs, OUT, referee)
     await _wait_state(robot, cs, "READY-AT-OUTPUT")
-    await robot.on_grid()
+    await plan.step(30)
     picked = await robot.grip("PICK", OUT, cs)
     assert picked.outcome == 1 and picked.holding.HasField("cap_color")
     out.log.append(f"t={robot.sim_time:.1f} product {picked.holding}")
     # 5. deliver through gate 2
     await _at(robot, ds, IN, referee)
-    await robot.on_grid()
+    await plan.step(50)
     robot.prepare(ds, ds=2)
     await _wait_state(robot, ds, "PREPARED")
-    await robot.on_grid()
+    await plan.step(4)
     assert (await robot.grip("PLACE", IN, ds)).outcome == 1
     out.delivered = True
     out.log.append(f"t={robot.sim_time:.1f} delivered at {ds}")
@@ -236,18 +259,19 @@ async def play(robot: ExampleRobot, referee: Referee, out: Outcome | None = None
     """The whole example game: start, exploration, production, C0 delivered."""
     out = out or Outcome()
     await robot.wait_for(lambda: robot.frame is not None)
-    await robot.on_grid()
+    plan = Schedule(robot)
+    await plan.step(1)
     referee.start_game()  # team names are set: SETUP, which we skip
-    await robot.on_grid()
+    await plan.step(1)
     referee.phase(GameState_pb2.GameState.EXPLORATION)
     await robot.wait_for(lambda: "C-BS" in referee.machines and robot.exploration is not None, 10)
-    await robot.on_grid()
-    await explore(robot, referee, out)
-    await robot.wait_until(robot.sim_time + 2.0)
-    await robot.on_grid()
+    await plan.step(2)
+    await explore(robot, referee, out, plan)
+    await plan.step(3)
     referee.phase(GameState_pb2.GameState.PRODUCTION)
     await robot.wait_for(lambda: robot.machines is not None, 20)
-    await produce_c0(robot, referee, out)
+    await plan.step(2)
+    await produce_c0(robot, referee, out, plan)
     return out
 
 

@@ -102,6 +102,7 @@ class ExampleRobot:
     detections: list[sensors.SimTagDetection] = field(default_factory=list)  # latest tag scan
     images: dict[int, sensors.SimCameraImage] = field(default_factory=dict)
     grip_results: dict[int, link.SimGripperResult] = field(default_factory=dict)
+    snapshots: list[sensors.SimWorldSnapshot] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         s = self.settings
@@ -196,7 +197,7 @@ class ExampleRobot:
 
     async def drive_to(
         self, x: float, y: float, yaw: float, tol: float = 0.015, tol_yaw: float = 0.02,
-        speed: float = 0.6, timeout: float = 60.0,
+        speed: float = 0.8, timeout: float = 60.0,
     ) -> None:  # fmt: skip
         """Drive straight to a pose (no planning: give waypoints that avoid machines)."""
         self._goal = (Pose(x, y, yaw), tol, tol_yaw, speed)
@@ -273,6 +274,16 @@ class ExampleRobot:
         await self.wait_for(lambda: seq in self.images, timeout)
         return self.images.pop(seq)
 
+    async def world_snapshot(
+        self, png: bool = False, timeout: float = 5.0
+    ) -> sensors.SimWorldSnapshot:
+        """The simulator's ground truth (robots, machines with lamps, workpieces): for tests
+        and debugging, not for a robot's decisions."""
+        count = len(self.snapshots)
+        self._send(link.SimWorldSnapshotRequest(include_png=png))
+        await self.wait_for(lambda: len(self.snapshots) > count, timeout)
+        return self.snapshots[-1]
+
     # -- referee box actions (team channel) ------------------------------------------------
     def prepare(self, machine: str, **instruction: Any) -> None:
         """PrepareMachine, e.g. prepare("C-BS", bs=(OUTPUT, BASE_BLACK)), prepare("C-DS",
@@ -323,6 +334,8 @@ class ExampleRobot:
             self.images[msg.request_seq] = msg
         elif isinstance(msg, link.SimGripperResult):
             self.grip_results[msg.seq] = msg
+        elif isinstance(msg, sensors.SimWorldSnapshot):
+            self.snapshots.append(msg)
         elif isinstance(msg, link.SimTick):
             asyncio.get_running_loop().create_task(self._lockstep_tick(msg.tick))
 

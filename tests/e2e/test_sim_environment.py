@@ -1,0 +1,160 @@
+"""End to end: the emulator and the simulator started by the runner as real processes, the
+example robot client and a referee on loopback, fixture F16.
+
+Exploration: the simulator's lamps show the patterns the emulator assigned, the robot's camera
+sees C-BS's pattern, and the report built from what it saw scores in GameState. Production: a C0
+product (base from the BS, grey cap mounted at CS1 after feeding its shelf base and throwing
+the decapped base away) delivered in its window scores as spec section 5.8 says.
+The same game at 10x, in lockstep and in real time gives the same points and the same machine
+state history, game times within one emulator tick.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import socket
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from examples.c0_scenario import Outcome, Referee, play
+from examples.robot_client import ExampleRobot, RobotSettings
+from match_runner.sim_env import Ports, SimEnvironment, SimEnvSettings
+
+ROOT = Path(__file__).resolve().parents[2]
+F16 = ROOT / "refbox_emulator" / "fixtures" / "f16.yaml"
+# F16 light codes (rules-2016.md 8.0): BS Y, DS R+Y+G, RS1 G+Y, RS2 R, CS1 R+G, CS2 R+Y
+F16_LAMPS = {
+    "BS": {"YELLOW"},
+    "DS": {"RED", "YELLOW", "GREEN"},
+    "RS1": {"GREEN", "YELLOW"},
+    "RS2": {"RED"},
+    "CS1": {"RED", "GREEN"},
+    "CS2": {"RED", "YELLOW"},
+}
+C0_IN_WINDOW = 30  # cap 10 + delivery 20 (spec 5.8)
+TICK = 0.04
+pytestmark = [pytest.mark.e2e, pytest.mark.asyncio(loop_factories=["asyncio"])]
+
+
+def free_port_base() -> int:
+    """A base whose ten ports (base .. base+10) are free for TCP and UDP right now."""
+    for _ in range(50):
+        with socket.socket() as probe:
+            probe.bind(("127.0.0.1", 0))
+            base = probe.getsockname()[1] // 20 * 20
+        if base < 20000 or base > 60000:
+            continue
+        try:
+            for port in range(base, base + 11):
+                for kind in (socket.SOCK_STREAM, socket.SOCK_DGRAM):
+                    with socket.socket(socket.AF_INET, kind) as s:
+                        s.bind(("127.0.0.1", port))
+        except OSError:
+            continue
+        return base
+    raise RuntimeError("no free port range")
+
+
+async def run_game(mode: str, run_dir: Path) -> tuple[dict[str, Any], Outcome]:
+    ports = Ports.offset(free_port_base())
+    settings = SimEnvSettings(
+        run_dir=run_dir,
+        fixture=F16,
+        speed={"fast": 10.0, "realtime": 1.0}.get(mode, 1.0),
+        lockstep=mode == "lockstep",
+        expected_robots=1,
+        ports=ports,
+        cyan="Carologistics",
+        processing_time_scale=0.1,
+    )
+    outcome = Outcome()
+    async with SimEnvironment(settings) as env:
+        referee = Referee("127.0.0.1", ports.refbox_tcp)
+        await referee.start()
+        robot = ExampleRobot(
+            RobotSettings(
+                sim_port=ports.robots,
+                public=(ports.public[1], ports.public[0]),
+                team=(ports.cyan[1], ports.cyan[0]),
+            )
+        )
+        await robot.start()
+        try:
+            await play(robot, referee, outcome)
+            # the DS takes its processing time; the delivery then scores
+            await robot.wait_for(
+                lambda: (
+                    referee.game_state is not None
+                    and referee.game_state.points_cyan >= 8 + C0_IN_WINDOW
+                ),
+                timeout=30,
+            )
+            await robot.wait_until(robot.sim_time + 1.0)
+        finally:
+            await robot.close()
+            await referee.close()
+    report = env.report()
+    assert report is not None, "the emulator wrote no game report"
+    assert (run_dir / "field.png").stat().st_size > 1000
+    assert (run_dir / "refbox.log.jsonl").exists() and (run_dir / "simulator.log.jsonl").exists()
+    return report, outcome
+
+
+def check_game(report: dict[str, Any], outcome: Outcome) -> None:
+    # exploration: lamps in the simulator are the emulator's patterns; the camera saw C-BS's
+    for name, lamps in outcome.world_lamps.items():
+        assert lamps == F16_LAMPS[name[2:]], name
+    assert len(outcome.world_lamps) == 12
+    assert outcome.seen_lamps == F16_LAMPS["BS"]
+    assert outcome.reported == ("C-BS", "BStype01", 9)
+    events = [(e["team"], e["phase"], e["points"]) for e in report["point_events"]]
+    assert ("CYAN", "EXPLORATION", 5) in events and ("CYAN", "EXPLORATION", 3) in events
+    # production: the C0 of order 1 in its window
+    production = [e for e in report["point_events"] if e["phase"] == "PRODUCTION"]
+    assert sum(e["points"] for e in production) == C0_IN_WINDOW
+    assert report["score"] == {"CYAN": 8 + C0_IN_WINDOW, "MAGENTA": 0}
+    delivered = [o for o in report["order_history"] if o["team"] == "CYAN"]
+    assert delivered and delivered[0]["order"] == 1
+    assert outcome.delivered
+
+
+def history(report: dict[str, Any]) -> list[tuple[str, str, str, float]]:
+    return [(h["machine"], h["from"], h["to"], h["game_time"]) for h in report["machine_history"]]
+
+
+def assert_same_game(a: dict[str, Any], b: dict[str, Any]) -> None:
+    assert a["score"] == b["score"]
+    assert [(e["team"], e["phase"], e["points"], e["reason"]) for e in a["point_events"]] == [
+        (e["team"], e["phase"], e["points"], e["reason"]) for e in b["point_events"]
+    ]
+    ha, hb = history(a), history(b)
+    assert [h[:3] for h in ha] == [h[:3] for h in hb]
+    for x, y in zip(ha, hb, strict=True):
+        assert abs(x[3] - y[3]) <= TICK + 1e-6, (x, y)
+
+
+@pytest.fixture(scope="module")
+def games(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[dict[str, Any], Outcome]]:
+    """One game per clock mode, played once for the tests of this module."""
+    results = {}
+    for mode in ("lockstep", "fast", "realtime"):
+        run_dir = tmp_path_factory.mktemp(f"run-{mode}")
+        results[mode] = asyncio.run(asyncio.wait_for(run_game(mode, run_dir), 600))
+    return results
+
+
+@pytest.mark.timeout(1500)
+@pytest.mark.parametrize("mode", ["lockstep", "fast", "realtime"])
+def test_c0_game_end_to_end(games: dict[str, tuple[dict[str, Any], Outcome]], mode: str) -> None:
+    report, outcome = games[mode]
+    check_game(report, outcome)
+
+
+@pytest.mark.timeout(1500)
+@pytest.mark.parametrize("mode", ["fast", "realtime"])
+def test_same_game_at_every_speed(
+    games: dict[str, tuple[dict[str, Any], Outcome]], mode: str
+) -> None:
+    assert_same_game(games["lockstep"][0], games[mode][0])
