@@ -11,6 +11,7 @@ COPY field_model ./field_model
 COPY refbox_emulator ./refbox_emulator
 COPY physics_sim ./physics_sim
 COPY rcll_cli ./rcll_cli
+COPY match_runner ./match_runner
 RUN pip install --no-cache-dir .
 
 # TCP 4444 (refbox control), UDP 4441-4447 (public and team channels), TCP 4450 (robot links)

@@ -24,8 +24,18 @@ from __future__ import annotations
 import asyncio
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
-from examples.robot_client import LAMPS, ExampleRobot, Pose, compose, invert, lamps_on
+from examples.robot_client import (
+    LAMPS,
+    ExampleRobot,
+    Pose,
+    RobotSettings,
+    compose,
+    invert,
+    lamps_on,
+)
 from field_model import (
     Pose2D,
     StationPoint,
@@ -275,4 +285,76 @@ async def play(robot: ExampleRobot, referee: Referee, out: Outcome | None = None
     return out
 
 
-__all__ = ["Outcome", "Referee", "asyncio", "play"]
+async def run_demo(run_dir: Path, speed: float, lockstep: bool, port_base: int) -> dict[str, Any]:
+    """Start the simulation environment (emulator + simulator processes), play the example game
+    with one robot, and return the emulator's game report."""
+    from match_runner.sim_env import Ports, SimEnvironment, SimEnvSettings
+
+    ports = Ports.offset(port_base)
+    settings = SimEnvSettings(
+        run_dir=run_dir,
+        fixture=Path(__file__).resolve().parent.parent
+        / "refbox_emulator"
+        / "fixtures"
+        / "f16.yaml",
+        speed=speed,
+        lockstep=lockstep,
+        expected_robots=1,
+        ports=ports,
+        cyan="Carologistics",
+        processing_time_scale=0.1,
+    )
+    async with SimEnvironment(settings) as env:
+        print(env.connection_help(), flush=True)
+        referee = Referee("127.0.0.1", ports.refbox_tcp)
+        await referee.start()
+        robot = ExampleRobot(
+            RobotSettings(
+                sim_port=ports.robots,
+                public=(ports.public[1], ports.public[0]),
+                team=(ports.cyan[1], ports.cyan[0]),
+            )
+        )
+        await robot.start()
+        out = Outcome()
+        try:
+            task = asyncio.ensure_future(play(robot, referee, out))
+            shown = 0
+            while not task.done():
+                await asyncio.sleep(0.5)
+                for line in out.log[shown:]:
+                    print(line, flush=True)
+                shown = len(out.log)
+            task.result()
+            await robot.wait_for(
+                lambda: referee.game_state is not None and referee.game_state.points_cyan >= 38, 30
+            )
+        finally:
+            await robot.close()
+            await referee.close()
+    report = env.report()
+    if report is None:
+        raise RuntimeError("the emulator wrote no game report")
+    return report
+
+
+def main() -> None:
+    import argparse
+    import datetime
+
+    parser = argparse.ArgumentParser(
+        description="Play the example game (explore C-BS, make and deliver a C0) in the RCLL "
+        "simulation environment and leave a run folder."
+    )
+    parser.add_argument("--speed", type=float, default=10.0, help="simulated seconds per second")
+    parser.add_argument("--lockstep", action="store_true", help="lockstep instead of --speed")
+    parser.add_argument("--port-base", type=int, default=4440, help="4440: the refbox's ports")
+    parser.add_argument("--run-dir", type=Path, help="default runs/demo-<date>-<time>")
+    args = parser.parse_args()
+    run_dir = args.run_dir or Path("runs") / f"demo-{datetime.datetime.now():%Y%m%d-%H%M%S}"
+    report = asyncio.run(run_demo(run_dir, args.speed, args.lockstep, args.port_base))
+    print(f"score: {report['score']}   run folder: {run_dir}")
+
+
+if __name__ == "__main__":
+    main()

@@ -64,6 +64,7 @@ class SimService:
         self._connections: dict[int, StreamConnection] = {}
         self._wake = asyncio.Event()
         self._task: asyncio.Task[None] | None = None
+        self._stopping = False
         self.refbox_dropped = 0  # messages for a referee box that was not connected
 
     async def start(self) -> None:
@@ -80,6 +81,8 @@ class SimService:
         )
 
     async def close(self) -> None:
+        self._stopping = True
+        self._wake.set()
         if self._task is not None:
             self._task.cancel()
             with contextlib.suppress(asyncio.CancelledError):
@@ -99,7 +102,7 @@ class SimService:
     # -- the one timer -----------------------------------------------------------------------
     async def _run(self) -> None:
         loop = asyncio.get_running_loop()
-        while True:
+        while not self._stopping:
             deadline = self.hub.poll(loop.time())
             self._flush()
             self._wake.clear()
@@ -110,8 +113,11 @@ class SimService:
             if delay <= 0 or math.isinf(self.hub.config.speed):
                 await asyncio.sleep(0)  # flat out, but let the sockets in
                 continue
+            # asyncio.timeout, not wait_for: on 3.11 wait_for can swallow a cancellation that
+            # arrives as the event is set, and the simulator then never stops.
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._wake.wait(), delay)
+                async with asyncio.timeout(delay):
+                    await self._wake.wait()
 
     def _flush(self) -> None:
         for sid, message in self.hub.drain_robot_messages():
