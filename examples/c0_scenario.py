@@ -285,9 +285,11 @@ async def play(robot: ExampleRobot, referee: Referee, out: Outcome | None = None
     return out
 
 
-async def run_demo(run_dir: Path, speed: float, lockstep: bool, port_base: int) -> dict[str, Any]:
+async def run_demo(
+    run_dir: Path, speed: float, lockstep: bool, port_base: int, show: bool = True
+) -> tuple[dict[str, Any], Outcome]:
     """Start the simulation environment (emulator + simulator processes), play the example game
-    with one robot, and return the emulator's game report."""
+    with one robot, and return the emulator's game report and what the robot saw and did."""
     from match_runner.sim_env import Ports, SimEnvironment, SimEnvSettings
 
     ports = Ports.offset(port_base)
@@ -305,7 +307,8 @@ async def run_demo(run_dir: Path, speed: float, lockstep: bool, port_base: int) 
         processing_time_scale=0.1,
     )
     async with SimEnvironment(settings) as env:
-        print(env.connection_help(), flush=True)
+        if show:
+            print(env.connection_help(), flush=True)
         referee = Referee("127.0.0.1", ports.refbox_tcp)
         await referee.start()
         robot = ExampleRobot(
@@ -322,20 +325,22 @@ async def run_demo(run_dir: Path, speed: float, lockstep: bool, port_base: int) 
             shown = 0
             while not task.done():
                 await asyncio.sleep(0.5)
-                for line in out.log[shown:]:
+                for line in out.log[shown:] if show else ():
                     print(line, flush=True)
                 shown = len(out.log)
             task.result()
+            # the DS takes its processing time, then the delivery scores
             await robot.wait_for(
                 lambda: referee.game_state is not None and referee.game_state.points_cyan >= 38, 30
             )
+            await robot.wait_until(robot.sim_time + 1.0)
         finally:
             await robot.close()
             await referee.close()
     report = env.report()
     if report is None:
         raise RuntimeError("the emulator wrote no game report")
-    return report
+    return report, out
 
 
 def main() -> None:
@@ -352,7 +357,7 @@ def main() -> None:
     parser.add_argument("--run-dir", type=Path, help="default runs/demo-<date>-<time>")
     args = parser.parse_args()
     run_dir = args.run_dir or Path("runs") / f"demo-{datetime.datetime.now():%Y%m%d-%H%M%S}"
-    report = asyncio.run(run_demo(run_dir, args.speed, args.lockstep, args.port_base))
+    report, _ = asyncio.run(run_demo(run_dir, args.speed, args.lockstep, args.port_base))
     print(f"score: {report['score']}   run folder: {run_dir}")
 
 

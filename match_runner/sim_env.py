@@ -136,6 +136,9 @@ class SimEnvironment:
             "--picture", str(self.run_dir / "field.png"),
             "--log-file", str(self.run_dir / "simulator.log.jsonl"),
             "--processing-time-scale", str(s.processing_time_scale),
+            # a sync every physics step: the referee box then acts within one step of the
+            # simulator's events, whatever the speed (lockstep, 1x and 10x play the same game)
+            "--time-sync-hz", "60",
         ]  # fmt: skip
         if s.lockstep:
             args += ["--lockstep", "--expected-robots", str(s.expected_robots)]

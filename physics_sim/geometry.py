@@ -1,29 +1,59 @@
 """Fixed geometry of the hall and of an MPS, in the field frame of rules-2016.md section 1.
 
-Machine frame (the simulator's convention for ``Machine.pose``): origin at the footprint centre,
-local +x is the outward normal of the INPUT face and is the direction of the pose's yaw; the
-conveyor runs along local x through the 0.35 m depth of the machine, the OUTPUT face points to
-local -x. Local +y runs along the 0.70 m faces. With this convention the referee box's mirror
-rule (x -> -x, yaw -> pi - yaw) maps a machine's input face onto its counterpart's input face.
-Station points (conveyor ends, ring slide, cap shelf) follow the 2016 Gazebo model's offsets.
+The machine frame itself (origin at the footprint centre, +x the INPUT face's outward normal,
+station points and tags) is :mod:`field_model.machine_frame`, shared with the robots; this module
+adds what only the simulator needs: the signal tower, footprint corners and the hall's walls.
 """
 
 from __future__ import annotations
 
-import enum
 import math
 from dataclasses import dataclass
 
 from field_model import FIELD_X, FIELD_Y, Pose2D, Team, insertion_area
 
-MACHINE_DEPTH = 0.35  # along local x (input <-> output)
-MACHINE_WIDTH = 0.70  # along local y (the faces robots stand at)
-MACHINE_HEIGHT = 0.92  # conveyor top
-BELT_LATERAL = 0.025  # the belt's centre is shifted along the face
-PUCK_RADIUS = 0.02
-CONVEYOR_END = MACHINE_DEPTH / 2 - PUCK_RADIUS  # local x of a workpiece at the belt's end
-SLIDE_LATERAL = -0.225
-SHELF_LATERALS = (-0.075, -0.175, -0.275)  # left, middle, right as seen from the input side
+# The machine frame (module size, station points, tag poses) is shared with the robots;
+# re-exported here for the simulator's modules.
+from field_model.machine_frame import (
+    BELT_LATERAL,
+    CONVEYOR_END,
+    MACHINE_DEPTH,
+    MACHINE_HEIGHT,
+    MACHINE_WIDTH,
+    POINT_SPECS,
+    PUCK_RADIUS,
+    SHELF_LATERALS,
+    SHELF_POINTS,
+    SLIDE_LATERAL,
+    PointSpec,
+    StationPoint,
+    point_world,
+    tag_pose,
+    to_local,
+    to_world,
+)
+
+__all__ = [
+    "BELT_LATERAL",
+    "CONVEYOR_END",
+    "MACHINE_DEPTH",
+    "MACHINE_HEIGHT",
+    "MACHINE_WIDTH",
+    "POINT_SPECS",
+    "PUCK_RADIUS",
+    "SHELF_LATERALS",
+    "SHELF_POINTS",
+    "SLIDE_LATERAL",
+    "PointSpec",
+    "StationPoint",
+    "point_world",
+    "tag_pose",
+    "to_local",
+    "to_world",
+]
+
+# The machine frame (module size, station points, tag poses) is shared with the robots.
+
 TAG_SIZE = 0.13
 
 # The three-lamp signal tower on the machine top, lamps stacked green (bottom), yellow, red.
@@ -32,54 +62,6 @@ TOWER_DEPTH = 0.0
 TOWER_RADIUS = 0.035
 LAMP_HEIGHT = 0.09
 TOWER_BASE = 0.98  # bottom of the green lamp; a short pole joins it to the machine top
-
-
-class StationPoint(enum.IntEnum):
-    """Where a gripper acts at a machine; values equal ``rcll_sim.SimStationPoint``."""
-
-    CONVEYOR_INPUT = 1
-    CONVEYOR_OUTPUT = 2
-    RING_SLIDE = 3
-    SHELF_LEFT = 4
-    SHELF_MIDDLE = 5
-    SHELF_RIGHT = 6
-
-
-SHELF_POINTS = (StationPoint.SHELF_LEFT, StationPoint.SHELF_MIDDLE, StationPoint.SHELF_RIGHT)
-
-
-@dataclass(frozen=True, slots=True)
-class PointSpec:
-    """A station point in the machine frame and the face normal the robot must stand along."""
-
-    x: float
-    y: float
-    face_yaw: float  # outward normal of the face, machine frame
-
-
-_INPUT_FACE = 0.0
-_OUTPUT_FACE = math.pi
-POINT_SPECS: dict[StationPoint, PointSpec] = {
-    StationPoint.CONVEYOR_INPUT: PointSpec(CONVEYOR_END, BELT_LATERAL, _INPUT_FACE),
-    StationPoint.CONVEYOR_OUTPUT: PointSpec(-CONVEYOR_END, BELT_LATERAL, _OUTPUT_FACE),
-    StationPoint.RING_SLIDE: PointSpec(CONVEYOR_END, SLIDE_LATERAL, _INPUT_FACE),
-    StationPoint.SHELF_LEFT: PointSpec(CONVEYOR_END, SHELF_LATERALS[0], _INPUT_FACE),
-    StationPoint.SHELF_MIDDLE: PointSpec(CONVEYOR_END, SHELF_LATERALS[1], _INPUT_FACE),
-    StationPoint.SHELF_RIGHT: PointSpec(CONVEYOR_END, SHELF_LATERALS[2], _INPUT_FACE),
-}
-
-
-def to_world(pose: Pose2D, x: float, y: float) -> tuple[float, float]:
-    """A point of a body frame in the field frame."""
-    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
-    return pose.x + c * x - s * y, pose.y + s * x + c * y
-
-
-def to_local(pose: Pose2D, x: float, y: float) -> tuple[float, float]:
-    """A field-frame point in a body frame."""
-    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
-    dx, dy = x - pose.x, y - pose.y
-    return c * dx + s * dy, -s * dx + c * dy
 
 
 def wrap_angle(angle: float) -> float:
@@ -91,20 +73,6 @@ def machine_corners(pose: Pose2D) -> list[tuple[float, float]]:
     """Footprint corners, counter-clockwise (so edge normals (dy, -dx) point outwards)."""
     hx, hy = MACHINE_DEPTH / 2, MACHINE_WIDTH / 2
     return [to_world(pose, x, y) for x, y in ((hx, -hy), (hx, hy), (-hx, hy), (-hx, -hy))]
-
-
-def point_world(pose: Pose2D, point: StationPoint) -> tuple[float, float, float]:
-    """A station point's field-frame position and the field-frame yaw of its face normal."""
-    spec = POINT_SPECS[point]
-    x, y = to_world(pose, spec.x, spec.y)
-    return x, y, wrap_angle(pose.yaw + spec.face_yaw)
-
-
-def tag_pose(pose: Pose2D, side_output: bool) -> Pose2D:
-    """Pose of the marker on the input (or output) face: face centre, yaw = outward normal."""
-    sign = -1.0 if side_output else 1.0
-    x, y = to_world(pose, sign * (MACHINE_DEPTH / 2 + 0.005), 0.0)
-    return Pose2D(x, y, wrap_angle(pose.yaw + (math.pi if side_output else 0.0)))
 
 
 def tower_position(pose: Pose2D) -> tuple[float, float]:

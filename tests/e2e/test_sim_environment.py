@@ -12,18 +12,15 @@ state history, game times within one emulator tick.
 from __future__ import annotations
 
 import asyncio
+import json
 import socket
 from pathlib import Path
 from typing import Any
 
 import pytest
 
-from examples.c0_scenario import Outcome, Referee, play
-from examples.robot_client import ExampleRobot, RobotSettings
-from match_runner.sim_env import Ports, SimEnvironment, SimEnvSettings
+from examples.c0_scenario import Outcome, run_demo
 
-ROOT = Path(__file__).resolve().parents[2]
-F16 = ROOT / "refbox_emulator" / "fixtures" / "f16.yaml"
 # F16 light codes (rules-2016.md 8.0): BS Y, DS R+Y+G, RS1 G+Y, RS2 R, CS1 R+G, CS2 R+Y
 F16_LAMPS = {
     "BS": {"YELLOW"},
@@ -35,7 +32,7 @@ F16_LAMPS = {
 }
 C0_IN_WINDOW = 30  # cap 10 + delivery 20 (spec 5.8)
 TICK = 0.04
-pytestmark = [pytest.mark.e2e, pytest.mark.asyncio(loop_factories=["asyncio"])]
+pytestmark = [pytest.mark.e2e]
 
 
 def free_port_base() -> int:
@@ -58,47 +55,14 @@ def free_port_base() -> int:
 
 
 async def run_game(mode: str, run_dir: Path) -> tuple[dict[str, Any], Outcome]:
-    ports = Ports.offset(free_port_base())
-    settings = SimEnvSettings(
-        run_dir=run_dir,
-        fixture=F16,
-        speed={"fast": 10.0, "realtime": 1.0}.get(mode, 1.0),
-        lockstep=mode == "lockstep",
-        expected_robots=1,
-        ports=ports,
-        cyan="Carologistics",
-        processing_time_scale=0.1,
+    speed = {"fast": 10.0, "realtime": 1.0}.get(mode, 1.0)
+    report, outcome = await run_demo(
+        run_dir, speed, lockstep=mode == "lockstep", port_base=free_port_base(), show=False
     )
-    outcome = Outcome()
-    async with SimEnvironment(settings) as env:
-        referee = Referee("127.0.0.1", ports.refbox_tcp)
-        await referee.start()
-        robot = ExampleRobot(
-            RobotSettings(
-                sim_port=ports.robots,
-                public=(ports.public[1], ports.public[0]),
-                team=(ports.cyan[1], ports.cyan[0]),
-            )
-        )
-        await robot.start()
-        try:
-            await play(robot, referee, outcome)
-            # the DS takes its processing time; the delivery then scores
-            await robot.wait_for(
-                lambda: (
-                    referee.game_state is not None
-                    and referee.game_state.points_cyan >= 8 + C0_IN_WINDOW
-                ),
-                timeout=30,
-            )
-            await robot.wait_until(robot.sim_time + 1.0)
-        finally:
-            await robot.close()
-            await referee.close()
-    report = env.report()
-    assert report is not None, "the emulator wrote no game report"
     assert (run_dir / "field.png").stat().st_size > 1000
     assert (run_dir / "refbox.log.jsonl").exists() and (run_dir / "simulator.log.jsonl").exists()
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["exit_codes"] == {"refbox": 0, "simulator": 0}
     return report, outcome
 
 
