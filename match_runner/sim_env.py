@@ -141,7 +141,15 @@ class SimEnvironment:
             "--time-sync-hz", "60",
         ]  # fmt: skip
         if s.lockstep:
-            args += ["--lockstep", "--expected-robots", str(s.expected_robots)]
+            # one physics step per tick: robots react one step after what they saw, as when
+            # paced, so a lockstep run plays the same game as a paced one
+            args += [
+                "--lockstep",
+                "--steps-per-tick",
+                "1",
+                "--expected-robots",
+                str(s.expected_robots),
+            ]
         return python_module("physics_sim", *args)
 
     # -- lifecycle -------------------------------------------------------------------------

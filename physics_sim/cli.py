@@ -60,6 +60,13 @@ def _endpoint(text: str) -> tuple[str, int]:
     help="Advance only when every connected robot acknowledged the tick (reproducible).",
 )
 @click.option(
+    "--steps-per-tick",
+    type=int,
+    default=3,
+    show_default=True,
+    help="Lockstep: physics steps (1/60 s) per tick; 1 makes robots react as fast as paced.",
+)
+@click.option(
     "--expected-robots",
     type=int,
     default=0,
@@ -109,6 +116,7 @@ def simulator(
     robot_port: int,
     speed: float,
     lockstep: bool,
+    steps_per_tick: int,
     expected_robots: int,
     seed: int,
     placement: Path | None,
@@ -125,8 +133,11 @@ def simulator(
     except (click.BadParameter, PlacementError, OSError, ValueError) as error:
         click.echo(f"error: {error}", err=True)
         sys.exit(2)
-    if speed < 0 or processing_time_scale <= 0:
-        click.echo("error: --speed must be >= 0 and --processing-time-scale > 0", err=True)
+    if speed < 0 or processing_time_scale <= 0 or steps_per_tick < 1:
+        click.echo(
+            "error: --speed must be >= 0, --processing-time-scale > 0, --steps-per-tick >= 1",
+            err=True,
+        )
         sys.exit(2)
     world = World(_sim_config(seed, processing_time_scale), placement=poses)
     hub = SimulationHub(
@@ -135,6 +146,7 @@ def simulator(
             mode=ClockMode.LOCKSTEP if lockstep else ClockMode.PACED,
             speed=math.inf if speed == 0 else speed,
             expected_robots=expected_robots,
+            steps_per_tick=steps_per_tick,
             time_sync_hz=time_sync_hz,
         ),
     )
