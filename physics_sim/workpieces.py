@@ -1,35 +1,27 @@
 """Workpieces as real products are stacked: a base, up to three rings, maybe a cap.
 
-Colour values equal the referee box's enums (llsf_msgs BaseColor, RingColor, CapColor) so that
-a composition converts to a delivery report without a table. CLEAR is the transparent carrier
-base of the cap station's shelf; the 2016 referee box has no value for it.
+Colours are the shared :mod:`field_model.products` enums (values equal the referee box's), so a
+composition converts to a delivery report without a table. CLEAR is the transparent carrier base
+of the cap station's shelf; the 2016 referee box has no value for it.
 """
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass, field
 
+from field_model.products import BaseColor, CapColor, RingColor
+
+__all__ = [
+    "MAX_RINGS",
+    "BaseColor",
+    "CapColor",
+    "RingColor",
+    "Workpiece",
+    "WorkpieceError",
+    "WorkpieceFactory",
+]
+
 MAX_RINGS = 3
-
-
-class BaseColor(enum.IntEnum):
-    RED = 1
-    BLACK = 2
-    SILVER = 3
-    CLEAR = 4
-
-
-class RingColor(enum.IntEnum):
-    BLUE = 1
-    GREEN = 2
-    ORANGE = 3
-    YELLOW = 4
-
-
-class CapColor(enum.IntEnum):
-    BLACK = 1
-    GREY = 2
 
 
 class WorkpieceError(ValueError):

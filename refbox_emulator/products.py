@@ -1,52 +1,25 @@
-"""Product colours and workpiece compositions (rules-2016.md sections 5.1, 5.2 and 5.7).
+"""Products and workpiece compositions (rules-2016.md sections 5.1, 5.2 and 5.7).
 
-Enum values equal the ``llsf_msgs`` enums (``BaseColor``, ``RingColor``, ``CapColor``,
-``Order.Complexity``) so that a protobuf field converts with ``RingColor(msg.ring_color)``.
-``BaseColor.CLEAR`` exists only in the emulator's workpiece model: it is the decapped base a
-cap station leaves at its output and never appears on the wire.
+The colours and complexities are the shared ones of :mod:`field_model.products`; ``CLEAR``
+appears only in the emulator's workpiece model (the decapped base a cap station leaves at its
+output) and never on the wire.
 """
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass
 
+from field_model.products import ORDER_BASE_COLORS, BaseColor, CapColor, Complexity, RingColor
 
-class BaseColor(enum.IntEnum):
-    """Colour of a workpiece base."""
-
-    RED = 1
-    BLACK = 2
-    SILVER = 3
-    CLEAR = 100  # emulator-only: the transparent base of a cap-station shelf workpiece
-
-
-ORDER_BASE_COLORS: tuple[BaseColor, ...] = (BaseColor.RED, BaseColor.BLACK, BaseColor.SILVER)
-
-
-class RingColor(enum.IntEnum):
-    """Colour of a ring mounted by a ring station."""
-
-    BLUE = 1
-    GREEN = 2
-    ORANGE = 3
-    YELLOW = 4
-
-
-class CapColor(enum.IntEnum):
-    """Colour of a cap mounted by a cap station."""
-
-    BLACK = 1
-    GREY = 2
-
-
-class Complexity(enum.IntEnum):
-    """Product complexity: Ck has k rings."""
-
-    C0 = 0
-    C1 = 1
-    C2 = 2
-    C3 = 3
+__all__ = [
+    "ORDER_BASE_COLORS",
+    "BaseColor",
+    "CapColor",
+    "Complexity",
+    "Product",
+    "RingColor",
+    "Workpiece",
+]
 
 
 @dataclass(frozen=True, slots=True)
