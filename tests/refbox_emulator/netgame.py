@@ -16,7 +16,6 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import math
-import socket
 import threading
 from collections import defaultdict
 from collections.abc import Coroutine, Iterable, Sequence
@@ -52,7 +51,7 @@ from refbox_emulator.game_state import TIMED_PHASES
 from refbox_emulator.service import RefboxService
 from refbox_emulator.settings import PeerSettings, RefboxSettings
 from tests.conftest import UNIT
-from tests.wireformat.netutil import eventually
+from tests.wireformat.netutil import eventually, free_udp_port
 from wireformat.codec import CryptoSettings
 from wireformat.msgs.llsf_msgs import GameInfo_pb2, GameState_pb2, SimTimeSync_pb2
 from wireformat.transport import BroadcastPeer, Received, StreamClient, TransportStats
@@ -69,12 +68,6 @@ holds, so none is lost on loopback."""
 TCP_DESTINATION = ALL_TCP
 """What a TCP client receives is recorded as sent to ALL_TCP (it cannot tell frames sent
 to every client from frames sent to it alone)."""
-
-
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
 
 
 def sim_time_sync(sim_time: float) -> SimTimeSync_pb2.SimTimeSync:

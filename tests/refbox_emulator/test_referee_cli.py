@@ -10,22 +10,15 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from netgame import free_udp_port
+
+from tests.wireformat.netutil import free_tcp_port, free_udp_port
 
 pytestmark = pytest.mark.timeout(120)
 
 
-def _free_tcp_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 @pytest.fixture(scope="module")
 def refbox(tmp_path_factory: pytest.TempPathFactory) -> Iterator[int]:
-    port = _free_tcp_port()
+    port = free_tcp_port()
     ports = [str(free_udp_port()) for _ in range(6)]
     log = tmp_path_factory.mktemp("refbox") / "refbox.out"
     with log.open("wb") as out:
@@ -77,6 +70,6 @@ def test_a_referee_drives_the_game(refbox: int) -> None:
 
 
 def test_no_refbox_gives_a_clear_error(tmp_path: Path) -> None:
-    done = referee(_free_tcp_port(), "status")
+    done = referee(free_tcp_port(), "status")
     assert done.returncode != 0
     assert "no referee box at" in done.stderr

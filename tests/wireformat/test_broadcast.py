@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import asyncio
-import socket
 
 import pytest
 
-from tests.wireformat.netutil import eventually
+from tests.wireformat.netutil import eventually, free_udp_port
 from wireformat.codec import CryptoSettings
 from wireformat.crypto import Cipher
 from wireformat.errors import CryptoModeMismatch, FrameTooLarge, ProtocolError
@@ -26,12 +25,6 @@ def game_state(sec: int) -> GameState_pb2.GameState:
     )
     msg.game_time.sec, msg.game_time.nsec = sec, 0
     return msg
-
-
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
 
 
 class Inbox:

@@ -12,8 +12,8 @@ import pytest
 from click.testing import CliRunner
 from google.protobuf import json_format
 
-from tests.wireformat.netutil import eventually
-from tests.wireformat.test_broadcast import free_udp_port, game_state
+from tests.wireformat.netutil import eventually, free_udp_port
+from tests.wireformat.test_broadcast import game_state
 from tests.wireformat.test_vectors import FRAMES, message_of
 from wireformat.cli import wire
 from wireformat.codec import CryptoSettings
