@@ -357,7 +357,12 @@ def main() -> None:
     parser.add_argument("--run-dir", type=Path, help="default runs/demo-<date>-<time>")
     args = parser.parse_args()
     run_dir = args.run_dir or Path("runs") / f"demo-{datetime.datetime.now():%Y%m%d-%H%M%S}"
-    report, _ = asyncio.run(run_demo(run_dir, args.speed, args.lockstep, args.port_base))
+    from match_runner.sim_env import EnvironmentError_
+
+    try:
+        report, _ = asyncio.run(run_demo(run_dir, args.speed, args.lockstep, args.port_base))
+    except EnvironmentError_ as error:  # e.g. a port in use: try --port-base
+        raise SystemExit(f"error: {error}") from None
     print(f"score: {report['score']}   run folder: {run_dir}")
 
 
