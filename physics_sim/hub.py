@@ -53,6 +53,9 @@ class HubConfig:
     # 2016 refbox does not), the next tick waits until it has handled the last sync, so its
     # MachineInfo reaches the world at the same tick in every run.
     refbox_barrier: bool = True
+    # paced: how far (simulated seconds) the world may run ahead of what the referee box has
+    # acknowledged; keeps an accelerated run in step with a referee box that lags in wall time
+    refbox_max_lead: float = 0.05
 
 
 @dataclass(slots=True)
@@ -177,12 +180,28 @@ class SimulationHub:
             return now + 1.0 / self.config.time_sync_hz
         return self._poll_paced(now)
 
+    def _refbox_allowance(self, wanted: int) -> int:
+        """How many of ``wanted`` steps may run before the world leads the referee box's
+        acknowledged time by more than ``refbox_max_lead`` (all of them without acks)."""
+        acked = self._refbox_acked_ns
+        if not self.config.refbox_barrier or acked is None:
+            return wanted
+        clock = self.world.clock
+        lead_ns = acked + round(self.config.refbox_max_lead * NS_PER_S) - clock.time_ns
+        return max(0, min(wanted, lead_ns * clock.rate_hz // NS_PER_S))
+
+    @property
+    def blocked_on_refbox(self) -> bool:
+        """Paced: the world may not step before the referee box acknowledges more time."""
+        return self._refbox_allowance(1) == 0
+
     def _poll_paced(self, now: float) -> float:
         p = self._pacer
         clock = self.world.clock
         if math.isinf(p.speed):
+            steps = self._refbox_allowance(self.config.burst_steps)
             self._apply_inputs()
-            for _ in range(self.config.burst_steps):
+            for _ in range(steps):
                 self._step()
             self._flush()
             return now
@@ -195,6 +214,7 @@ class SimulationHub:
             self.stats.slips += 1
             p.anchor_wall, p.anchor_steps = now, clock.steps
             due = 1
+        due = self._refbox_allowance(due)
         if due > 0:
             self._apply_inputs()
             for _ in range(due):

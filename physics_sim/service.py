@@ -110,7 +110,9 @@ class SimService:
                 await self._wake.wait()
                 continue
             delay = deadline - loop.time()
-            if delay <= 0 or math.isinf(self.hub.config.speed):
+            if self.hub.blocked_on_refbox:
+                delay = 0.005  # the referee box's acknowledgement wakes us first
+            elif delay <= 0 or math.isinf(self.hub.config.speed):
                 await asyncio.sleep(0)  # flat out, but let the sockets in
                 continue
             # asyncio.timeout, not wait_for: on 3.11 wait_for can swallow a cancellation that
