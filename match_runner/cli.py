@@ -54,7 +54,7 @@ def _team_keys(values: tuple[str, ...]) -> tuple[tuple[str, str], ...]:
     type=int,
     default=0,
     show_default=True,
-    help="Lockstep: start only when this many robots are connected.",
+    help="Start the clock only when this many robots are connected.",
 )
 @click.option("--cyan", help="Team name playing cyan (set on the referee box at start).")
 @click.option("--magenta", help="Team name playing magenta.")

@@ -140,16 +140,12 @@ class SimEnvironment:
             # simulator's events, whatever the speed (lockstep, 1x and 10x play the same game)
             "--time-sync-hz", "60",
         ]  # fmt: skip
+        # the clock starts when the expected robots are there, in every mode
+        args += ["--expected-robots", str(s.expected_robots)]
         if s.lockstep:
             # one physics step per tick: robots react one step after what they saw, as when
             # paced, so a lockstep run plays the same game as a paced one
-            args += [
-                "--lockstep",
-                "--steps-per-tick",
-                "1",
-                "--expected-robots",
-                str(s.expected_robots),
-            ]
+            args += ["--lockstep", "--steps-per-tick", "1"]
         return python_module("physics_sim", *args)
 
     # -- lifecycle -------------------------------------------------------------------------

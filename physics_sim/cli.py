@@ -71,7 +71,7 @@ def _endpoint(text: str) -> tuple[str, int]:
     type=int,
     default=0,
     show_default=True,
-    help="Lockstep: do not start before this many robots said hello.",
+    help="Start the clock only when this many robots said hello.",
 )
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of every noise source.")
 @click.option(

@@ -45,7 +45,7 @@ class HubConfig:
     mode: ClockMode = ClockMode.PACED
     speed: float = 1.0  # paced: simulated seconds per wall second (math.inf: flat out)
     steps_per_tick: int = 3  # lockstep: physics steps per tick (3 = 20 Hz at 60 Hz physics)
-    expected_robots: int = 0  # lockstep: do not start before this many robots said hello
+    expected_robots: int = 0  # the clock starts only when this many robots said hello
     time_sync_hz: float = 10.0  # SimTimeSync to the referee box, in simulated time
     max_lag: float = 1.0  # paced: give up catching up beyond this many wall seconds
     burst_steps: int = 60  # flat out: steps per poll before yielding to the event loop
@@ -55,7 +55,7 @@ class HubConfig:
     refbox_barrier: bool = True
     # paced: how far (simulated seconds) the world may run ahead of what the referee box has
     # acknowledged; keeps an accelerated run in step with a referee box that lags in wall time
-    refbox_max_lead: float = 0.05
+    refbox_max_lead: float = 0.02
 
 
 @dataclass(slots=True)
@@ -195,9 +195,20 @@ class SimulationHub:
         """Paced: the world may not step before the referee box acknowledges more time."""
         return self._refbox_allowance(1) == 0
 
+    def _waiting_for_robots(self) -> bool:
+        """The clock has not started yet and fewer robots than expected said hello."""
+        if self.world.clock.steps > 0 or self.config.expected_robots <= 0:
+            return False
+        active = sum(s.state is SessionState.ACTIVE for s in self._sessions.values())
+        return active < self.config.expected_robots
+
     def _poll_paced(self, now: float) -> float:
         p = self._pacer
         clock = self.world.clock
+        if self._waiting_for_robots():
+            p.anchor_wall = None  # start the pacing when the robots are there
+            self._flush()
+            return now + 0.01
         if math.isinf(p.speed):
             steps = self._refbox_allowance(self.config.burst_steps)
             self._apply_inputs()
