@@ -100,6 +100,7 @@ class ExampleRobot:
     orders: OrderInfo_pb2.OrderInfo | None = None
     machines: MachineInfo_pb2.MachineInfo | None = None  # our team's, in production
     detections: list[sensors.SimTagDetection] = field(default_factory=list)  # latest tag scan
+    scan: bytes = b""  # latest lidar ranges, float32 little-endian
     images: dict[int, sensors.SimCameraImage] = field(default_factory=dict)
     grip_results: dict[int, link.SimGripperResult] = field(default_factory=dict)
     snapshots: list[sensors.SimWorldSnapshot] = field(default_factory=list)
@@ -166,11 +167,11 @@ class ExampleRobot:
         return Pose(p.x, p.y, p.yaw)
 
     def lidar(self) -> list[float]:
-        """The latest lidar ranges (metres; inf: nothing hit), beam i at angle_min + i * inc."""
+        """The latest scan's ranges (metres; inf: nothing hit), beam i at angle_min + i * inc
+        (the lidar fires slower than frames come)."""
         import struct
 
-        data = self.frame.ranges_f32le if self.frame is not None else b""
-        return list(struct.unpack(f"<{len(data) // 4}f", data))
+        return list(struct.unpack(f"<{len(self.scan) // 4}f", self.scan))
 
     def tags(self) -> list[sensors.SimTagDetection]:
         """The tags seen by the latest tag scan (the tag sensor fires slower than frames)."""
@@ -327,6 +328,8 @@ class ExampleRobot:
             self.frame = msg
             if msg.has_tags:
                 self.detections = list(msg.tags)
+            if msg.has_scan:
+                self.scan = msg.ranges_f32le
             self._beacon()
             if not (self.welcome is not None and self.welcome.lockstep):
                 self._control()

@@ -93,8 +93,10 @@ class SimulationHub:
         self._pacer = _Pacer(self.config.speed)
         self.tick = 0
         self._tick_open = False  # lockstep: SimTick sent, waiting for acks
-        self._sync_period_ns = round(NS_PER_S / self.config.time_sync_hz)
-        self._next_sync_ns = 0
+        # Syncs go out on step boundaries: every k-th step, the rate rounded to a divisor of the
+        # physics rate (a ns-period schedule drifts against the steps' integer ns times).
+        self._steps_per_sync = max(1, round(world.clock.rate_hz / self.config.time_sync_hz))
+        self._next_sync_step = 0
         self._last_sync_ns = -1
         self._refbox_acked_ns: int | None = None  # None: the referee box never acknowledged
         self.paused = False
@@ -184,8 +186,8 @@ class SimulationHub:
         """How many of ``wanted`` steps may run before the world leads the referee box's
         acknowledged time by more than ``refbox_max_lead`` (all of them without acks)."""
         acked = self._refbox_acked_ns
-        if not self.config.refbox_barrier or acked is None:
-            return wanted
+        if not self.config.refbox_barrier or acked is None or acked >= self._last_sync_ns:
+            return wanted  # no acknowledgements, or every sync sent is acknowledged
         clock = self.world.clock
         lead_ns = acked + round(self.config.refbox_max_lead * NS_PER_S) - clock.time_ns
         return max(0, min(wanted, lead_ns * clock.rate_hz // NS_PER_S))
@@ -278,8 +280,9 @@ class SimulationHub:
 
     def _time_sync(self, force: bool) -> None:
         t = self.world.time_ns
-        if force or t >= self._next_sync_ns:
-            self._next_sync_ns = t + self._sync_period_ns
+        steps = self.world.clock.steps
+        if force or steps >= self._next_sync_step:
+            self._next_sync_step = steps + self._steps_per_sync
             self._last_sync_ns = t
             speed = 0.0 if self.lockstep or math.isinf(self.config.speed) else self.config.speed
             self._refbox_out.append(sim_time_sync(t, speed, self.paused))
