@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from field_model import FIELD_X, FIELD_Y, Pose2D, Team, insertion_area
 
 # The machine frame (module size, station points, tag poses) is shared with the robots;
-# re-exported here for the simulator's modules.
+# re-exported here (see __all__) for the simulator's modules.
 from field_model.machine_frame import (
     BELT_LATERAL,
     CONVEYOR_END,
@@ -36,6 +36,7 @@ from field_model.machine_frame import (
 __all__ = [
     "BELT_LATERAL",
     "CONVEYOR_END",
+    "LAMP_HEIGHT",
     "MACHINE_DEPTH",
     "MACHINE_HEIGHT",
     "MACHINE_WIDTH",
@@ -44,12 +45,23 @@ __all__ = [
     "SHELF_LATERALS",
     "SHELF_POINTS",
     "SLIDE_LATERAL",
+    "TAG_SIZE",
+    "TOWER_BASE",
+    "TOWER_DEPTH",
+    "TOWER_LATERAL",
+    "TOWER_RADIUS",
+    "HallLayout",
     "PointSpec",
+    "Segment",
     "StationPoint",
+    "default_hall",
+    "machine_corners",
     "point_world",
     "tag_pose",
     "to_local",
     "to_world",
+    "tower_position",
+    "wrap_angle",
 ]
 
 # The machine frame (module size, station points, tag poses) is shared with the robots.
