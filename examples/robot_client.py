@@ -349,6 +349,8 @@ class ExampleRobot:
         for _ in range(20):
             await asyncio.sleep(0)
         self._control_drive()
+        if not self._link.connected:
+            return  # the simulator went away (or we are closing): nobody to answer
         for message in self._outbox:
             self._link.send(message)
         self._outbox.clear()

@@ -12,16 +12,7 @@ from pathlib import Path
 import click
 
 from match_runner.sim_env import EnvironmentError_, GameView, Ports, SimEnvironment, SimEnvSettings
-
-
-def _team_keys(values: tuple[str, ...]) -> tuple[tuple[str, str], ...]:
-    keys = []
-    for value in values:
-        name, sep, key = value.partition("=")
-        if not sep or not name:
-            raise click.BadParameter(f"--team-key wants TEAM=KEY, got {value!r}")
-        keys.append((name, key))
-    return tuple(keys)
+from wireformat.cli_params import TEAM_KEY
 
 
 @click.command(
@@ -58,7 +49,9 @@ def _team_keys(values: tuple[str, ...]) -> tuple[tuple[str, str], ...]:
 )
 @click.option("--cyan", help="Team name playing cyan (set on the referee box at start).")
 @click.option("--magenta", help="Team name playing magenta.")
-@click.option("--team-key", "team_keys", multiple=True, help="TEAM=KEY team channel key (repeat).")
+@click.option(
+    "--team-key", "team_keys", type=TEAM_KEY, multiple=True, help="Team channel key (repeat)."
+)
 @click.option(
     "--port-base",
     type=int,
@@ -89,7 +82,7 @@ def sim(
     expected_robots: int,
     cyan: str | None,
     magenta: str | None,
-    team_keys: tuple[str, ...],
+    team_keys: tuple[tuple[str, str], ...],
     port_base: int,
     processing_time_scale: float,
     run_dir: Path | None,
@@ -107,7 +100,7 @@ def sim(
         ports=Ports.offset(port_base),
         cyan=cyan,
         magenta=magenta,
-        team_keys=_team_keys(team_keys),
+        team_keys=team_keys,
         processing_time_scale=processing_time_scale,
     )
     try:

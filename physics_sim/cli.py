@@ -17,13 +17,7 @@ from physics_sim.placement import PlacementError, load_placement
 from physics_sim.service import SimService, SimServiceSettings
 from physics_sim.world import World
 from rcll_cli.logs import configure_logging
-
-
-def _endpoint(text: str) -> tuple[str, int]:
-    host, sep, port = text.rpartition(":")
-    if not sep or not port.isdigit():
-        raise click.BadParameter(f"wants HOST:PORT, got {text!r}")
-    return host.strip("[]") or "localhost", int(port)
+from wireformat.cli_params import EndpointParam
 
 
 @click.command(
@@ -36,6 +30,7 @@ def _endpoint(text: str) -> tuple[str, int]:
 @click.option(
     "--refbox",
     "refbox",
+    type=EndpointParam("localhost"),
     default="localhost:4444",
     show_default=True,
     help="Referee box TCP HOST:PORT (emulator or real 2016 refbox).",
@@ -110,7 +105,7 @@ def _endpoint(text: str) -> tuple[str, int]:
     help="Also write structured JSON log lines to this file.",
 )
 def simulator(
-    refbox: str,
+    refbox: tuple[str, int],
     no_refbox: bool,
     robot_host: str,
     robot_port: int,
@@ -128,7 +123,7 @@ def simulator(
 ) -> None:
     configure_logging(log_level, log_file)
     try:
-        refbox_host, refbox_port = _endpoint(refbox)
+        refbox_host, refbox_port = refbox
         poses = load_placement(placement) if placement else None
     except (click.BadParameter, PlacementError, OSError, ValueError) as error:
         click.echo(f"error: {error}", err=True)

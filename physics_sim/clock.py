@@ -33,6 +33,11 @@ class SimClock:
         self.steps += 1
         return self.time_ns
 
+    def step_at(self, time_ns: int) -> int:
+        """The first step that ends at or after ``time_ns`` (the step itself for its own end
+        time, as a SimTimeSync carries it)."""
+        return -(-time_ns * self.rate_hz // NS_PER_S)
+
     def steps_for(self, seconds: float) -> int:
         """Whole steps that cover ``seconds`` (at least one for any positive duration)."""
         return max(1, round(seconds * self.rate_hz)) if seconds > 0 else 0

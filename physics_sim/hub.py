@@ -4,7 +4,7 @@ The asyncio shell owns the sockets and one timer; it feeds this hub and writes o
 returns (the aioquic pattern: the core gets the current wall time and reports its next deadline).
 
 * ``connect()`` / ``receive(sid, msg)`` / ``disconnect(sid)`` for robot links;
-  ``on_machine_info(msg)`` for the referee box link.
+  ``on_machine_info(msg)``, ``on_refbox_time(ns)`` and ``refbox_lost()`` for the referee box link.
 * ``poll(now)`` advances the world as the clock mode allows and returns the wall time at which
   to call it again (None: only when a message arrives, in lockstep).
 * ``drain_robot_messages()`` -> (session id, message) pairs; ``drain_refbox_messages()`` ->
@@ -16,6 +16,12 @@ lockstep: a tick is ``steps_per_tick`` physics steps; after each tick every robo
 outputs and a SimTick, and the next tick runs only when every connected robot answered with
 SimTickAck. Messages are applied at tick boundaries in a fixed order (robot by robot), so with
 the same seed and the same commands per tick the run is bit-identical.
+
+Referee box time: the emulator echoes each SimTimeSync after the tick it drove, and everything
+it sent in that tick (MachineInfo) comes before the echo on the same TCP stream. So a
+MachineInfo is stamped with the time of the next echo, and the stations act on it as of that
+time even when the world has run a step or two further (paced mode). Without echoes (a real
+refbox) MachineInfo applies when it arrives.
 """
 
 from __future__ import annotations
@@ -89,7 +95,10 @@ class SimulationHub:
         self._out: list[tuple[int, Message]] = []
         self._refbox_out: list[Message] = []
         self._inbox: list[tuple[int, Message]] = []
-        self._machine_info: list[MachineInfo_pb2.MachineInfo] = []
+        # MachineInfo to apply, with the referee box time it was sent at (None: unknown), and
+        # MachineInfo that waits for the echo that stamps it
+        self._machine_info: list[tuple[MachineInfo_pb2.MachineInfo, int | None]] = []
+        self._unstamped: list[MachineInfo_pb2.MachineInfo] = []
         self._pacer = _Pacer(self.config.speed)
         self.tick = 0
         self._tick_open = False  # lockstep: SimTick sent, waiting for acks
@@ -147,13 +156,26 @@ class SimulationHub:
         self._inbox = [(s, m) for s, m in self._inbox if s != sid]
 
     def on_machine_info(self, msg: MachineInfo_pb2.MachineInfo) -> None:
-        """MachineInfo from the referee box; applied before the next step (tick in lockstep)."""
-        self._machine_info.append(msg)
+        """MachineInfo from the referee box; applied before the next step (tick in lockstep),
+        once the next acknowledgement stamped it if the referee box acknowledges."""
+        if self._refbox_acked_ns is None:
+            self._machine_info.append((msg, None))
+        else:
+            self._unstamped.append(msg)
 
     def on_refbox_time(self, time_ns: int) -> None:
-        """The referee box acknowledged our SimTimeSync up to ``time_ns`` (emulator extension)."""
+        """The referee box acknowledged our SimTimeSync up to ``time_ns`` (emulator extension):
+        what it sent before this was sent in its tick at ``time_ns``."""
         if self._refbox_acked_ns is None or time_ns > self._refbox_acked_ns:
             self._refbox_acked_ns = time_ns
+        self._machine_info += [(msg, time_ns) for msg in self._unstamped]
+        self._unstamped = []
+
+    def refbox_lost(self) -> None:
+        """The referee box link went down: the next one may not acknowledge at all."""
+        self._machine_info += [(msg, None) for msg in self._unstamped]
+        self._unstamped = []
+        self._refbox_acked_ns = None
 
     @property
     def waiting_for_refbox(self) -> bool:
@@ -259,8 +281,10 @@ class SimulationHub:
         self._tick_open = True
 
     def _apply_inputs(self) -> None:
-        for info in self._machine_info:
-            self.world.on_machine_info(info)
+        clock = self.world.clock
+        for info, sent_ns in self._machine_info:
+            late = 0 if sent_ns is None else max(0, clock.steps - clock.step_at(sent_ns))
+            self.world.on_machine_info(info, late)
         self._machine_info = []
         if self._inbox:
             # Deterministic order: by robot, then arrival order within one link.
@@ -277,6 +301,9 @@ class SimulationHub:
     def _step(self) -> None:
         self.world.step()
         self._time_sync(force=False)
+        # after this step's sync, so that the referee box stamps them with this step's time
+        for report in self.world.drain_refbox_reports():
+            self._refbox_out.append(to_refbox_message(report))
 
     def _time_sync(self, force: bool) -> None:
         t = self.world.time_ns
@@ -292,7 +319,7 @@ class SimulationHub:
             sid = self._by_robot.get(out.robot)
             if sid is not None:
                 self._out.append((sid, output_message(out)))
-        for report in self.world.drain_refbox_reports():
+        for report in self.world.drain_refbox_reports():  # from inputs applied between steps
             self._refbox_out.append(to_refbox_message(report))
 
     # -- draining ------------------------------------------------------------------------------

@@ -57,7 +57,7 @@ class SimService:
                 settings.refbox_port,
                 on_message=self._on_refbox_message,
                 on_connect=lambda: log.info("referee box connected"),
-                on_disconnect=lambda reason: log.warning("referee box lost", reason=reason),
+                on_disconnect=self._on_refbox_lost,
                 on_error=self._on_protocol_error,
             )
         self._sessions: dict[StreamConnection, int] = {}
@@ -122,10 +122,8 @@ class SimService:
                     await self._wake.wait()
 
     def _flush(self) -> None:
-        for sid, message in self.hub.drain_robot_messages():
-            conn = self._connections.get(sid)
-            if conn is not None and conn.is_open:
-                conn.send(message)
+        # The referee box first: it must have the SimTimeSync of a step before any robot can
+        # react to that step, or a robot's message could reach it still at the step before.
         for message in self.hub.drain_refbox_messages():
             if self.refbox is not None and self.refbox.connected:
                 try:
@@ -134,6 +132,10 @@ class SimService:
                     self.refbox_dropped += 1
             else:
                 self.refbox_dropped += 1
+        for sid, message in self.hub.drain_robot_messages():
+            conn = self._connections.get(sid)
+            if conn is not None and conn.is_open:
+                conn.send(message)
 
     # -- robot links -------------------------------------------------------------------------
     def _on_robot_connect(self, conn: StreamConnection) -> None:
@@ -165,6 +167,11 @@ class SimService:
         elif isinstance(msg, SimTimeSync_pb2.SimTimeSync):  # the emulator's acknowledgement
             self.hub.on_refbox_time(msg.sim_time.sec * 1_000_000_000 + msg.sim_time.nsec)
             self._wake.set()
+
+    def _on_refbox_lost(self, reason: str) -> None:
+        log.warning("referee box lost", reason=reason)
+        self.hub.refbox_lost()
+        self._wake.set()
 
     def _on_protocol_error(self, error: ProtocolError, source: Address) -> None:
         log.warning("dropped frame", peer=format_address(source), error=str(error))

@@ -134,8 +134,34 @@ class Station:
         return out
 
     # -- referee box ---------------------------------------------------------------------------
-    def on_refbox_state(self, previous: str, state: str) -> list[StationEvent]:
-        """React to a change of the state string in MachineInfo."""
+    def on_refbox_state(
+        self, previous: str, state: str, late_steps: int = 0, dt: float = 0.0
+    ) -> list[StationEvent]:
+        """React to a change of the state string in MachineInfo, which the referee box made
+        ``late_steps`` physics steps of ``dt`` seconds ago (0 when not known)."""
+        job_before = self.job
+        events = self._follow_state(previous, state)
+        if late_steps > 0:
+            self._catch_up(job_before, previous, state, late_steps, dt)
+        return events
+
+    def _catch_up(
+        self, job_before: _Job | None, previous: str, state: str, steps: int, dt: float
+    ) -> None:
+        """Make processing time as if the change had reached us when it was made: a job it
+        started has run ``steps`` steps already; a job it paused (DOWN) ran that much too long.
+        Step by step, so the sums are the ones the stepped run makes."""
+        job = self.job
+        if job is None:
+            return
+        if job is not job_before or previous == "DOWN":
+            for _ in range(steps):
+                job.remaining -= dt
+        elif state == "DOWN":
+            for _ in range(steps):
+                job.remaining += dt
+
+    def _follow_state(self, previous: str, state: str) -> list[StationEvent]:
         m = self.machine
         events: list[StationEvent] = []
         if state == "BROKEN" and previous != "BROKEN":
@@ -148,7 +174,12 @@ class Station:
                     m.contents[p] = None
         if previous == "BROKEN" and state == "IDLE":
             m.slide_count = 0  # loaded bases are voided on recovery
-        if m.kind is MachineType.BS and state in _BUSY_STATES and previous not in _BUSY_STATES:
+        if (
+            m.kind is MachineType.BS
+            and state in _BUSY_STATES
+            and previous not in _BUSY_STATES
+            and not self.busy  # back from DOWN: the dispense under way goes on
+        ):
             side = m.instructions.bs_side
             if m.instructions.bs_color is not None and side is not None:
                 self.job = _Job(None, self._duration())

@@ -265,12 +265,14 @@ class World:
         x, y = zone_center(zone)
         return Pose2D(x, y, 0.0)
 
-    def on_machine_info(self, info: MachineInfo_pb2.MachineInfo) -> None:
-        """Follow a ``llsf_msgs.MachineInfo``: poses (or zones), lamps, states, instructions."""
+    def on_machine_info(self, info: MachineInfo_pb2.MachineInfo, late_steps: int = 0) -> None:
+        """Follow a ``llsf_msgs.MachineInfo``: poses (or zones), lamps, states, instructions.
+        ``late_steps``: how many physics steps ago the referee box sent it, if known; state
+        changes then take effect on the stations' processing as of that time."""
         for m in info.machines:
-            self._follow_machine(m)
+            self._follow_machine(m, late_steps)
 
-    def _follow_machine(self, msg: MachineInfo_pb2.Machine) -> None:
+    def _follow_machine(self, msg: MachineInfo_pb2.Machine, late_steps: int) -> None:
         name = msg.name
         if name not in MACHINE_NAMES:
             return
@@ -304,7 +306,10 @@ class World:
         previous = machine.refbox_state
         machine.refbox_state = state
         if state != previous:
-            self._station_events(self.stations[name].on_refbox_state(previous, state))
+            station = self.stations[name]
+            self._station_events(
+                station.on_refbox_state(previous, state, late_steps, self.clock.dt)
+            )
 
     def set_lamps(self, name: str, lamps: Mapping[Lamp, LampState]) -> None:
         """Set a machine's lamps directly (tests, or running without a referee box)."""

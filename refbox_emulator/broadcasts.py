@@ -1,5 +1,13 @@
 """What the refbox sends periodically, in which phase, to whom and how often (rules-2016.md
-3.4, wire-spec 6), built from the engine's state when due."""
+3.4, wire-spec 6), built from the engine's state when due.
+
+One emulator extension, on the simulator's link only: a simulator (a TCP client that sends
+SimTimeSync) also gets the full-detail MachineInfo in every tick in which it changed, not only
+every 0.25 s. It then starts a base station's dispense, or takes a workpiece into a prepared
+station, at the tick the referee box made the change, in every run, instead of up to one period
+later depending on where the change fell against the period. A real refbox does not push; the
+simulator then follows the periodic MachineInfo.
+"""
 
 from __future__ import annotations
 
@@ -14,7 +22,7 @@ from google.protobuf.message import Message
 from field_model import Team
 from refbox_emulator import messages as m
 from refbox_emulator.game_state import Phase
-from refbox_emulator.outgoing import ALL_TCP, Channel, Destination, Effect, Outgoing
+from refbox_emulator.outgoing import ALL_TCP, Channel, Destination, Effect, Outgoing, TcpClient
 from refbox_emulator.periods import Periodic
 
 if TYPE_CHECKING:
@@ -88,6 +96,7 @@ class Broadcasts:
         self._beacon_seq = 0
         self._params_time = params_time
         self._machine_info_cache: tuple[object, Message] | None = None
+        self._simulator_key: object = None  # the full MachineInfo the simulators saw last
 
     # -- triggers ----------------------------------------------------------------------------
 
@@ -122,6 +131,22 @@ class Broadcasts:
             if self._periodic[sender.key].due(now):
                 message = sender.build(now)
                 out.extend(Outgoing(d, message) for d in sender.destinations)
+                if sender.key == "machines_tcp":
+                    self._simulator_key = self._machine_info_key()
+        self._push_machine_changes(now, out)
+
+    def _push_machine_changes(self, now: float, out: list[Effect]) -> None:
+        """Emulator extension (module docstring): the full MachineInfo to the simulators in a
+        tick in which it changed."""
+        clients = self._box.simulator_clients
+        if not clients:
+            return
+        key = self._machine_info_key()
+        if key == self._simulator_key:
+            return
+        message = self._full_machine_info(now)
+        self._simulator_key = key
+        out.extend(Outgoing(TcpClient(c), message) for c in sorted(clients))
 
     def _beacon(self, now: float) -> Message:
         self._beacon_seq += 1
@@ -155,18 +180,23 @@ class Broadcasts:
     def _ring_info(self, now: float) -> Message:
         return m.ring_info_msg(self._box.params)
 
+    def _machine_info_key(self) -> object:
+        """Everything the full-detail MachineInfo shows, as one comparable value."""
+        box = self._box
+        return (
+            box.flow.phase,
+            tuple(box.exploration.verdicts(name) for name in box.machines),
+            tuple((x.state, x.lights, x.instruction, x.loaded) for x in box.machines.values()),
+        )
+
     def _full_machine_info(self, now: float) -> Message:
         # Rebuilt only when something shown changed: it goes out every 0.25 s.
         box = self._box
         phase = box.flow.phase
-        verdicts = {name: box.exploration.verdicts(name) for name in box.machines}
         shown = phase is not Phase.PRE_GAME
-        key = (
-            phase,
-            tuple(verdicts.values()),
-            tuple((x.state, x.lights, x.instruction, x.loaded) for x in box.machines.values()),
-        )
+        key = self._machine_info_key()
         if self._machine_info_cache is None or self._machine_info_cache[0] != key:
+            verdicts = {name: box.exploration.verdicts(name) for name in box.machines}
             poses = box.poses if box.config.publish_machine_poses and shown else None
             msg = m.machine_info_full(
                 box.machines.values(),

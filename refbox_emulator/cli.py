@@ -15,6 +15,7 @@ from refbox_emulator.config import EmulatorConfig, MachineDriver, load_config, l
 from refbox_emulator.engine import RefereeBox
 from refbox_emulator.service import RefboxService
 from refbox_emulator.settings import PeerSettings, RefboxSettings
+from wireformat.cli_params import TEAM_KEY
 
 
 def _peer(host: str, text: str, what: str) -> PeerSettings:
@@ -22,16 +23,6 @@ def _peer(host: str, text: str, what: str) -> PeerSettings:
     if not sep or not send.isdigit() or not recv.isdigit():
         raise click.BadParameter(f"{what} wants SEND/RECV ports, e.g. 4441/4446, got {text!r}")
     return PeerSettings(host=host, send_port=int(send), recv_port=int(recv))
-
-
-def _team_keys(values: tuple[str, ...]) -> dict[str, str]:
-    keys: dict[str, str] = {}
-    for value in values:
-        name, sep, key = value.partition("=")
-        if not sep or not name:
-            raise click.BadParameter(f"--team-key wants TEAM=KEY, got {value!r}")
-        keys[name] = key
-    return keys
 
 
 @click.command(
@@ -83,6 +74,7 @@ def _team_keys(values: tuple[str, ...]) -> dict[str, str]:
 @click.option(
     "--team-key",
     "team_keys",
+    type=TEAM_KEY,
     multiple=True,
     help="TEAM=KEY crypto key of a team's channel (repeat). Default Carologistics=randomkey.",
 )
@@ -134,7 +126,7 @@ def refbox(
     public_ports: str,
     cyan_ports: str,
     magenta_ports: str,
-    team_keys: tuple[str, ...],
+    team_keys: tuple[tuple[str, str], ...],
     teams: tuple[str, ...],
     speed: float,
     wait_for_simulator: bool,
@@ -153,7 +145,7 @@ def refbox(
         if fixture is not None:
             updates["fixture"] = load_fixture(fixture)
         if team_keys:
-            updates["crypto_keys"] = _team_keys(team_keys)
+            updates["crypto_keys"] = dict(team_keys)
         if teams:
             updates["known_teams"] = list(teams)
         if machines is not None:

@@ -99,6 +99,8 @@ class RefereeBox:
         # A stream of its own, so processing times never change the next game's field.
         self._model_rng = random.Random(f"{self.config.seed}/model")
         self._last_tick: float | None = None
+        # TCP clients that sent SimTimeSync: simulators, which get MachineInfo on every change
+        self.simulator_clients: set[int] = set()
         self._handlers: dict[type[Message], Callable[[Any, Origin, float, list[Effect]], None]] = {
             BeaconSignal_pb2.BeaconSignal: self._on_beacon,
             MachineReport_pb2.MachineReport: self._on_machine_report,
@@ -217,6 +219,10 @@ class RefereeBox:
             Outgoing(dest, m.game_info_msg(self.config.known_teams)),
         ]
 
+    def client_disconnected(self, client: int) -> None:
+        """A TCP client went away."""
+        self.simulator_clients.discard(client)
+
     def tick(self, now: float) -> list[Effect]:
         """Advance the game to the clock time ``now``; call every 40 ms of the clock."""
         out: list[Effect] = []
@@ -243,10 +249,6 @@ class RefereeBox:
         self._robot_notices(notices, out)
         self.broadcasts.send_due(now, out)
         return out
-
-    def next_deadline(self) -> float | None:
-        """Clock time of the next tick (every tick may change something)."""
-        return None if self._last_tick is None else self._last_tick + c.TICK
 
     def game_report(self) -> GameReport:
         """The game so far (complete after POST_GAME)."""
@@ -383,8 +385,10 @@ class RefereeBox:
     def _on_sim_time(
         self, msg: SimTimeSync_pb2.SimTimeSync, origin: Origin, now: float, out: list[Effect]
     ) -> None:
-        # The shell turns SimTimeSync into the clock it passes as ``now``; nothing to do here.
-        return
+        # The shell turns SimTimeSync into the clock it passes as ``now``; the engine only
+        # notes who the simulators are (see Broadcasts.push_machine_changes).
+        if isinstance(origin, TcpClient):
+            self.simulator_clients.add(origin.client)
 
     # -- exploration -------------------------------------------------------------------------
 

@@ -153,6 +153,7 @@ class RefboxService:
         if client is None:
             return
         self._by_id.pop(client, None)
+        self.engine.client_disconnected(client)
         log.info("tcp client disconnected", client=client, reason=reason)
         if client in self._sim_clients:
             self._sim_clients.discard(client)

@@ -6,9 +6,11 @@ import asyncio
 import json
 import re
 import sys
+from typing import NoReturn
 
 import click
 
+from wireformat.cli_params import parse_endpoint
 from wireformat.codec import CryptoSettings, MessageCodec
 from wireformat.crypto import CIPHER_BY_ID, Cipher
 from wireformat.errors import UsageError, WireError
@@ -19,7 +21,7 @@ from wireformat.registry import default_registry
 CIPHER_NAMES = [c.wire_name for c in Cipher if c is not Cipher.NONE]
 
 
-def _fail(message: str) -> None:
+def _fail(message: str) -> NoReturn:
     click.echo(f"error: {message}", err=True)
     sys.exit(2)
 
@@ -121,10 +123,10 @@ def _parse_keys(values: tuple[str, ...], ports: tuple[int, ...]) -> dict[int, st
 
 
 def _parse_endpoint(text: str) -> tuple[str, int]:
-    host, sep, port = text.rpartition(":")
-    if not sep or not port.isdigit():
-        _fail(f"--tcp wants HOST:PORT, got {text!r}")
-    return host.strip("[]") or "127.0.0.1", int(port)
+    try:
+        return parse_endpoint(text)
+    except ValueError as error:
+        _fail(f"--tcp {error}")
 
 
 @wire.command(help="Print every message on UDP ports and/or TCP endpoints, one line each.")

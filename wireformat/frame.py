@@ -212,12 +212,3 @@ class StreamDecoder:
             raise LengthMismatch(
                 f"stream frame of {payload_size} bytes exceeds the limit of {self.max_payload}"
             )
-
-
-def datagram_size(protobuf_len: int, cipher: Cipher) -> int:
-    """Size of the v2 datagram that carries a protobuf of ``protobuf_len`` bytes."""
-    plain = MESSAGE_HEADER_LEN + protobuf_len
-    if cipher is Cipher.NONE:
-        return FRAME_HEADER_LEN + plain
-    iv_len = 16 if cipher.uses_iv else 0
-    return FRAME_HEADER_LEN + iv_len + 16 * (plain // 16 + 1)

@@ -128,12 +128,6 @@ def test_same_game_at_every_speed(
     assert_same_game(games["lockstep"][0], games[mode][0])
 
 
-# Known defect (issue 5, point 4 left open): in paced runs the base station's dispense sometimes
-# starts one MachineInfo period (0.25 s) later than in lockstep, so READY-AT-OUTPUT differs by up
-# to 0.25 s; most runs are within one tick. Not understood yet, so it is marked, not hidden.
-@pytest.mark.xfail(
-    reason="paced runs: BS dispense can shift by one MachineInfo period", strict=False
-)
 @pytest.mark.timeout(1500)
 @pytest.mark.parametrize("mode", ["fast", "realtime"])
 def test_same_machine_state_times_at_every_speed(

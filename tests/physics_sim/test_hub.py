@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import math
 
-from sim_harness import make_world
+from sim_harness import FAST_STATIONS, info, machine_msg, make_world
 
 from physics_sim import ClockMode, HubConfig, SimConfig, SimulationHub
 from physics_sim.config import CameraConfig
-from wireformat.msgs.llsf_msgs import SimTimeSync_pb2
+from wireformat.msgs.llsf_msgs import MachineCommands_pb2, SimTimeSync_pb2
 from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as L
 
 
@@ -89,3 +89,78 @@ def test_protocol_errors_are_counted_not_raised() -> None:
     sid = hub.connect()
     hub.receive(sid, L.SimDriveCommand(vx=1, vy=0, omega=0))  # before hello
     assert hub.stats.protocol_errors == 1
+
+
+def _bs_processing() -> object:
+    m = machine_msg("C-BS", "PROCESSING")
+    m.instruction_bs.side = 2  # type: ignore[assignment]  # OUTPUT
+    m.instruction_bs.color = 3  # type: ignore[assignment]  # SILVER
+    return info(m)
+
+
+def _station_hub(**kw: object) -> SimulationHub:
+    """A paced hub whose base station dispenses in exactly 1 s."""
+    world = make_world(SimConfig(seed=11, stations=FAST_STATIONS))
+    return SimulationHub(world, HubConfig(mode=ClockMode.PACED, **kw))  # type: ignore[arg-type]
+
+
+def _echo(hub: SimulationHub, step: int) -> None:
+    t = step * 1_000_000_000 // hub.world.clock.rate_hz
+    hub.on_refbox_time(t)
+
+
+def _delivered_at(hub: SimulationHub, extra_steps: int) -> int:
+    """Step the hub's world until the base station reports DELIVERED; returns that step."""
+    for _ in range(extra_steps):
+        hub.world.step()
+    for _ in range(200):
+        hub._apply_inputs()
+        hub._step()
+        for m in hub.drain_refbox_messages():
+            if isinstance(m, MachineCommands_pb2.SetMachineState):
+                return hub.world.clock.steps
+    raise AssertionError("no DELIVERED")
+
+
+def test_machine_info_acts_as_of_the_refbox_tick_that_sent_it() -> None:
+    """The emulator's MachineInfo comes before its echo of the sync it was sent in: the
+    stations act as of that sync's time, however far the world has run on since."""
+    finished = []
+    for lead in (0, 1, 3):
+        hub = _station_hub(speed=10.0)
+        for _ in range(12):
+            hub.world.step()
+        _echo(hub, 11)  # the referee box acknowledges...
+        hub.on_machine_info(_bs_processing())  # ...sends the change in its tick at step 12
+        assert hub._machine_info == []  # waits for the stamp
+        _echo(hub, 12)
+        finished.append(_delivered_at(hub, lead))
+    assert finished[0] == finished[1] == finished[2] == 12 + 60  # 1 s at 60 Hz
+
+
+def test_machine_info_without_acknowledgements_applies_on_arrival() -> None:
+    hub = _station_hub(speed=10.0)
+    for _ in range(12):
+        hub.world.step()
+    hub.on_machine_info(_bs_processing())  # a real refbox: no echo, no stamp
+    assert _delivered_at(hub, 2) == 14 + 60
+    hub = _station_hub(speed=10.0)
+    _echo(hub, 0)
+    hub.on_machine_info(_bs_processing())
+    hub.refbox_lost()  # the link dropped before the stamp: applied as it is
+    assert _delivered_at(hub, 12) == 12 + 60
+
+
+def test_refbox_reports_follow_the_sync_of_their_own_step() -> None:
+    """Several steps in one poll: each report comes right after the sync of the step that made
+    it, so the referee box stamps it with that step's time."""
+    hub = _station_hub(speed=math.inf, time_sync_hz=60.0)
+    hub.on_machine_info(_bs_processing())
+    out = []
+    while not any(isinstance(m, MachineCommands_pb2.SetMachineState) for m in out):
+        hub.poll(0.0)
+        out += hub.drain_refbox_messages()
+    i = next(i for i, m in enumerate(out) if isinstance(m, MachineCommands_pb2.SetMachineState))
+    sync = out[i - 1]
+    assert isinstance(sync, SimTimeSync_pb2.SimTimeSync)
+    assert sync.sim_time.sec * 1_000_000_000 + sync.sim_time.nsec == 1_000_000_000  # step 60

@@ -221,3 +221,22 @@ def test_machine_info_places_machines_from_pose_or_zone_and_sets_lamps() -> None
     rs = world.machines["M-RS2"]
     assert (rs.pose.x, rs.pose.y, rs.pose.yaw) == (5.0, 2.25, 0.0)
     assert [int(rs.lamps[k]) for k in sorted(rs.lamps)] == [1, 0, 2]  # RED on, GREEN blink
+
+
+def _bs_delivered_step(changes: list[tuple[int, str, int]]) -> int:
+    """Dispense with DOWN periods; ``changes``: (world step it arrives, state, steps late)."""
+    world = make_world()
+    todo = sorted(changes)
+    while True:
+        while todo and todo[0][0] == world.clock.steps:
+            _, state, late = todo.pop(0)
+            world.on_machine_info(info(_bs_prepared(2, 3, state)), late)
+        world.step()
+        if _states(world):
+            return world.clock.steps
+
+
+def test_late_state_changes_act_as_of_when_the_refbox_made_them() -> None:
+    on_time = _bs_delivered_step([(0, "PROCESSING", 0), (20, "DOWN", 0), (45, "PROCESSING", 0)])
+    late = _bs_delivered_step([(3, "PROCESSING", 3), (30, "DOWN", 10), (50, "PROCESSING", 5)])
+    assert on_time == late == 60 + 25  # 1 s of dispensing, 25 steps down

@@ -21,17 +21,20 @@ from refbox_emulator import (
     RekeyTeamChannel,
     TcpClient,
 )
+from refbox_emulator.products import BaseColor
 from wireformat.msgs.llsf_msgs import (
     AttentionMessage_pb2,
     BeaconSignal_pb2,
     ExplorationInfo_pb2,
     GameInfo_pb2,
     GameState_pb2,
+    MachineCommands_pb2,
     MachineInfo_pb2,
     MachineReport_pb2,
     OrderInfo_pb2,
     RingInfo_pb2,
     RobotInfo_pb2,
+    SimTimeSync_pb2,
     VersionInfo_pb2,
 )
 
@@ -285,3 +288,35 @@ def test_clock_jumping_back_resynchronises_without_moving_game_time() -> None:
     assert g.t == t
     g.box.tick(g.now - 5 + TICK)
     assert abs(g.t - (t + TICK)) < 1e-9
+
+
+def test_simulators_get_machine_info_in_the_tick_it_changed() -> None:
+    """Emulator extension on the simulator link: a TCP client that sent SimTimeSync gets the
+    full MachineInfo in every tick in which it changed; other TCP clients only periodically."""
+    g = production_game(at=10)
+    sim = TcpClient(7)
+    sync = SimTimeSync_pb2.SimTimeSync(real_time_factor=0.0, paused=False)
+    sync.sim_time.sec, sync.sim_time.nsec = 1, 0
+    assert not [e for e in g.send(sync, sim) if isinstance(e, LogEntry) and e.level == "warning"]
+    g.run_for(1.0)  # the periodic one reached it; nothing changed since
+    g.clear()
+    g.run_for(1.0)
+    assert g.sent(MachineInfo_pb2.MachineInfo, sim) == []
+    for _ in range(3):  # move the next periodic send away from the prepare's tick
+        g.tick()
+        if g.sent(MachineInfo_pb2.MachineInfo, ALL_TCP):
+            break
+    g.clear()
+    g.prepare(CYAN, "C-BS", bs=(2, BaseColor.BLACK))
+    g.tick()
+    (pushed,) = g.sent(MachineInfo_pb2.MachineInfo, sim)
+    assert next(m.state for m in pushed.machines if m.name == "C-BS") == "PROCESSING"
+    assert g.sent(MachineInfo_pb2.MachineInfo, ALL_TCP) == []
+    assert g.sent(MachineInfo_pb2.MachineInfo, SHELL) == []
+    g.tick()
+    assert len(g.sent(MachineInfo_pb2.MachineInfo, sim)) == 1  # once per change
+    g.box.client_disconnected(7)
+    g.clear()
+    g.mps("C-BS", MachineCommands_pb2.DELIVERED)
+    g.run_for(0.2)
+    assert g.sent(MachineInfo_pb2.MachineInfo, sim) == []
