@@ -86,6 +86,12 @@ class _Waiter:
     done: Callable[[], bool]
     future: asyncio.Future[None]
     deadline: float | None  # simulated seconds
+    task: asyncio.Task[Any] | None  # the script task that waits
+
+
+# Lockstep: at most this many event-loop rounds for the woken scripts to reach their next wait
+# (a script that waits for something else than the robot, e.g. wall time, is not waited for).
+MAX_SCRIPT_ROUNDS = 1000
 
 
 @dataclass
@@ -184,7 +190,7 @@ class ExampleRobot:
             return
         future: asyncio.Future[None] = asyncio.get_running_loop().create_future()
         deadline = None if timeout is None else self.sim_time + timeout
-        self._waiters.append(_Waiter(done, future, deadline))
+        self._waiters.append(_Waiter(done, future, deadline, asyncio.current_task()))
         await future
 
     async def wait_until(self, sim_time: float) -> None:
@@ -343,10 +349,12 @@ class ExampleRobot:
             asyncio.get_running_loop().create_task(self._lockstep_tick(msg.tick))
 
     async def _lockstep_tick(self, tick: int) -> None:
-        self._control()
-        # Let the script coroutines that this tick woke up run to their next wait, so that
+        woken = self._control()
+        # Let the scripts this tick woke run on to their next wait (or to their end), so that
         # what they decide goes out with this tick.
-        for _ in range(20):
+        for _ in range(MAX_SCRIPT_ROUNDS):
+            if all(task.done() or self._waiting(task) for task in woken):
+                break
             await asyncio.sleep(0)
         self._control_drive()
         if not self._link.connected:
@@ -356,19 +364,30 @@ class ExampleRobot:
         self._outbox.clear()
         self._link.send(link.SimTickAck(tick=tick))
 
-    def _control(self) -> None:
-        """Resolve waits and steer, on every sensor frame (or lockstep tick)."""
+    def _control(self) -> list[asyncio.Task[Any]]:
+        """Resolve waits and steer, on every sensor frame (or lockstep tick); returns the
+        script tasks it woke."""
         self._control_drive()
         now = self.sim_time
+        woken: list[asyncio.Task[Any]] = []
         for waiter in list(self._waiters):
             if waiter.future.done():
                 self._waiters.remove(waiter)
-            elif waiter.done():
-                self._waiters.remove(waiter)
+                continue
+            if waiter.done():
                 waiter.future.set_result(None)
             elif waiter.deadline is not None and now > waiter.deadline:
-                self._waiters.remove(waiter)
                 waiter.future.set_exception(TimeoutError("timed out in simulated time"))
+            else:
+                continue
+            self._waiters.remove(waiter)
+            if waiter.task is not None:
+                woken.append(waiter.task)
+        return woken
+
+    def _waiting(self, task: asyncio.Task[Any]) -> bool:
+        """The task waits for the robot again."""
+        return any(w.task is task and not w.future.done() for w in self._waiters)
 
     def _control_drive(self) -> None:
         if self._goal is None or self.frame is None:
