@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import math
 
-from sim_harness import make_world
-
 from field_model import Pose2D, Team
 from physics_sim import Drive, SimConfig, World
 from physics_sim.geometry import MACHINE_DEPTH
+from tests.physics_sim.sim_harness import make_world
 
 
 def _empty_world() -> World:

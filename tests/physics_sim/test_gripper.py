@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import math
 
-from sim_harness import make_world, pose_in_front
-
 from field_model import Pose2D, Team
 from physics_sim import (
     BaseColor,
@@ -18,6 +16,7 @@ from physics_sim import (
 )
 from physics_sim.geometry import MACHINE_DEPTH, MACHINE_WIDTH, to_local
 from physics_sim.world import World
+from tests.physics_sim.sim_harness import make_world, pose_in_front
 
 INPUT = StationPoint.CONVEYOR_INPUT
 OUTPUT = StationPoint.CONVEYOR_OUTPUT

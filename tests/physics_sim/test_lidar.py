@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 import pymunk
-from sim_harness import make_world
 
 from field_model import Pose2D, Team
 from physics_sim import SimConfig, World
 from physics_sim.config import LidarConfig
 from physics_sim.frames import SensorFrame
 from physics_sim.geometry import MACHINE_DEPTH
+from tests.physics_sim.sim_harness import make_world
 
 NOISELESS = LidarConfig(noise_sigma=0.0, range_max=12.0)
 

@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from sim_harness import make_world
 
 from physics_sim import LinkProtocolError, RobotSession
 from physics_sim.link import decode_ranges, output_message
+from tests.physics_sim.sim_harness import make_world
 from wireformat.codec import MessageCodec
 from wireformat.frame import StreamDecoder
 from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as L

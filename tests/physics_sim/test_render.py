@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-from sim_harness import make_world
 
 from field_model import Pose2D, Team
 from physics_sim import Lamp, LampState
 from physics_sim.render import Canvas, render_top_down, top_down_png
+from tests.physics_sim.sim_harness import make_world
 
 
 def test_picture_shows_machines_lamps_and_robots() -> None:

@@ -9,12 +9,12 @@ from collections.abc import Callable
 
 import pytest
 from google.protobuf.message import Message
-from sim_harness import FAST_STATIONS, f16_poses, info, machine_msg, pose_in_front
 
 from physics_sim import ClockMode, HubConfig, SimConfig, SimulationHub, World
 from physics_sim.geometry import StationPoint
 from physics_sim.service import SimService, SimServiceSettings
 from tests.conftest import UNIT
+from tests.physics_sim.sim_harness import FAST_STATIONS, f16_poses, info, machine_msg, pose_in_front
 from tests.wireformat.netutil import eventually
 from wireformat.msgs.llsf_msgs import MachineCommands_pb2, SimTimeSync_pb2
 from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as L

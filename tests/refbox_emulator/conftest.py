@@ -7,9 +7,9 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 import pytest
-from refbox_harness import DirectGames, Games
 
 from tests.refbox_emulator.netgame import NetworkGames
+from tests.refbox_emulator.refbox_harness import DirectGames, Games
 
 
 @pytest.fixture(params=["direct", pytest.param("network", marks=pytest.mark.network)])

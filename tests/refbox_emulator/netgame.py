@@ -23,17 +23,6 @@ from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
 from google.protobuf.message import Message
-from refbox_harness import (
-    MAX_CLOCK,
-    SHELL,
-    TICK,
-    GameBase,
-    exploration_game,
-    f16_config,
-    next_tick,
-    production_game,
-    ticks_for,
-)
 
 from field_model import RulesProfile, Team
 from refbox_emulator import (
@@ -51,6 +40,17 @@ from refbox_emulator.game_state import TIMED_PHASES
 from refbox_emulator.service import RefboxService
 from refbox_emulator.settings import PeerSettings, RefboxSettings
 from tests.conftest import UNIT
+from tests.refbox_emulator.refbox_harness import (
+    MAX_CLOCK,
+    SHELL,
+    TICK,
+    GameBase,
+    exploration_game,
+    f16_config,
+    next_tick,
+    production_game,
+    ticks_for,
+)
 from tests.wireformat.netutil import eventually, free_udp_port
 from wireformat.codec import CryptoSettings
 from wireformat.msgs.llsf_msgs import GameInfo_pb2, GameState_pb2, SimTimeSync_pb2

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from refbox_harness import exploration_game, production_game
 
 from field_model import MACHINE_NAMES
 from refbox_emulator import Channel, FromUdp, Outgoing, TcpClient
+from tests.refbox_emulator.refbox_harness import exploration_game, production_game
 from wireformat.msgs.llsf_msgs import (
     BeaconSignal_pb2,
     GameState_pb2,

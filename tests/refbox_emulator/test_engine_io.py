@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import itertools
 
-from refbox_harness import SHELL, TICK, Game, exploration_game, f16_config, production_game
-
 from field_model import Team
 from refbox_emulator import (
     ALL_TCP,
@@ -22,6 +20,14 @@ from refbox_emulator import (
     TcpClient,
 )
 from refbox_emulator.products import BaseColor
+from tests.refbox_emulator.refbox_harness import (
+    SHELL,
+    TICK,
+    Game,
+    exploration_game,
+    f16_config,
+    production_game,
+)
 from wireformat.msgs.llsf_msgs import (
     AttentionMessage_pb2,
     BeaconSignal_pb2,

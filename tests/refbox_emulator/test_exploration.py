@@ -6,11 +6,11 @@ import random
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from refbox_harness import exploration_game
 
 from field_model import Team, machine_team, zone_team
 from refbox_emulator.exploration import ExplorationBook, ReportEntry, exploration_zones
 from refbox_emulator.placement import place_machines
+from tests.refbox_emulator.refbox_harness import exploration_game
 
 CYAN, MAGENTA = Team.CYAN, Team.MAGENTA
 

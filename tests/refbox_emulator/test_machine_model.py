@@ -4,12 +4,12 @@ PROCESSED), or hand-sent events (rules-2016.md 5.7, ARCHITECTURE.md "Who owns ma
 from __future__ import annotations
 
 import pytest
-from refbox_harness import Game, f16_config
 
 from field_model import Side, Team
 from refbox_emulator import MachineDriver, MachineModelError, MachineState, Phase, Workpiece
 from refbox_emulator.machines import CsOperation
 from refbox_emulator.products import BaseColor, CapColor, RingColor
+from tests.refbox_emulator.refbox_harness import Game, f16_config
 from wireformat.msgs.llsf_msgs import MachineCommands_pb2
 
 CYAN = Team.CYAN

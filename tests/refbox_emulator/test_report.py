@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import json
 
-from refbox_harness import exploration_game
-
 from field_model import Team
 from refbox_emulator import Phase
 from refbox_emulator.products import BaseColor, CapColor, RingColor
+from tests.refbox_emulator.refbox_harness import exploration_game
 
 
 def test_report_of_a_played_game() -> None:

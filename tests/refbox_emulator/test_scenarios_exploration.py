@@ -4,7 +4,6 @@ Each runs twice, direct and over the network (the ``games`` fixture, conftest.py
 from __future__ import annotations
 
 import pytest
-from refbox_harness import GameBase, Games
 
 from field_model import Team
 from refbox_emulator import Channel, Phase
@@ -15,6 +14,7 @@ from refbox_emulator.lights import (
     Lights,
     light_code_lights,
 )
+from tests.refbox_emulator.refbox_harness import GameBase, Games
 from wireformat.msgs.llsf_msgs import ExplorationInfo_pb2, GameState_pb2, MachineReport_pb2
 
 pytestmark = pytest.mark.timeout(60)

@@ -4,7 +4,6 @@ Each runs twice, direct and over the network (the ``games`` fixture, conftest.py
 from __future__ import annotations
 
 import pytest
-from refbox_harness import TICK, Games
 
 from field_model import Team
 from refbox_emulator import Channel, MachineState, Phase
@@ -18,6 +17,7 @@ from refbox_emulator.lights import (
 )
 from refbox_emulator.machines import CsOperation
 from refbox_emulator.products import BaseColor, RingColor
+from tests.refbox_emulator.refbox_harness import TICK, Games
 from wireformat.msgs.llsf_msgs import AttentionMessage_pb2, MachineCommands_pb2
 
 pytestmark = pytest.mark.timeout(60)

@@ -4,11 +4,11 @@ Each runs twice, direct and over the network (the ``games`` fixture, conftest.py
 from __future__ import annotations
 
 import pytest
-from refbox_harness import GameBase, Games
 
 from field_model import Team
 from refbox_emulator import ALL_TCP, Channel
 from refbox_emulator.robots import RobotState
+from tests.refbox_emulator.refbox_harness import GameBase, Games
 from wireformat.msgs.llsf_msgs import RobotInfo_pb2
 
 pytestmark = pytest.mark.timeout(60)
