@@ -286,10 +286,16 @@ async def play(robot: ExampleRobot, referee: Referee, out: Outcome | None = None
 
 
 async def run_demo(
-    run_dir: Path, speed: float, lockstep: bool, port_base: int, show: bool = True
+    run_dir: Path,
+    speed: float,
+    lockstep: bool,
+    port_base: int,
+    show: bool = True,
+    sim_link_extensions: bool = True,
 ) -> tuple[dict[str, Any], Outcome]:
     """Start the simulation environment (emulator + simulator processes), play the example game
-    with one robot, and return the emulator's game report and what the robot saw and did."""
+    with one robot, and return the emulator's game report and what the robot saw and did.
+    ``sim_link_extensions=False``: the emulator's simulator link behaves as a real refbox's."""
     from match_runner.sim_env import Ports, SimEnvironment, SimEnvSettings
 
     ports = Ports.offset(port_base)
@@ -305,6 +311,7 @@ async def run_demo(
         ports=ports,
         cyan="Carologistics",
         processing_time_scale=0.1,
+        sim_link_extensions=sim_link_extensions,
     )
     async with SimEnvironment(settings) as env:
         if show:

@@ -67,6 +67,13 @@ from wireformat.cli_params import TEAM_KEY
     help="Scale the stations' processing times.",
 )
 @click.option(
+    "--sim-link-extensions/--no-sim-link-extensions",
+    default=True,
+    show_default=True,
+    help="Let the emulator echo SimTimeSync and push MachineInfo changes to the simulator "
+    "(same game at every speed); --no-... makes that link behave as a real 2016 refbox's.",
+)
+@click.option(
     "--run-dir",
     type=click.Path(file_okay=False, path_type=Path),
     help="Run folder (default: runs/sim-<date>-<time>).",
@@ -85,6 +92,7 @@ def sim(
     team_keys: tuple[tuple[str, str], ...],
     port_base: int,
     processing_time_scale: float,
+    sim_link_extensions: bool,
     run_dir: Path | None,
     until_game_over: bool,
 ) -> None:
@@ -102,6 +110,7 @@ def sim(
         magenta=magenta,
         team_keys=team_keys,
         processing_time_scale=processing_time_scale,
+        sim_link_extensions=sim_link_extensions,
     )
     try:
         summary = asyncio.run(_run(settings, until_game_over))

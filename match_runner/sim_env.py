@@ -63,6 +63,7 @@ class SimEnvSettings:
     magenta: str | None = None
     team_keys: tuple[tuple[str, str], ...] = ()  # (team name, key); default Carologistics
     processing_time_scale: float = 1.0
+    sim_link_extensions: bool = True  # False: the emulator's simulator link as a real refbox's
     host: str = "127.0.0.1"
     startup_timeout: float = 20.0
 
@@ -120,6 +121,8 @@ class SimEnvironment:
             "--machines", "simulator",
         ]  # fmt: skip
         args += ["--fixture", str(s.fixture)] if s.fixture else ["--seed", str(s.seed)]
+        if not s.sim_link_extensions:
+            args.append("--no-sim-link-extensions")
         for name, key in s.team_keys:
             args += ["--team-key", f"{name}={key}"]
         for name in {n for n in (s.cyan, s.magenta) if n}:

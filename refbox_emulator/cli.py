@@ -93,6 +93,13 @@ def _peer(host: str, text: str, what: str) -> PeerSettings:
     "(reproducible simulated games).",
 )
 @click.option(
+    "--sim-link-extensions/--no-sim-link-extensions",
+    default=True,
+    show_default=True,
+    help="Towards a simulator: echo each SimTimeSync after its tick and send MachineInfo in "
+    "every tick it changed (emulator extensions); --no-... behaves as a real 2016 refbox.",
+)
+@click.option(
     "--machines",
     type=click.Choice([d.value for d in MachineDriver]),
     default=None,
@@ -130,6 +137,7 @@ def refbox(
     teams: tuple[str, ...],
     speed: float,
     wait_for_simulator: bool,
+    sim_link_extensions: bool,
     machines: str | None,
     report_path: Path | None,
     quit_after_game: bool,
@@ -150,6 +158,8 @@ def refbox(
             updates["known_teams"] = list(teams)
         if machines is not None:
             updates["machine_driver"] = MachineDriver(machines)
+        if not sim_link_extensions:
+            updates["simulator_link_extensions"] = False
         config = EmulatorConfig.model_validate({**config.model_dump(), **updates})
         settings = RefboxSettings(
             tcp_port=tcp_port,

@@ -212,6 +212,10 @@ class EmulatorConfig(_Strict):
     """Cap colour of each cap station's shelf in the machine model."""
     publish_machine_poses: bool = True
     """Emulator extension: fill Machine.pose in the full-detail MachineInfo for TCP clients."""
+    simulator_link_extensions: bool = True
+    """Emulator extensions for TCP clients that send SimTimeSync (simulators): echo each sync
+    after its tick, and send the full MachineInfo in every tick in which it changed. False: the
+    simulator link behaves as a real 2016 refbox's (no echo, MachineInfo every 0.25 s)."""
     strict: StrictModes = StrictModes()
     version: VersionSpec = VersionSpec()
 

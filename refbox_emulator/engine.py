@@ -387,7 +387,7 @@ class RefereeBox:
     ) -> None:
         # The shell turns SimTimeSync into the clock it passes as ``now``; the engine only
         # notes who the simulators are (see Broadcasts.push_machine_changes).
-        if isinstance(origin, TcpClient):
+        if isinstance(origin, TcpClient) and self.config.simulator_link_extensions:
             self.simulator_clients.add(origin.client)
 
     # -- exploration -------------------------------------------------------------------------

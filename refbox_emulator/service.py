@@ -176,7 +176,7 @@ class RefboxService:
             # Emulator extension: echo the sync once its tick is done, so that a lockstep
             # simulator can wait for what the refbox sent up to that time (a real refbox does
             # not answer; the simulator then runs without this barrier).
-            if conn.is_open:
+            if conn.is_open and self.engine.config.simulator_link_extensions:
                 conn.send(message)
             return
         self._feed(message, TcpClient(client))

@@ -6,7 +6,9 @@ sees C-BS's pattern, and the report built from what it saw scores in GameState. 
 product (base from the BS, grey cap mounted at CS1 after feeding its shelf base and throwing
 the decapped base away) delivered in its window scores as spec section 5.8 says.
 The same game at 10x, in lockstep and in real time gives the same points and the same machine
-state history, game times within one emulator tick.
+state history, game times within one emulator tick. And the simulator does not need the
+emulator's extensions of its link: with them off (as against a real 2016 refbox) the 10x game
+still makes the same points.
 """
 
 from __future__ import annotations
@@ -55,9 +57,16 @@ def free_port_base() -> int:
 
 
 async def run_game(mode: str, run_dir: Path) -> tuple[dict[str, Any], Outcome]:
-    speed = {"fast": 10.0, "realtime": 1.0}.get(mode, 1.0)
+    """``mode``: lockstep, fast (10x), realtime, or plain-link (10x, the emulator's simulator
+    link without extensions, as a real refbox's)."""
+    speed = {"fast": 10.0, "plain-link": 10.0, "realtime": 1.0}.get(mode, 1.0)
     report, outcome = await run_demo(
-        run_dir, speed, lockstep=mode == "lockstep", port_base=free_port_base(), show=False
+        run_dir,
+        speed,
+        lockstep=mode == "lockstep",
+        port_base=free_port_base(),
+        show=False,
+        sim_link_extensions=mode != "plain-link",
     )
     assert (run_dir / "field.png").stat().st_size > 1000
     assert (run_dir / "refbox.log.jsonl").exists() and (run_dir / "simulator.log.jsonl").exists()
@@ -107,21 +116,21 @@ def assert_same_times(a: dict[str, Any], b: dict[str, Any]) -> None:
 def games(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[dict[str, Any], Outcome]]:
     """One game per clock mode, played once for the tests of this module."""
     results = {}
-    for mode in ("lockstep", "fast", "realtime"):
+    for mode in ("lockstep", "fast", "realtime", "plain-link"):
         run_dir = tmp_path_factory.mktemp(f"run-{mode}")
         results[mode] = asyncio.run(asyncio.wait_for(run_game(mode, run_dir), 600))
     return results
 
 
 @pytest.mark.timeout(1500)
-@pytest.mark.parametrize("mode", ["lockstep", "fast", "realtime"])
+@pytest.mark.parametrize("mode", ["lockstep", "fast", "realtime", "plain-link"])
 def test_c0_game_end_to_end(games: dict[str, tuple[dict[str, Any], Outcome]], mode: str) -> None:
     report, outcome = games[mode]
     check_game(report, outcome)
 
 
 @pytest.mark.timeout(1500)
-@pytest.mark.parametrize("mode", ["fast", "realtime"])
+@pytest.mark.parametrize("mode", ["fast", "realtime", "plain-link"])
 def test_same_game_at_every_speed(
     games: dict[str, tuple[dict[str, Any], Outcome]], mode: str
 ) -> None:
