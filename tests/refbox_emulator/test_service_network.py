@@ -6,15 +6,20 @@ from __future__ import annotations
 from collections.abc import AsyncIterator
 
 import pytest
+from google.protobuf.message import Message
 
-from refbox_emulator import Channel
+from refbox_emulator import Channel, EmulatorConfig
 from tests.refbox_emulator.netgame import NetGame, start_net_game, wait_for
 from tests.wireformat.netutil import eventually
 from wireformat.msgs.llsf_msgs import (
     BeaconSignal_pb2,
     GameInfo_pb2,
     GameState_pb2,
+    MachineInfo_pb2,
+    MachineInstructions_pb2,
     MachineReport_pb2,
+    ProductColor_pb2,
+    SimTimeSync_pb2,
     Team_pb2,
     VersionInfo_pb2,
 )
@@ -137,3 +142,65 @@ async def test_sim_time_is_taken_to_the_nanosecond(game: NetGame) -> None:
     for sim_time in (0.12, 0.24, 7.56, 540.04, 1234.56):
         await game.sync([sim_time])
         assert game.service.clock.now() == sim_time
+
+
+async def _bs_prepared_in_production(game: NetGame) -> int:
+    """Production, C-BS prepared by a robot on the keyed team channel between two syncs; returns
+    the index in the TCP inbox from which the next sync's answer arrives."""
+    await game.sync([0.0])
+    await game.send_tcp(
+        GameInfo_pb2.SetTeamName(team_name="Carologistics", team_color=Team_pb2.CYAN)
+    )
+    await game.send_tcp(GameState_pb2.SetGameState(state=RUNNING))
+    await game.send_tcp(GameState_pb2.SetGamePhase(phase=GameState_pb2.GameState.PRODUCTION))
+    await game.advance(2.0)
+    game.robot_crypto(Channel.CYAN, "randomkey")
+    for _ in range(10):  # right after a periodic MachineInfo: the next is 0.25 s away
+        seen = len(game.tcp_inbox)
+        await game.advance(0.04)
+        if any(isinstance(m, MachineInfo_pb2.MachineInfo) for m in game.tcp_inbox[seen:]):
+            break
+    prepare = MachineInstructions_pb2.PrepareMachine(team_color=Team_pb2.CYAN, machine="C-BS")
+    prepare.instruction_bs.side = MachineInstructions_pb2.OUTPUT
+    prepare.instruction_bs.color = ProductColor_pb2.BASE_BLACK
+    await game.send_udp(Channel.CYAN, prepare)
+    assert game.box.machines["C-BS"].state.value == "PROCESSING"
+    return len(game.tcp_inbox)
+
+
+def _bs_state(info: Message) -> str:
+    assert isinstance(info, MachineInfo_pb2.MachineInfo)
+    return next(m.state for m in info.machines if m.name == "C-BS")
+
+
+async def test_simulator_gets_machine_info_of_a_change_before_the_echo_of_its_tick(
+    game: NetGame,
+) -> None:
+    """Emulator extensions on the simulator link: the change a prepare made goes out in the next
+    tick, before that tick's SimTimeSync echo, whatever the 0.25 s period says."""
+    mark = await _bs_prepared_in_production(game)
+    sync = game.sim_time + 0.04
+    await game.sync([sync])
+    answer = [m for m in game.tcp_inbox[mark:] if not isinstance(m, GameState_pb2.GameState)]
+    kinds = [type(m).__name__ for m in answer]
+    assert kinds[-1] == "SimTimeSync" and "MachineInfo" in kinds, kinds
+    pushed = [m for m in answer if isinstance(m, MachineInfo_pb2.MachineInfo)]
+    assert _bs_state(pushed[-1]) == "PROCESSING"
+    echo = answer[-1]
+    assert isinstance(echo, SimTimeSync_pb2.SimTimeSync)
+    assert echo.sim_time.sec + echo.sim_time.nsec / 1e9 == pytest.approx(sync)
+
+
+async def test_without_extensions_the_simulator_link_is_a_real_refboxs() -> None:
+    game = await start_net_game(EmulatorConfig(simulator_link_extensions=False))
+    try:
+        mark = await _bs_prepared_in_production(game)
+        await game.sync([game.sim_time + 0.04])
+        assert not any(isinstance(m, SimTimeSync_pb2.SimTimeSync) for m in game.tcp_inbox)
+        infos = [m for m in game.tcp_inbox[mark:] if isinstance(m, MachineInfo_pb2.MachineInfo)]
+        assert all(_bs_state(m) != "PROCESSING" for m in infos)  # not before its period
+        await game.advance(0.28)
+        infos = [m for m in game.tcp_inbox[mark:] if isinstance(m, MachineInfo_pb2.MachineInfo)]
+        assert infos and _bs_state(infos[-1]) == "PROCESSING"
+    finally:
+        await game.close()
