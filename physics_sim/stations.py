@@ -149,8 +149,9 @@ class Station:
         self, job_before: _Job | None, previous: str, state: str, steps: int, dt: float
     ) -> None:
         """Make processing time as if the change had reached us when it was made: a job it
-        started has run ``steps`` steps already; a job it paused (DOWN) ran that much too long.
-        Step by step, so the sums are the ones the stepped run makes."""
+        started (or resumed after DOWN) has run ``steps`` steps already; a job it paused (DOWN)
+        ran that much too long. Credited step by step, as the stepped run sums it, so a job
+        started late ends in the same step as one started on time."""
         job = self.job
         if job is None:
             return
