@@ -18,6 +18,7 @@ from field_model.machine_frame import (
 )
 from field_model.machines import (
     MACHINE_NAMES,
+    MachineState,
     MachineType,
     Side,
     counterpart,
@@ -53,6 +54,7 @@ __all__ = [
     "ZONES",
     "ZONE_HEIGHT",
     "ZONE_WIDTH",
+    "MachineState",
     "MachineType",
     "Pose2D",
     "RulesProfile",

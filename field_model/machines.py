@@ -14,6 +14,20 @@ class MachineType(enum.StrEnum):
     CS = "CS"  # cap station
 
 
+class MachineState(enum.StrEnum):
+    """Production states of a machine; the value is the state string of MachineInfo
+    (rules-2016.md section 5.4)."""
+
+    IDLE = "IDLE"
+    PREPARED = "PREPARED"
+    PROCESSING = "PROCESSING"
+    PROCESSED = "PROCESSED"
+    READY_AT_OUTPUT = "READY-AT-OUTPUT"
+    WAIT_IDLE = "WAIT-IDLE"
+    BROKEN = "BROKEN"
+    DOWN = "DOWN"
+
+
 class Side(enum.IntEnum):
     """Machine side; values equal ``llsf_msgs.MachineSide``."""
 

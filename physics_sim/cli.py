@@ -16,7 +16,7 @@ from physics_sim.hub import ClockMode, HubConfig, SimulationHub
 from physics_sim.placement import PlacementError, load_placement
 from physics_sim.service import SimService, SimServiceSettings
 from physics_sim.world import World
-from rcll_cli.logs import configure_logging
+from rcll_cli.logs import configure_logging, log_options
 from wireformat.cli_params import EndpointParam
 
 
@@ -93,17 +93,7 @@ from wireformat.cli_params import EndpointParam
     show_default=True,
     help="SimTimeSync messages per simulated second (25 = the refbox's 40 ms tick).",
 )
-@click.option(
-    "--log-level",
-    default="info",
-    show_default=True,
-    type=click.Choice(["debug", "info", "warning", "error"]),
-)
-@click.option(
-    "--log-file",
-    type=click.Path(dir_okay=False, path_type=Path),
-    help="Also write structured JSON log lines to this file.",
-)
+@log_options
 def simulator(
     refbox: tuple[str, int],
     no_refbox: bool,

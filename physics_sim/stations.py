@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from field_model import MachineType, Side, Team
+from field_model import MachineState, MachineType, Side, Team
 from physics_sim.config import StationConfig
 from physics_sim.geometry import SHELF_POINTS, StationPoint
 from physics_sim.machines import Machine, shelf_workpiece_cap
@@ -75,7 +75,7 @@ class ProductDiscarded:
 RefboxReport = MachineStateReport | SlideBaseReport | DeliveryReport
 StationEvent = RefboxReport | ProductDiscarded
 
-_BUSY_STATES = frozenset({"PROCESSING", "PROCESSED"})
+_BUSY_STATES = frozenset({MachineState.PROCESSING, MachineState.PROCESSED})
 
 
 @dataclass(slots=True)
@@ -155,17 +155,17 @@ class Station:
         job = self.job
         if job is None:
             return
-        if job is not job_before or previous == "DOWN":
+        if job is not job_before or previous == MachineState.DOWN:
             for _ in range(steps):
                 job.remaining -= dt
-        elif state == "DOWN":
+        elif state == MachineState.DOWN:
             for _ in range(steps):
                 job.remaining += dt
 
     def _follow_state(self, previous: str, state: str) -> list[StationEvent]:
         m = self.machine
         events: list[StationEvent] = []
-        if state == "BROKEN" and previous != "BROKEN":
+        if state == MachineState.BROKEN and previous != MachineState.BROKEN:
             # The referee removes the workpieces of a broken machine (rules-2016.md 5.6).
             self.job = None
             self.finished = None
@@ -173,7 +173,7 @@ class Station:
             for p in (StationPoint.CONVEYOR_INPUT, StationPoint.CONVEYOR_OUTPUT):
                 if p in m.contents:
                     m.contents[p] = None
-        if previous == "BROKEN" and state == "IDLE":
+        if previous == MachineState.BROKEN and state == MachineState.IDLE:
             m.slide_count = 0  # loaded bases are voided on recovery
         if (
             m.kind is MachineType.BS
@@ -185,7 +185,7 @@ class Station:
             if m.instructions.bs_color is not None and side is not None:
                 self.job = _Job(None, self._duration())
                 self._dispense_side = side
-        if state == "PREPARED":
+        if state == MachineState.PREPARED:
             events += self._take_input()
         return events
 
@@ -216,7 +216,7 @@ class Station:
         wp = m.contents.get(StationPoint.CONVEYOR_INPUT)
         if wp is None or self.busy or m.kind is MachineType.BS:
             return []
-        prepared = m.refbox_state == "PREPARED"
+        prepared = m.refbox_state == MachineState.PREPARED
         if not prepared:
             if not self._cfg.report_unprepared_input or self.awaiting_retrieval is not None:
                 return []
@@ -231,7 +231,7 @@ class Station:
     def advance(self, dt: float) -> list[StationEvent]:
         """Let ``dt`` seconds of processing pass (none while the machine is DOWN)."""
         m = self.machine
-        if m.refbox_state == "DOWN":
+        if m.refbox_state == MachineState.DOWN:
             return []
         events: list[StationEvent] = []
         if self.job is not None:

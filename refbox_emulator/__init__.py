@@ -4,6 +4,7 @@ The network shell feeds :class:`RefereeBox` every received message with its orig
 clock's time, ticks it every 40 ms, and carries out the effects it returns.
 """
 
+from field_model import MachineState
 from refbox_emulator.config import (
     EmulatorConfig,
     Fixture,
@@ -16,7 +17,6 @@ from refbox_emulator.config import (
 from refbox_emulator.engine import RefereeBox
 from refbox_emulator.game_state import GameState, Phase
 from refbox_emulator.machine_model import MachineModelError
-from refbox_emulator.machines import MachineState
 from refbox_emulator.outgoing import (
     ALL_TCP,
     AllTcp,

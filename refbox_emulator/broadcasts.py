@@ -131,8 +131,8 @@ class Broadcasts:
             if self._periodic[sender.key].due(now):
                 message = sender.build(now)
                 out.extend(Outgoing(d, message) for d in sender.destinations)
-                if sender.key == "machines_tcp":
-                    self._simulator_key = self._machine_info_key()
+                if sender.key == "machines_tcp" and self._machine_info_cache is not None:
+                    self._simulator_key = self._machine_info_cache[0]  # what was just built
         self._push_machine_changes(now, out)
 
     def _push_machine_changes(self, now: float, out: list[Effect]) -> None:
@@ -144,7 +144,7 @@ class Broadcasts:
         key = self._machine_info_key()
         if key == self._simulator_key:
             return
-        message = self._full_machine_info(now)
+        message = self._machine_info_for(key)
         self._simulator_key = key
         out.extend(Outgoing(TcpClient(c), message) for c in sorted(clients))
 
@@ -190,11 +190,14 @@ class Broadcasts:
         )
 
     def _full_machine_info(self, now: float) -> Message:
-        # Rebuilt only when something shown changed: it goes out every 0.25 s.
+        return self._machine_info_for(self._machine_info_key())
+
+    def _machine_info_for(self, key: object) -> Message:
+        """The full-detail MachineInfo for the state ``key`` describes (the current one);
+        rebuilt only when something shown changed: it goes out every 0.25 s."""
         box = self._box
         phase = box.flow.phase
         shown = phase is not Phase.PRE_GAME
-        key = self._machine_info_key()
         if self._machine_info_cache is None or self._machine_info_cache[0] != key:
             verdicts = {name: box.exploration.verdicts(name) for name in box.machines}
             poses = box.poses if box.config.publish_machine_poses and shown else None

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import click
 
-from rcll_cli.logs import configure_logging
+from rcll_cli.logs import configure_logging, log_options
 from refbox_emulator.config import EmulatorConfig, MachineDriver, load_config, load_fixture
 from refbox_emulator.engine import RefereeBox
 from refbox_emulator.service import RefboxService
@@ -113,17 +113,7 @@ def _peer(host: str, text: str, what: str) -> PeerSettings:
     help="Write the JSON game report here at game end, on SIGUSR1 and on exit.",
 )
 @click.option("--quit-after-game", is_flag=True, help="Exit once the game reaches POST_GAME.")
-@click.option(
-    "--log-level",
-    default="info",
-    show_default=True,
-    type=click.Choice(["debug", "info", "warning", "error"]),
-)
-@click.option(
-    "--log-file",
-    type=click.Path(dir_okay=False, path_type=Path),
-    help="Also write structured JSON log lines to this file.",
-)
+@log_options
 def refbox(
     seed: int | None,
     fixture: Path | None,

@@ -12,7 +12,7 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, field
 
-from field_model import MachineType, Side, Team
+from field_model import MachineState, MachineType, Side, Team
 from refbox_emulator import constants as c
 from refbox_emulator.lights import (
     BROKEN_LIGHTS,
@@ -27,19 +27,6 @@ from refbox_emulator.lights import (
 from refbox_emulator.parameters import DownPeriod
 from refbox_emulator.products import BaseColor, RingColor
 from refbox_emulator.scoring import Award
-
-
-class MachineState(enum.StrEnum):
-    """Production states; the value is the state string of MachineInfo."""
-
-    IDLE = "IDLE"
-    PREPARED = "PREPARED"
-    PROCESSING = "PROCESSING"
-    PROCESSED = "PROCESSED"
-    READY_AT_OUTPUT = "READY-AT-OUTPUT"
-    WAIT_IDLE = "WAIT-IDLE"
-    BROKEN = "BROKEN"
-    DOWN = "DOWN"
 
 
 class MpsEvent(enum.IntEnum):

@@ -13,7 +13,7 @@ from typing import Protocol, TypeVar
 
 from google.protobuf.message import Message
 
-from field_model import RulesProfile, Team
+from field_model import MachineState, RulesProfile, Team
 from refbox_emulator import (
     ALL_TCP,
     Channel,
@@ -29,7 +29,6 @@ from refbox_emulator import (
     TcpClient,
     load_fixture,
 )
-from refbox_emulator.machines import MachineState
 from refbox_emulator.products import BaseColor, CapColor, RingColor
 from wireformat.msgs.llsf_msgs import (
     AttentionMessage_pb2,
