@@ -24,6 +24,7 @@ from wireformat.frame import (
     encode_frame,
 )
 from wireformat.registry import MessageRegistry, default_registry
+from wireformat.validation import invalid_string_field
 
 
 @dataclass(frozen=True, slots=True)
@@ -135,7 +136,9 @@ class MessageCodec:
             message.ParseFromString(payload)
         except (DecodeError, ValueError, RecursionError):
             return None
-        return message if message.IsInitialized() else None
+        if not message.IsInitialized() or invalid_string_field(message) is not None:
+            return None
+        return message
 
     def decode_with_frame(self, data: bytes) -> tuple[Frame, Message]:
         """Frame and parsed message of one datagram (for tools that show how it arrived)."""

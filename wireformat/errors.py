@@ -33,6 +33,11 @@ class DecryptionError(ProtocolError):
     """Unknown cipher id, a body that is not a whole number of blocks, or bad PKCS#7 padding."""
 
 
+class ResourceLimit(ProtocolError):
+    """A peer holds more than its share: an unfinished frame for too long, too many bytes of
+    unfinished frames, or one connection too many."""
+
+
 class UnknownMessageType(ProtocolError):
     """No message type is registered for the frame's (COMP_ID, MSG_TYPE)."""
 
@@ -49,6 +54,10 @@ class MessageParseError(ProtocolError):
         super().__init__(f"message {comp_id}:{msg_type} rejected: {reason}")
         self.comp_id = comp_id
         self.msg_type = msg_type
+
+
+class InvalidString(MessageParseError):
+    """A string field holds bytes that are not valid UTF-8."""
 
 
 class UsageError(WireError):

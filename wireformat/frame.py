@@ -165,7 +165,16 @@ class StreamDecoder:
         """Bytes received that do not yet form a complete frame."""
         return len(self._buffer)
 
+    @property
+    def failed(self) -> ProtocolError | None:
+        """The error that broke the stream, once a bad header was read (then nothing more
+        is decoded)."""
+        return self._failed
+
     def feed(self, data: bytes) -> list[Frame]:
+        """Every frame completed by ``data``. A bad header raises :class:`ProtocolError`, unless
+        complete frames came before it in ``data``: those are returned and :attr:`failed` is
+        set, so that no good frame is lost; any later call raises."""
         if self._failed is not None:
             raise self._failed
         self._buffer += data
@@ -178,6 +187,8 @@ class StreamDecoder:
                 frames.append(frame)
         except ProtocolError as exc:
             self._failed = exc
+            if frames:
+                return frames
             raise
 
     def _next_frame(self) -> Frame | None:

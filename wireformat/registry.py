@@ -19,12 +19,14 @@ from google.protobuf.descriptor import Descriptor
 from google.protobuf.message import DecodeError, EncodeError, Message
 
 from wireformat.errors import (
+    InvalidString,
     MessageParseError,
     MissingRequiredFields,
     NotRoutable,
     UnknownMessageType,
     UsageError,
 )
+from wireformat.validation import invalid_string_field
 
 MessageKey = tuple[int, int]
 if TYPE_CHECKING:
@@ -149,7 +151,8 @@ class MessageRegistry:
             ) from None
 
     def parse(self, comp_id: int, msg_type: int, payload: bytes) -> Message:
-        """Parse protobuf bytes as the registered type; enforce required fields like C++ peers."""
+        """Parse protobuf bytes as the registered type; enforce required fields like C++ peers
+        and valid UTF-8 in string fields (see :mod:`wireformat.validation`)."""
         cls = self._by_key.get((comp_id, msg_type))
         if cls is None:
             raise UnknownMessageType(comp_id, msg_type)
@@ -162,6 +165,9 @@ class MessageRegistry:
             raise MessageParseError(
                 comp_id, msg_type, f"missing required fields: {missing_fields(message)}"
             )
+        bad = invalid_string_field(message)
+        if bad is not None:
+            raise InvalidString(comp_id, msg_type, f"string field {bad} is not valid UTF-8")
         return message
 
 

@@ -10,6 +10,7 @@ from wireformat.transport.stream import (
     NotConnected,
     StreamClient,
     StreamConnection,
+    StreamLimits,
     StreamServer,
 )
 
@@ -21,6 +22,7 @@ __all__ = [
     "Received",
     "StreamClient",
     "StreamConnection",
+    "StreamLimits",
     "StreamServer",
     "TransportStats",
     "local_ipv4_addresses",

@@ -29,6 +29,7 @@ from wireformat.transport.common import (
     Received,
     TransportStats,
     log_protocol_error,
+    run_handler,
 )
 
 _SIOCGIFADDR = 0x8915
@@ -166,7 +167,8 @@ class BroadcastPeer(asyncio.DatagramProtocol):
             return
         self.stats.received += 1
         cipher = CIPHER_BY_ID[data[1]] if self.version == 2 and data[1] else CIPHER_BY_ID[0]
-        self.on_message(Received(message, addr, cipher))
+        received = Received(message, addr, cipher)
+        run_handler(lambda: self.on_message(received), received, self.stats)
 
     def error_received(self, exc: Exception) -> None:
         # ICMP port unreachable and the like: nothing to do for a broadcast peer.

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import traceback
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -12,6 +13,7 @@ from google.protobuf.message import Message
 
 from wireformat.crypto import Cipher
 from wireformat.errors import ProtocolError
+from wireformat.transport.throttle import RateLimitedWarnings
 
 logger = logging.getLogger("wireformat.transport")
 
@@ -41,14 +43,43 @@ class TransportStats:
 ErrorHandler = Callable[[ProtocolError, Address], None]
 
 
+def _stdlib_warning(event: str, fields: dict[str, Any]) -> None:
+    details = " ".join(f"{k}={v}" for k, v in fields.items())
+    logger.warning("%s: %s", event, details, extra={"fields": fields})
+
+
+#: The default handler's rate limit (first lines per peer in full, then a count every 5 s).
+default_warnings = RateLimitedWarnings(_stdlib_warning)
+
+
 def log_protocol_error(error: ProtocolError, source: Address) -> None:
-    """Default error handler: log the peer and the error, then carry on."""
-    logger.warning(
-        "dropped frame from %s: %s",
-        format_address(source),
-        error,
-        extra={"peer": format_address(source), "error": type(error).__name__},
+    """Default error handler: log the peer and the error (rate-limited per peer), carry on."""
+    default_warnings.warn(
+        format_address(source), "dropped frame", error=str(error), kind=type(error).__name__
     )
+
+
+#: Handler failures (a bug that a peer's input reached), rate-limited like bad frames.
+handler_failures = RateLimitedWarnings(
+    lambda event, fields: logger.error("%s: %s", event, fields, extra={"fields": fields})
+)
+
+
+def run_handler(handler: Callable[[], None], received: Received, stats: TransportStats) -> None:
+    """Call a message handler so that nothing it raises reaches the transport: a failure is
+    counted (``HandlerError``) and logged with the peer and the message type, and the service
+    goes on with its other clients, timers and loops."""
+    try:
+        handler()
+    except Exception as exc:  # one peer's input must not stop the service
+        stats.errors["HandlerError"] += 1
+        handler_failures.warn(
+            format_address(received.source),
+            "message handler failed",
+            type=received.message.DESCRIPTOR.full_name,
+            error=f"{type(exc).__name__}: {exc}",
+            traceback=traceback.format_exc(limit=8),
+        )
 
 
 def format_address(address: Address) -> str:

@@ -3,13 +3,17 @@
 Frames go back to back on the stream, always v2 plaintext. A frame whose type is unknown or
 whose protobuf does not parse is reported and skipped, and the connection stays open; a broken
 frame header (payload_size < 4, or absurdly large) cannot be resynchronised, so that connection
-is closed. Neither side ever dies on what a peer sends.
+is closed, after every complete frame that came before the bad header was delivered. Neither
+side ever dies on what a peer sends: a message handler that raises is logged and counted, and a
+peer is bounded in what it can hold (:class:`StreamLimits`: a started frame's time to arrive,
+the bytes of unfinished frames per server, connections per server).
 """
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import functools
 import ipaddress
 import logging
 import socket
@@ -20,7 +24,7 @@ from typing import cast
 from google.protobuf.message import Message
 
 from wireformat.codec import MessageCodec
-from wireformat.errors import ProtocolError, UsageError
+from wireformat.errors import ProtocolError, ResourceLimit, UsageError
 from wireformat.frame import DEFAULT_MAX_STREAM_PAYLOAD, StreamDecoder
 from wireformat.registry import MessageRegistry
 from wireformat.transport.common import (
@@ -30,12 +34,48 @@ from wireformat.transport.common import (
     TransportStats,
     format_address,
     log_protocol_error,
+    run_handler,
 )
 
 logger = logging.getLogger("wireformat.transport")
 
 #: A connection whose unsent output exceeds this is too slow to keep up and is dropped.
 MAX_WRITE_BUFFER = 16 * 1024 * 1024
+
+
+@dataclass(frozen=True)
+class StreamLimits:
+    """What one peer may hold of a service's resources before it is dropped.
+
+    ``partial_frame_timeout``: seconds a started frame may take to arrive in full (wall time: a
+    liveness bound, never part of a result); ``max_partial_bytes``: bytes of unfinished frames
+    held over all of a server's connections; ``max_connections``: connections a server accepts
+    at once (more are closed at once); ``max_payload``: the largest frame accepted.
+    """
+
+    partial_frame_timeout: float = 10.0
+    max_partial_bytes: int = 64 * 1024 * 1024
+    max_connections: int = 128
+    max_payload: int = DEFAULT_MAX_STREAM_PAYLOAD
+
+    def __post_init__(self) -> None:
+        if not (self.partial_frame_timeout > 0 and self.max_partial_bytes > 0):
+            raise UsageError("partial_frame_timeout and max_partial_bytes must be positive")
+        if self.max_connections < 1 or self.max_payload < 4:
+            raise UsageError("max_connections must be >= 1 and max_payload >= 4")
+
+
+class PartialBudget:
+    """Bytes of unfinished frames held by a group of connections, against one cap."""
+
+    def __init__(self, cap: int) -> None:
+        self.cap = cap
+        self.held = 0
+
+    def change(self, delta: int) -> bool:
+        """Account for ``delta`` more bytes held; False when that goes over the cap."""
+        self.held += delta
+        return self.held <= self.cap
 
 
 class NotConnected(UsageError):
@@ -51,20 +91,26 @@ class StreamConnection(asyncio.Protocol):
         stats: TransportStats,
         on_message: Callable[[StreamConnection, Received], None],
         on_error: Callable[[StreamConnection, ProtocolError], None],
-        on_open: Callable[[StreamConnection], None],
+        on_open: Callable[[StreamConnection], bool],
         on_close: Callable[[StreamConnection, str], None],
-        max_payload: int = DEFAULT_MAX_STREAM_PAYLOAD,
+        limits: StreamLimits = StreamLimits(),
+        budget: PartialBudget | None = None,
     ) -> None:
         self.codec = codec
         self.stats = stats
         self.peer: Address = ("?", 0)
+        self.limits = limits
         self._on_message = on_message
         self._on_error = on_error
         self._on_open = on_open
         self._on_close = on_close
-        self._decoder = StreamDecoder(max_payload=max_payload)
+        self._decoder = StreamDecoder(max_payload=limits.max_payload)
+        self._budget = budget if budget is not None else PartialBudget(limits.max_partial_bytes)
+        self._held = 0  # what this connection counts against the budget
+        self._stall_timer: asyncio.TimerHandle | None = None
         self._transport: asyncio.Transport | None = None
-        self.closed = asyncio.get_running_loop().create_future()
+        self._loop = asyncio.get_running_loop()
+        self.closed = self._loop.create_future()
 
     @property
     def is_open(self) -> bool:
@@ -94,18 +140,19 @@ class StreamConnection(asyncio.Protocol):
         if sock is not None:
             with contextlib.suppress(OSError):
                 sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        self._on_open(self)
+        if not self._on_open(self):
+            self._transport.abort()
 
     def data_received(self, data: bytes) -> None:
+        before = self._decoder.buffered
         try:
             frames = self._decoder.feed(data)
         except ProtocolError as error:
-            self.stats.count_error(error)
-            self._on_error(self, error)
-            assert self._transport is not None
-            self._transport.abort()  # the stream cannot be resynchronised
+            self._fail(error)
             return
         for frame in frames:
+            if self._transport is None:
+                return  # a handler closed the connection
             try:
                 message = self.codec.parse(frame)
             except ProtocolError as error:
@@ -113,13 +160,64 @@ class StreamConnection(asyncio.Protocol):
                 self._on_error(self, error)
                 continue
             self.stats.received += 1
-            self._on_message(self, Received(message, self.peer))
+            received = Received(message, self.peer)
+            run_handler(functools.partial(self._on_message, self, received), received, self.stats)
+        failed = self._decoder.failed
+        if failed is not None:  # good frames before a bad header were delivered above
+            self._fail(failed)
+            return
+        self._account(started_new=bool(frames) or before == 0)
+
+    def _fail(self, error: ProtocolError) -> None:
+        """A broken header: the stream cannot be resynchronised, so the connection goes."""
+        self.stats.count_error(error)
+        self._on_error(self, error)
+        self._abort()
+
+    def _account(self, started_new: bool) -> None:
+        """Charge this connection's unfinished frame to the budget and time it."""
+        held = self._decoder.buffered
+        within = self._budget.change(held - self._held)
+        self._held = held
+        if not within:
+            self._fail(
+                ResourceLimit(f"unfinished frames over {self._budget.cap} bytes across connections")
+            )
+            return
+        if held == 0:
+            self._cancel_stall_timer()
+        elif started_new or self._stall_timer is None:
+            self._cancel_stall_timer()
+            self._stall_timer = self._loop.call_later(
+                self.limits.partial_frame_timeout, self._stalled
+            )
+
+    def _stalled(self) -> None:
+        self._stall_timer = None
+        self._fail(
+            ResourceLimit(
+                f"a frame started {self.limits.partial_frame_timeout:g} s ago is still "
+                f"incomplete ({self._decoder.buffered} bytes)"
+            )
+        )
+
+    def _cancel_stall_timer(self) -> None:
+        if self._stall_timer is not None:
+            self._stall_timer.cancel()
+            self._stall_timer = None
+
+    def _abort(self) -> None:
+        if self._transport is not None:
+            self._transport.abort()
 
     def eof_received(self) -> bool | None:
         return None  # close our side too
 
     def connection_lost(self, exc: Exception | None) -> None:
         self._transport = None
+        self._cancel_stall_timer()
+        self._budget.change(-self._held)
+        self._held = 0
         reason = "end of file" if exc is None else str(exc) or type(exc).__name__
         if self._decoder.buffered:
             reason += f" ({self._decoder.buffered} bytes of an unfinished frame discarded)"
@@ -168,18 +266,19 @@ class StreamServer:
         on_disconnect: Callable[[StreamConnection, str], None] | None = None,
         on_error: ErrorHandler = log_protocol_error,
         registry: MessageRegistry | None = None,
-        max_payload: int = DEFAULT_MAX_STREAM_PAYLOAD,
+        limits: StreamLimits = StreamLimits(),
     ) -> None:
         self.host = host
         self.port = port
         self.codec = MessageCodec(registry)
         self.stats = TransportStats()
+        self.limits = limits
+        self.budget = PartialBudget(limits.max_partial_bytes)
         self.connections: set[StreamConnection] = set()
         self._on_message = on_message
         self._on_connect = on_connect
         self._on_disconnect = on_disconnect
         self._on_error = on_error
-        self._max_payload = max_payload
         self._server: asyncio.Server | None = None
 
     async def start(self) -> None:
@@ -198,15 +297,26 @@ class StreamServer:
             lambda conn, error: self._on_error(error, conn.peer),
             self._opened,
             self._closed,
-            self._max_payload,
+            self.limits,
+            self.budget,
         )
 
-    def _opened(self, conn: StreamConnection) -> None:
+    def _opened(self, conn: StreamConnection) -> bool:
+        if len(self.connections) >= self.limits.max_connections:
+            error = ResourceLimit(
+                f"connection refused: {self.limits.max_connections} connections already open"
+            )
+            self.stats.count_error(error)
+            self._on_error(error, conn.peer)
+            return False
         self.connections.add(conn)
         if self._on_connect is not None:
             self._on_connect(conn)
+        return True
 
     def _closed(self, conn: StreamConnection, reason: str) -> None:
+        if conn not in self.connections:
+            return  # refused at the limit: never announced
         self.connections.discard(conn)
         if self._on_disconnect is not None:
             self._on_disconnect(conn, reason)
@@ -269,7 +379,7 @@ class StreamClient:
         reconnect: bool = True,
         backoff: Backoff = Backoff(),
         sleep: Callable[[float], Awaitable[None]] = asyncio.sleep,
-        max_payload: int = DEFAULT_MAX_STREAM_PAYLOAD,
+        limits: StreamLimits = StreamLimits(),
     ) -> None:
         self.host = host
         self.port = port
@@ -284,7 +394,7 @@ class StreamClient:
         self._on_disconnect = on_disconnect
         self._on_error = on_error
         self._sleep = sleep
-        self._max_payload = max_payload
+        self._limits = limits
         self._conn: StreamConnection | None = None
         self._task: asyncio.Task[None] | None = None
         self._connected = asyncio.Event()
@@ -338,9 +448,9 @@ class StreamClient:
                 self.stats,
                 lambda _c, received: self._on_message(received),
                 lambda c, error: self._on_error(error, c.peer),
-                lambda _c: None,
+                lambda _c: True,
                 lambda _c, _r: None,
-                self._max_payload,
+                self._limits,
             )
             try:
                 await loop.create_connection(lambda c=conn: c, self.host, self.port)  # type: ignore[misc]
