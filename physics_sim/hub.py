@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import enum
 import math
+from collections import deque
 from dataclasses import dataclass, field
 
 from google.protobuf.message import Message
@@ -79,7 +80,7 @@ class HubStats:
     slips: int = 0  # paced mode fell behind and dropped time
     robot_messages: int = 0
     refbox_messages: int = 0
-    errors: list[str] = field(default_factory=list)
+    errors: deque[str] = field(default_factory=lambda: deque(maxlen=100))  # the latest ones
 
 
 class SimulationHub:

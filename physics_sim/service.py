@@ -10,6 +10,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import math
+import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,10 +20,19 @@ from physics_sim.hub import SimulationHub
 from physics_sim.render import top_down_png
 from wireformat.errors import ProtocolError, UsageError
 from wireformat.msgs.llsf_msgs import MachineInfo_pb2, SimTimeSync_pb2
-from wireformat.transport import Received, StreamClient, StreamConnection, StreamServer
+from wireformat.msgs.rcll_sim import SimRobotLink_pb2
+from wireformat.transport import (
+    Received,
+    StreamClient,
+    StreamConnection,
+    StreamLimits,
+    StreamServer,
+)
 from wireformat.transport.common import Address, format_address
+from wireformat.transport.throttle import RateLimitedWarnings
 
 log = structlog.get_logger("physics_sim")
+DEFAULT_LIMITS = StreamLimits()
 
 
 @dataclass(frozen=True)
@@ -34,6 +44,7 @@ class SimServiceSettings:
     refbox_host: str | None = "localhost"  # None: run without a referee box
     refbox_port: int = 4444
     picture_path: Path | None = None  # top-down PNG written at exit
+    limits: StreamLimits = DEFAULT_LIMITS  # what one robot-link peer may hold
 
 
 class SimService:
@@ -42,6 +53,8 @@ class SimService:
     def __init__(self, hub: SimulationHub, settings: SimServiceSettings) -> None:
         self.hub = hub
         self.settings = settings
+        # Bad input is logged per peer: the first lines in full, then a count every 5 s.
+        self.warnings = RateLimitedWarnings(lambda event, fields: log.warning(event, **fields))
         self.server = StreamServer(
             settings.robot_port,
             settings.robot_host,
@@ -49,6 +62,7 @@ class SimService:
             on_connect=self._on_robot_connect,
             on_disconnect=self._on_robot_disconnect,
             on_error=self._on_protocol_error,
+            limits=settings.limits,
         )
         self.refbox: StreamClient | None = None
         if settings.refbox_host is not None:
@@ -93,6 +107,7 @@ class SimService:
         if self.refbox is not None:
             await self.refbox.close()
         await self.server.close()
+        self.warnings.flush()
 
     def write_picture(self, path: Path) -> Path:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -103,8 +118,18 @@ class SimService:
     async def _run(self) -> None:
         loop = asyncio.get_running_loop()
         while not self._stopping:
-            deadline = self.hub.poll(loop.time())
-            self._flush()
+            try:
+                deadline = self.hub.poll(loop.time())
+                self._flush()
+            except Exception as exc:  # a bug must not stop the world for good
+                self.warnings.warn(
+                    "clock",
+                    "simulation step failed",
+                    error=f"{type(exc).__name__}: {exc}",
+                    traceback=traceback.format_exc(limit=8),
+                )
+                await asyncio.sleep(0.01)
+                continue
             self._wake.clear()
             if deadline is None:  # lockstep: only a message can move time on
                 await self._wake.wait()
@@ -134,6 +159,9 @@ class SimService:
                 self.refbox_dropped += 1
         for sid, message in self.hub.drain_robot_messages():
             conn = self._connections.get(sid)
+            if isinstance(message, SimRobotLink_pb2.SimRobotWelcome) and not message.accepted:
+                peer = format_address(conn.peer) if conn is not None else f"session {sid}"
+                self.warnings.warn(peer, "robot hello refused", reason=message.reason)
             if conn is not None and conn.is_open:
                 conn.send(message)
 
@@ -155,7 +183,15 @@ class SimService:
     def _on_robot_message(self, conn: StreamConnection, received: Received) -> None:
         sid = self._sessions.get(conn)
         if sid is not None:
+            errors = self.hub.stats.protocol_errors
             self.hub.receive(sid, received.message)
+            if self.hub.stats.protocol_errors > errors:  # e.g. a non-finite drive command
+                self.warnings.warn(
+                    format_address(conn.peer),
+                    "robot message refused",
+                    type=received.message.DESCRIPTOR.full_name,
+                    error=self.hub.stats.errors[-1],
+                )
             self._wake.set()
 
     # -- referee box -------------------------------------------------------------------------
@@ -174,4 +210,6 @@ class SimService:
         self._wake.set()
 
     def _on_protocol_error(self, error: ProtocolError, source: Address) -> None:
-        log.warning("dropped frame", peer=format_address(source), error=str(error))
+        self.warnings.warn(
+            format_address(source), "dropped frame", error=str(error), kind=type(error).__name__
+        )

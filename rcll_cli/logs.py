@@ -45,6 +45,7 @@ def configure_logging(level: str = "info", log_file: Path | None = None) -> None
             stream.flush()
         raise structlog.DropEvent
 
+    _route_stdlib_logging(numeric)
     structlog.configure(
         processors=[
             structlog.contextvars.merge_contextvars,
@@ -55,3 +56,27 @@ def configure_logging(level: str = "info", log_file: Path | None = None) -> None
         wrapper_class=structlog.make_filtering_bound_logger(numeric),
         cache_logger_on_first_use=True,
     )
+
+
+class _ToStructlog(logging.Handler):
+    """Sends the standard library's log records (the wire transports log through it) to the
+    same structured console and JSON file as everything else, with their timestamps."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            event = getattr(record, "rcll_event", None) or record.getMessage()
+            fields: dict[str, Any] = dict(getattr(record, "rcll_fields", None) or {})
+            if record.exc_info:
+                fields["exception"] = logging.Formatter().formatException(record.exc_info)
+            structlog.get_logger(record.name).log(record.levelno, event, **fields)
+        except Exception:  # never let logging stop the program
+            self.handleError(record)
+
+
+def _route_stdlib_logging(level: int) -> None:
+    root = logging.getLogger()
+    for handler in list(root.handlers):
+        if isinstance(handler, _ToStructlog):
+            root.removeHandler(handler)
+    root.addHandler(_ToStructlog(level))
+    root.setLevel(level)

@@ -113,6 +113,27 @@ def _peer(host: str, text: str, what: str) -> PeerSettings:
     help="Write the JSON game report here at game end, on SIGUSR1 and on exit.",
 )
 @click.option("--quit-after-game", is_flag=True, help="Exit once the game reaches POST_GAME.")
+@click.option(
+    "--max-time-jump",
+    type=click.FloatRange(min=0, min_open=True),
+    default=60.0,
+    show_default=True,
+    help="Drop a SimTimeSync that moves the clock forward by more than this (seconds).",
+)
+@click.option(
+    "--max-connections",
+    type=click.IntRange(min=1),
+    default=128,
+    show_default=True,
+    help="TCP clients accepted at once; more are closed at once.",
+)
+@click.option(
+    "--partial-frame-timeout",
+    type=click.FloatRange(min=0, min_open=True),
+    default=10.0,
+    show_default=True,
+    help="Wall seconds a TCP client may take to finish a frame it started.",
+)
 @log_options
 def refbox(
     seed: int | None,
@@ -131,6 +152,9 @@ def refbox(
     machines: str | None,
     report_path: Path | None,
     quit_after_game: bool,
+    max_time_jump: float,
+    max_connections: int,
+    partial_frame_timeout: float,
     log_level: str,
     log_file: Path | None,
 ) -> None:
@@ -160,6 +184,9 @@ def refbox(
             wait_for_simulator=wait_for_simulator,
             report_path=report_path,
             quit_after_game=quit_after_game,
+            max_time_jump=max_time_jump,
+            max_connections=max_connections,
+            partial_frame_timeout=partial_frame_timeout,
         )
     except (ValueError, OSError) as error:
         click.echo(f"error: {error}", err=True)

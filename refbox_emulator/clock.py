@@ -27,10 +27,16 @@ class RefboxClock:
         wait_for_simulator: bool = False,
         monotonic: Callable[[], float] = time.monotonic,
         epoch: Callable[[], float] = time.time,
+        max_sim_time: float = 1e6,
+        max_time_jump: float = 60.0,
     ) -> None:
         if speed <= 0:
             raise ValueError(f"speed must be positive, got {speed}")
+        if max_sim_time <= 0 or max_time_jump <= 0:
+            raise ValueError("max_sim_time and max_time_jump must be positive")
         self.speed = speed
+        self.max_sim_time = max_sim_time
+        self.max_time_jump = max_time_jump
         self.wait_for_simulator = wait_for_simulator
         self.sim_driven = False
         self._monotonic = monotonic
@@ -45,6 +51,20 @@ class RefboxClock:
         if self.wait_for_simulator:
             return self._origin_time
         return self._origin_time + (self._monotonic() - self._origin_wall) * self.speed
+
+    def implausible(self, sec: int, nsec: int) -> str | None:
+        """Why a simulator time from the network cannot be taken, or None if it can: out of
+        the range a game can have, or a step forward larger than ``max_time_jump`` (float
+        seconds near 2**62 cannot even count the wall clock's increments)."""
+        if not 0 <= nsec < 1_000_000_000:
+            return f"nsec {nsec} outside [0, 1e9)"
+        if not 0 <= sec <= self.max_sim_time:
+            return f"time {sec} s outside [0, {self.max_sim_time:g}] s"
+        if self.sim_driven:
+            step = (sec * 1_000_000_000 + nsec) / 1e9 + self._offset - self._sim_now
+            if step > self.max_time_jump:
+                return f"a jump of {step:.1f} s forward (at most {self.max_time_jump:g} s)"
+        return None
 
     def follow_simulator(self, sim_time: float) -> bool:
         """Take the simulator's time; True if refbox time moved forward (the shell then ticks)."""

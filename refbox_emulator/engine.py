@@ -82,6 +82,19 @@ _SIMULATOR_MESSAGES = (
 )
 
 
+#: Longest team name accepted (names in the league are short; GameState carries them often).
+MAX_TEAM_NAME = 64
+
+
+def team_name_problem(name: str) -> str | None:
+    """Why a team name cannot be set, or None: printable characters only, at most 64."""
+    if len(name) > MAX_TEAM_NAME:
+        return f"team name of {len(name)} characters (at most {MAX_TEAM_NAME})"
+    if not name.isprintable():
+        return "team name with control or unassigned characters"
+    return None
+
+
 class RefereeBox:
     """The 2016 referee box: game flow, exploration, production, robots and what it sends.
 
@@ -377,6 +390,10 @@ class RefereeBox:
         self, msg: GameInfo_pb2.SetTeamName, origin: Origin, now: float, out: list[Effect]
     ) -> None:
         team = Team(msg.team_color)
+        problem = team_name_problem(msg.team_name)
+        if problem is not None:
+            out.append(LogEntry("warning", "SetTeamName ignored", {"reason": problem}))
+            return
         self.team_names[team] = msg.team_name
         out.append(
             RekeyTeamChannel(team, self.config.key_for(msg.team_name), self.config.team_cipher)

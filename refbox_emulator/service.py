@@ -10,6 +10,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
+import traceback
 from pathlib import Path
 from typing import Any
 
@@ -34,8 +35,15 @@ from wireformat.codec import CryptoSettings
 from wireformat.crypto import Cipher
 from wireformat.errors import ProtocolError, UsageError
 from wireformat.msgs.llsf_msgs import SimTimeSync_pb2, Time_pb2
-from wireformat.transport import BroadcastPeer, Received, StreamConnection, StreamServer
+from wireformat.transport import (
+    BroadcastPeer,
+    Received,
+    StreamConnection,
+    StreamLimits,
+    StreamServer,
+)
 from wireformat.transport.common import Address, format_address
+from wireformat.transport.throttle import RateLimitedWarnings
 
 log = structlog.get_logger("refbox")
 
@@ -49,8 +57,13 @@ class RefboxService:
         self.engine = engine
         self.settings = settings
         self.clock = clock or RefboxClock(
-            settings.speed, wait_for_simulator=settings.wait_for_simulator
+            settings.speed,
+            wait_for_simulator=settings.wait_for_simulator,
+            max_sim_time=settings.max_sim_time,
+            max_time_jump=settings.max_time_jump,
         )
+        # Bad input is logged per peer: the first lines in full, then a count every 5 s.
+        self.warnings = RateLimitedWarnings(lambda event, fields: log.warning(event, **fields))
         self.server = StreamServer(
             settings.tcp_port,
             settings.tcp_host,
@@ -58,6 +71,11 @@ class RefboxService:
             on_connect=self._on_tcp_connect,
             on_disconnect=self._on_tcp_disconnect,
             on_error=self._on_protocol_error,
+            limits=StreamLimits(
+                partial_frame_timeout=settings.partial_frame_timeout,
+                max_partial_bytes=settings.max_partial_bytes,
+                max_connections=settings.max_connections,
+            ),
         )
         self.peers: dict[Channel, BroadcastPeer] = {
             Channel.PUBLIC: self._peer(Channel.PUBLIC, settings.public),
@@ -114,6 +132,7 @@ class RefboxService:
         for peer in self.peers.values():
             peer.close()
         await self.server.close()
+        self.warnings.flush()
         self.write_report()
         self._closed.set()
 
@@ -126,7 +145,15 @@ class RefboxService:
         while True:
             await asyncio.sleep(self.settings.tick_period / self.clock.speed)
             if not (self.clock.sim_driven or self.clock.wait_for_simulator):
-                self._tick(self.clock.now())
+                try:
+                    self._tick(self.clock.now())
+                except Exception as exc:  # a bug must not stop the clock for good
+                    self.warnings.warn(
+                        "tick",
+                        "tick failed",
+                        error=f"{type(exc).__name__}: {exc}",
+                        traceback=traceback.format_exc(limit=8),
+                    )
 
     def _tick(self, now: float) -> None:
         self._last_tick = now
@@ -167,6 +194,12 @@ class RefboxService:
             return
         message = received.message
         if isinstance(message, SimTimeSync_pb2.SimTimeSync):
+            reason = self.clock.implausible(message.sim_time.sec, message.sim_time.nsec)
+            if reason is not None:
+                self.warnings.warn(
+                    format_address(conn.peer), "dropped implausible SimTimeSync", reason=reason
+                )
+                return
             self._sim_clients.add(client)
             first = self._last_tick == float("-inf")
             moved = self.clock.follow_simulator(_seconds(message.sim_time))
@@ -182,7 +215,9 @@ class RefboxService:
         self._feed(message, TcpClient(client))
 
     def _on_protocol_error(self, error: ProtocolError, source: Address) -> None:
-        log.warning("dropped frame", peer=format_address(source), error=str(error))
+        self.warnings.warn(
+            format_address(source), "dropped frame", error=str(error), kind=type(error).__name__
+        )
 
     # -- output ------------------------------------------------------------------------------
     def _carry_out(self, effects: list[Effect]) -> None:

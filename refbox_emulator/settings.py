@@ -44,3 +44,13 @@ class RefboxSettings(BaseSettings):
     """Where the JSON game report is written at the end (and on SIGUSR1)."""
     quit_after_game: bool = False
     """Stop the process once the game reaches POST_GAME (for unattended runs)."""
+    max_sim_time: float = Field(default=1e6, gt=0)
+    """Largest simulator time (s) a SimTimeSync may carry; later ones are dropped as absurd."""
+    max_time_jump: float = Field(default=60.0, gt=0)
+    """Largest step (s) one SimTimeSync may move a simulator-driven clock forward."""
+    max_connections: int = Field(default=128, ge=1)
+    """TCP clients accepted at once."""
+    partial_frame_timeout: float = Field(default=10.0, gt=0)
+    """Wall seconds a TCP client may take to send a frame it started."""
+    max_partial_bytes: int = Field(default=64 * 1024 * 1024, ge=1024)
+    """Bytes of unfinished frames held over all TCP clients."""

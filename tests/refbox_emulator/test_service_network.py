@@ -139,6 +139,7 @@ async def test_first_sync_starts_the_clock_without_counting_the_jump_to_it(game:
 
 async def test_sim_time_is_taken_to_the_nanosecond(game: NetGame) -> None:
     # sec + nsec * 1e-9 would give 0.12000000000000001 and 7.5600000000000005
+    game.service.clock.max_time_jump = 1e6  # these times jump far (the default bound is 60 s)
     for sim_time in (0.12, 0.24, 7.56, 540.04, 1234.56):
         await game.sync([sim_time])
         assert game.service.clock.now() == sim_time

@@ -45,7 +45,7 @@ ErrorHandler = Callable[[ProtocolError, Address], None]
 
 def _stdlib_warning(event: str, fields: dict[str, Any]) -> None:
     details = " ".join(f"{k}={v}" for k, v in fields.items())
-    logger.warning("%s: %s", event, details, extra={"fields": fields})
+    logger.warning("%s: %s", event, details, extra={"rcll_event": event, "rcll_fields": fields})
 
 
 #: The default handler's rate limit (first lines per peer in full, then a count every 5 s).
@@ -61,7 +61,9 @@ def log_protocol_error(error: ProtocolError, source: Address) -> None:
 
 #: Handler failures (a bug that a peer's input reached), rate-limited like bad frames.
 handler_failures = RateLimitedWarnings(
-    lambda event, fields: logger.error("%s: %s", event, fields, extra={"fields": fields})
+    lambda event, fields: logger.error(
+        "%s: %s", event, fields, extra={"rcll_event": event, "rcll_fields": fields}
+    )
 )
 
 

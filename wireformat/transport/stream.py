@@ -124,7 +124,18 @@ class StreamConnection(asyncio.Protocol):
         self._transport.write(self.codec.encode(message))
         self.stats.sent += 1
         if self._transport.get_write_buffer_size() > MAX_WRITE_BUFFER:
-            logger.warning("dropping %s: it does not read its data", format_address(self.peer))
+            peer = format_address(self.peer)
+            logger.warning(
+                "dropping %s: it does not read its data",
+                peer,
+                extra={
+                    "rcll_event": "dropping a peer that does not read",
+                    "rcll_fields": {
+                        "peer": peer,
+                        "unsent": self._transport.get_write_buffer_size(),
+                    },
+                },
+            )
             self._transport.abort()
 
     def close(self) -> None:
