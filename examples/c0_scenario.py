@@ -31,6 +31,7 @@ from examples.robot_client import (
     LAMPS,
     ExampleRobot,
     Pose,
+    ReactionTiming,
     RobotSettings,
     compose,
     invert,
@@ -121,6 +122,7 @@ class Outcome:
     reported: tuple[str, str, int] | None = None  # name, type string, zone
     delivered: bool = False
     log: list[str] = field(default_factory=list)
+    timing: ReactionTiming = field(default_factory=ReactionTiming)  # the robot's latencies
 
 
 BACK_OFF = 0.15  # metres before the final pose where the face's tag is well in view
@@ -344,6 +346,7 @@ async def run_demo(
         finally:
             await robot.close()
             await referee.close()
+    out.timing = robot.timing
     report = env.report()
     if report is None:
         raise RuntimeError("the emulator wrote no game report")

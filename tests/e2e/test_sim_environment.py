@@ -6,7 +6,10 @@ sees C-BS's pattern, and the report built from what it saw scores in GameState. 
 product (base from the BS, grey cap mounted at CS1 after feeding its shelf base and throwing
 the decapped base away) delivered in its window scores as spec section 5.8 says.
 The same game at 10x, in lockstep and in real time gives the same points and the same machine
-state history, game times within one emulator tick. And the simulator does not need the
+state history; two lockstep games are identical to the last game time, and a paced game's
+times differ from lockstep's only as its clock mode allows (tests/e2e/timing.py: robot-caused
+transitions by the robot's latency measured in that run times the speed, every other one by
+the same duration after its cause). And the simulator does not need the
 emulator's extensions of its link: with them off (as against a real 2016 refbox) the 10x game
 still makes the same points.
 """
@@ -22,6 +25,7 @@ from typing import Any
 import pytest
 
 from examples.c0_scenario import Outcome, run_demo
+from tests.e2e.timing import compare_times, latency_bound, transitions
 
 # F16 light codes (rules-2016.md 8.0): BS Y, DS R+Y+G, RS1 G+Y, RS2 R, CS1 R+G, CS2 R+Y
 F16_LAMPS = {
@@ -33,7 +37,7 @@ F16_LAMPS = {
     "CS2": {"RED", "YELLOW"},
 }
 C0_IN_WINDOW = 30  # cap 10 + delivery 20 (spec 5.8)
-TICK = 0.04
+SPEEDS = {"fast": 10.0, "plain-link": 10.0, "realtime": 1.0}
 pytestmark = [pytest.mark.e2e]
 
 
@@ -59,11 +63,11 @@ def free_port_base() -> int:
 async def run_game(mode: str, run_dir: Path) -> tuple[dict[str, Any], Outcome]:
     """``mode``: lockstep, fast (10x), realtime, or plain-link (10x, the emulator's simulator
     link without extensions, as a real refbox's)."""
-    speed = {"fast": 10.0, "plain-link": 10.0, "realtime": 1.0}.get(mode, 1.0)
+    speed = SPEEDS.get(mode, 1.0)
     report, outcome = await run_demo(
         run_dir,
         speed,
-        lockstep=mode == "lockstep",
+        lockstep=mode.startswith("lockstep"),
         port_base=free_port_base(),
         show=False,
         sim_link_extensions=mode != "plain-link",
@@ -93,44 +97,47 @@ def check_game(report: dict[str, Any], outcome: Outcome) -> None:
     assert outcome.delivered
 
 
-def history(report: dict[str, Any]) -> list[tuple[str, str, str, float]]:
-    return [(h["machine"], h["from"], h["to"], h["game_time"]) for h in report["machine_history"]]
-
-
 def assert_same_game(a: dict[str, Any], b: dict[str, Any]) -> None:
     """Same score, same point events, same machine state transitions in the same order."""
     assert a["score"] == b["score"]
     assert [(e["team"], e["phase"], e["points"], e["reason"]) for e in a["point_events"]] == [
         (e["team"], e["phase"], e["points"], e["reason"]) for e in b["point_events"]
     ]
-    assert [h[:3] for h in history(a)] == [h[:3] for h in history(b)]
+    assert [h[:3] for h in transitions(a)] == [h[:3] for h in transitions(b)]
 
 
-def assert_same_times(a: dict[str, Any], b: dict[str, Any]) -> None:
-    """Machine state transitions at game times within one emulator tick."""
-    for x, y in zip(history(a), history(b), strict=True):
-        assert abs(x[3] - y[3]) <= TICK + 1e-6, (x, y)
+def assert_times_allowed(
+    lockstep: dict[str, Any], paced: tuple[dict[str, Any], Outcome], speed: float
+) -> None:
+    """Robot-caused transitions within what the robot's measured latency allows at this
+    speed; every other one after the same duration as in lockstep (see tests/e2e/timing.py)."""
+    report, outcome = paced
+    bound = latency_bound(outcome.timing, speed)
+    a, b = transitions(lockstep), transitions(report)
+    worst = max((abs(x[3] - y[3]) for x, y in zip(a, b, strict=True)), default=0.0)
+    print(f"{bound}; largest difference to lockstep {worst:.3f} s")
+    assert compare_times(a, b, bound) == []
 
 
 @pytest.fixture(scope="module")
 def games(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[dict[str, Any], Outcome]]:
     """One game per clock mode, played once for the tests of this module."""
     results = {}
-    for mode in ("lockstep", "fast", "realtime", "plain-link"):
+    for mode in ("lockstep", "lockstep-again", "fast", "realtime", "plain-link"):
         run_dir = tmp_path_factory.mktemp(f"run-{mode}")
         results[mode] = asyncio.run(asyncio.wait_for(run_game(mode, run_dir), 600))
     return results
 
 
 @pytest.mark.timeout(1500)
-@pytest.mark.parametrize("mode", ["lockstep", "fast", "realtime", "plain-link"])
+@pytest.mark.parametrize("mode", ["lockstep", "lockstep-again", "fast", "realtime", "plain-link"])
 def test_c0_game_end_to_end(games: dict[str, tuple[dict[str, Any], Outcome]], mode: str) -> None:
     report, outcome = games[mode]
     check_game(report, outcome)
 
 
 @pytest.mark.timeout(1500)
-@pytest.mark.parametrize("mode", ["fast", "realtime", "plain-link"])
+@pytest.mark.parametrize("mode", ["lockstep-again", "fast", "realtime", "plain-link"])
 def test_same_game_at_every_speed(
     games: dict[str, tuple[dict[str, Any], Outcome]], mode: str
 ) -> None:
@@ -138,8 +145,17 @@ def test_same_game_at_every_speed(
 
 
 @pytest.mark.timeout(1500)
+def test_lockstep_is_reproducible(games: dict[str, tuple[dict[str, Any], Outcome]]) -> None:
+    """Two lockstep games are the same game to the last game time."""
+    a, b = games["lockstep"][0], games["lockstep-again"][0]
+    assert transitions(a) == transitions(b)
+    assert a["point_events"] == b["point_events"]
+    assert a["order_history"] == b["order_history"]
+
+
+@pytest.mark.timeout(1500)
 @pytest.mark.parametrize("mode", ["fast", "realtime"])
-def test_same_machine_state_times_at_every_speed(
+def test_machine_state_times_at_every_speed(
     games: dict[str, tuple[dict[str, Any], Outcome]], mode: str
 ) -> None:
-    assert_same_times(games["lockstep"][0], games[mode][0])
+    assert_times_allowed(games["lockstep"][0], games[mode], SPEEDS[mode])
