@@ -14,6 +14,7 @@ import click
 from physics_sim.config import SimConfig
 from physics_sim.hub import ClockMode, HubConfig, SimulationHub
 from physics_sim.placement import PlacementError, load_placement
+from physics_sim.refbox_gate import GateConfig
 from physics_sim.service import SimService, SimServiceSettings
 from physics_sim.world import World
 from rcll_cli.logs import configure_logging, log_options
@@ -91,7 +92,23 @@ from wireformat.cli_params import EndpointParam
     type=float,
     default=25.0,
     show_default=True,
-    help="SimTimeSync messages per simulated second (25 = the refbox's 40 ms tick).",
+    help="At most this many SimTimeSync per simulated second (25 = the refbox's 40 ms tick).",
+)
+@click.option(
+    "--time-sync-wall-hz",
+    type=float,
+    default=25.0,
+    show_default=True,
+    help="And at most this many per wall second while the referee box does not acknowledge "
+    "them (a real refbox: about 25/s at any --speed); 0: no limit (floods a real refbox "
+    "above 1x). The emulator acknowledges and paces the simulator instead.",
+)
+@click.option(
+    "--fresh-refbox",
+    is_flag=True,
+    help="The referee box was started for this simulator (as rcll sim does): send the clock "
+    "at once instead of first reading its GameState (a running game whose clock a stopped "
+    "simulator left behind makes the simulator refuse to start).",
 )
 @log_options
 def simulator(
@@ -108,6 +125,8 @@ def simulator(
     picture: Path | None,
     processing_time_scale: float,
     time_sync_hz: float,
+    time_sync_wall_hz: float,
+    fresh_refbox: bool,
     log_level: str,
     log_file: Path | None,
 ) -> None:
@@ -118,9 +137,16 @@ def simulator(
     except (click.BadParameter, PlacementError, OSError, ValueError) as error:
         click.echo(f"error: {error}", err=True)
         sys.exit(2)
-    if speed < 0 or processing_time_scale <= 0 or steps_per_tick < 1:
+    if (
+        speed < 0
+        or processing_time_scale <= 0
+        or steps_per_tick < 1
+        or not time_sync_hz > 0
+        or not time_sync_wall_hz >= 0
+    ):
         click.echo(
-            "error: --speed must be >= 0, --processing-time-scale > 0, --steps-per-tick >= 1",
+            "error: --speed must be >= 0, --processing-time-scale > 0, --steps-per-tick >= 1, "
+            "--time-sync-hz > 0, --time-sync-wall-hz >= 0",
             err=True,
         )
         sys.exit(2)
@@ -133,6 +159,8 @@ def simulator(
             expected_robots=expected_robots,
             steps_per_tick=steps_per_tick,
             time_sync_hz=time_sync_hz,
+            time_sync_wall_hz=time_sync_wall_hz,
+            gate=GateConfig(check_game_clock=not fresh_refbox),
         ),
     )
     settings = SimServiceSettings(
@@ -143,10 +171,13 @@ def simulator(
         picture_path=picture,
     )
     try:
-        asyncio.run(_run(hub, settings))
+        refusal = asyncio.run(_run(hub, settings))
     except OSError as error:
         click.echo(f"error: {error}", err=True)
         sys.exit(1)
+    if refusal is not None:
+        click.echo(f"error: not starting: {refusal}", err=True)
+        sys.exit(2)
 
 
 def _sim_config(seed: int, time_scale: float) -> SimConfig:
@@ -163,15 +194,20 @@ def _sim_config(seed: int, time_scale: float) -> SimConfig:
     return dataclasses.replace(base, seed=seed, stations=stations)
 
 
-async def _run(hub: SimulationHub, settings: SimServiceSettings) -> None:
+async def _run(hub: SimulationHub, settings: SimServiceSettings) -> str | None:
+    """Run until SIGINT/SIGTERM; returns why the simulator refused the referee box, if it did."""
     service = SimService(hub, settings)
     await service.start()
     stop = asyncio.Event()
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGINT, signal.SIGTERM):
         loop.add_signal_handler(sig, stop.set)
-    await stop.wait()
+    waiters = [asyncio.ensure_future(stop.wait()), asyncio.ensure_future(service.refused.wait())]
+    await asyncio.wait(waiters, return_when=asyncio.FIRST_COMPLETED)
+    for waiter in waiters:
+        waiter.cancel()
     await service.close()
+    return hub.refusal
 
 
 def main() -> None:

@@ -4,7 +4,8 @@ The asyncio shell owns the sockets and one timer; it feeds this hub and writes o
 returns (the aioquic pattern: the core gets the current wall time and reports its next deadline).
 
 * ``connect()`` / ``receive(sid, msg)`` / ``disconnect(sid)`` for robot links;
-  ``on_machine_info(msg)``, ``on_refbox_time(ns)`` and ``refbox_lost()`` for the referee box link.
+  ``refbox_connected(now)``, ``on_game_state(msg, now)``, ``on_machine_info(msg)``,
+  ``on_refbox_time(ns)`` and ``refbox_lost()`` for the referee box link.
 * ``poll(now)`` advances the world as the clock mode allows and returns the wall time at which
   to call it again (None: only when a message arrives, in lockstep).
 * ``drain_robot_messages()`` -> (session id, message) pairs; ``drain_refbox_messages()`` ->
@@ -16,6 +17,12 @@ lockstep: a tick is ``steps_per_tick`` physics steps; after each tick every robo
 outputs and a SimTick, and the next tick runs only when every connected robot answered with
 SimTickAck. Messages are applied at tick boundaries in a fixed order (robot by robot), so with
 the same seed and the same commands per tick the run is bit-identical.
+
+Sending the clock: a referee box link starts through a :class:`RefboxClockGate` (the world
+waits until the first GameState shows that our clock cannot set a running game back, and until
+the first sync's echo or its timeout), and then the :class:`TimeSyncSchedule` decides which step
+boundaries get a SimTimeSync (at most ``time_sync_hz`` per simulated second; without
+acknowledgements also at most ``time_sync_wall_hz`` per wall second).
 
 Referee box time: the emulator echoes each SimTimeSync after the tick it drove, and everything
 it sent in that tick (MachineInfo) comes before the echo on the same TCP stream. So a
@@ -34,10 +41,12 @@ from google.protobuf.message import Message
 
 from physics_sim.clock import NS_PER_S
 from physics_sim.link import LinkProtocolError, RobotSession, SessionState, output_message
+from physics_sim.refbox_gate import GateConfig, GateState, RefboxClockGate
 from physics_sim.refbox_messages import sim_time_sync, to_refbox_message
 from physics_sim.robot import RobotId
+from physics_sim.time_sync import TimeSyncPolicy, TimeSyncSchedule
 from physics_sim.world import World
-from wireformat.msgs.llsf_msgs import MachineInfo_pb2
+from wireformat.msgs.llsf_msgs import GameState_pb2, MachineInfo_pb2
 from wireformat.msgs.rcll_sim import SimRobotLink_pb2
 
 
@@ -52,7 +61,11 @@ class HubConfig:
     speed: float = 1.0  # paced: simulated seconds per wall second (math.inf: flat out)
     steps_per_tick: int = 3  # lockstep: physics steps per tick (3 = 20 Hz at 60 Hz physics)
     expected_robots: int = 0  # the clock starts only when this many robots said hello
-    time_sync_hz: float = 10.0  # SimTimeSync to the referee box, in simulated time
+    time_sync_hz: float = 25.0  # SimTimeSync to the referee box, per simulated second
+    # ... and per wall second while the referee box does not acknowledge them (a real 2016
+    # refbox): its 40 ms tick; 0: no wall limit (see time_sync)
+    time_sync_wall_hz: float = 25.0
+    gate: GateConfig = field(default_factory=GateConfig)
     max_lag: float = 1.0  # paced: give up catching up beyond this many wall seconds
     burst_steps: int = 60  # flat out: steps per poll before yielding to the event loop
     # lockstep: once the referee box acknowledges SimTimeSync (the emulator echoes it; a real
@@ -102,10 +115,11 @@ class SimulationHub:
         self._pacer = _Pacer(self.config.speed)
         self.tick = 0
         self._tick_open = False  # lockstep: SimTick sent, waiting for acks
-        # Syncs go out on step boundaries: every k-th step, the rate rounded to a divisor of the
-        # physics rate (a ns-period schedule drifts against the steps' integer ns times).
-        self._steps_per_sync = max(1, round(world.clock.rate_hz / self.config.time_sync_hz))
-        self._next_sync_step = 0
+        self._sync_schedule = TimeSyncSchedule(
+            TimeSyncPolicy(self.config.time_sync_hz, self.config.time_sync_wall_hz),
+            world.clock.rate_hz,
+        )
+        self.gate = RefboxClockGate(self.config.gate)
         self._last_sync_ns = -1
         self._refbox_acked_ns: int | None = None  # None: the referee box never acknowledged
         self.paused = False
@@ -155,6 +169,18 @@ class SimulationHub:
         session.close()
         self._inbox = [(s, m) for s, m in self._inbox if s != sid]
 
+    def refbox_connected(self, now: float) -> None:
+        """The referee box link is up: no sync before the gate opens (module docstring)."""
+        self.gate.connected(now)
+
+    def on_game_state(self, msg: GameState_pb2.GameState, now: float) -> None:
+        self.gate.on_game_state(msg, self.world.time_ns, now)
+
+    @property
+    def refusal(self) -> str | None:
+        """Why the simulator must not send its clock to this referee box (it then stops)."""
+        return self.gate.refusal
+
     def on_machine_info(self, msg: MachineInfo_pb2.MachineInfo) -> None:
         """MachineInfo from the referee box; applied before the next step (tick in lockstep),
         once the next acknowledgement stamped it if the referee box acknowledges."""
@@ -168,6 +194,7 @@ class SimulationHub:
         what it sent before this was sent in its tick at ``time_ns``."""
         if self._refbox_acked_ns is None or time_ns > self._refbox_acked_ns:
             self._refbox_acked_ns = time_ns
+        self.gate.on_echo()
         self._machine_info += [(msg, time_ns) for msg in self._unstamped]
         self._unstamped = []
 
@@ -176,6 +203,7 @@ class SimulationHub:
         self._machine_info += [(msg, None) for msg in self._unstamped]
         self._unstamped = []
         self._refbox_acked_ns = None
+        self.gate.lost()
 
     @property
     def waiting_for_refbox(self) -> bool:
@@ -196,11 +224,21 @@ class SimulationHub:
     # -- time ----------------------------------------------------------------------------------
     def poll(self, now: float) -> float | None:
         """Advance as far as the mode allows at wall time ``now``; returns the next deadline."""
+        gate = self.gate
+        gate.poll(now)
+        if gate.wants_first_sync:
+            self._sync(now)
+            gate.first_sync_sent(now)
+        if gate.holds_world:
+            self._pacer.anchor_wall = None  # no catching up on the time the gate held
+            self._flush()
+            if gate.deadline is not None:
+                return gate.deadline
+            return None if self.lockstep else now + 1.0
         if self.lockstep:
-            self._poll_lockstep()
+            self._poll_lockstep(now)
             return None
         if self.paused:
-            self._time_sync(force=False)
             return now + 1.0 / self.config.time_sync_hz
         return self._poll_paced(now)
 
@@ -236,9 +274,9 @@ class SimulationHub:
         if math.isinf(p.speed):
             steps = self._refbox_allowance(self.config.burst_steps)
             self._apply_inputs()
-            for _ in range(steps):
-                self._step()
-            self._flush()
+            for i in range(steps):
+                self._step(now, last=i == steps - 1)
+            self._flush(now)
             return now
         if p.anchor_wall is None:
             p.anchor_wall, p.anchor_steps = now, clock.steps
@@ -252,12 +290,12 @@ class SimulationHub:
         due = self._refbox_allowance(due)
         if due > 0:
             self._apply_inputs()
-            for _ in range(due):
-                self._step()
-            self._flush()
+            for i in range(due):
+                self._step(now, last=i == due - 1)
+            self._flush(now)
         return p.anchor_wall + (clock.steps - p.anchor_steps + 1) / rate
 
-    def _poll_lockstep(self) -> None:
+    def _poll_lockstep(self, now: float) -> None:
         active = [s for s in self._sessions.values() if s.state is SessionState.ACTIVE]
         needed = self.config.expected_robots if self.tick == 0 else 1
         if not active or len(active) < needed:
@@ -267,11 +305,12 @@ class SimulationHub:
                 return
             self._tick_open = False
         self._apply_inputs()
-        for _ in range(self.config.steps_per_tick):
-            self._step()
+        n = self.config.steps_per_tick
+        for i in range(n):
+            self._step(now, last=i == n - 1)
         self.tick += 1
         self.stats.ticks += 1
-        self._flush()
+        self._flush(now)
         tick_msg = SimRobotLink_pb2.SimTick(tick=self.tick)
         t = self.world.time_ns
         tick_msg.sim_time.sec, tick_msg.sim_time.nsec = t // NS_PER_S, t % NS_PER_S
@@ -298,29 +337,43 @@ class SimulationHub:
                 if session is not None:
                     self._deliver(sid, session, msg)
 
-    def _step(self) -> None:
+    def _step(self, now: float, last: bool) -> None:
+        """One physics step; ``last``: the last one of this poll (the world's newest time)."""
         self.world.step()
-        self._time_sync(force=False)
+        reports = self.world.drain_refbox_reports()
+        acked = self._refbox_acked_ns is not None
+        # Unacknowledged, only the newest step of a poll may get a regular sync (one per wall
+        # limit); an event's own step always gets one, so that the refbox stamps it right.
+        regular = (acked or last) and self._sync_schedule.due(self.world.clock.steps, now, acked)
+        if reports or regular:
+            self._sync_if_allowed(now)
         # after this step's sync, so that the referee box stamps them with this step's time
-        for report in self.world.drain_refbox_reports():
-            self._refbox_out.append(to_refbox_message(report))
+        self._refbox_out += [to_refbox_message(r) for r in reports]
 
-    def _time_sync(self, force: bool) -> None:
+    def _sync_if_allowed(self, now: float) -> None:
+        if self.gate.state in (GateState.NO_REFBOX, GateState.OPEN):
+            self._sync(now)
+
+    def _sync(self, now: float) -> None:
         t = self.world.time_ns
-        steps = self.world.clock.steps
-        if force or steps >= self._next_sync_step:
-            self._next_sync_step = steps + self._steps_per_sync
-            self._last_sync_ns = t
-            speed = 0.0 if self.lockstep or math.isinf(self.config.speed) else self.config.speed
-            self._refbox_out.append(sim_time_sync(t, speed, self.paused))
+        self._sync_schedule.record(self.world.clock.steps, now)
+        self._last_sync_ns = t
+        speed = 0.0 if self.lockstep or math.isinf(self.config.speed) else self.config.speed
+        self._refbox_out.append(sim_time_sync(t, speed, self.paused))
 
-    def _flush(self) -> None:
+    @property
+    def syncs_sent(self) -> int:
+        return self._sync_schedule.sent
+
+    def _flush(self, now: float | None = None) -> None:
         for out in self.world.drain_outputs():
             sid = self._by_robot.get(out.robot)
             if sid is not None:
                 self._out.append((sid, output_message(out)))
-        for report in self.world.drain_refbox_reports():  # from inputs applied between steps
-            self._refbox_out.append(to_refbox_message(report))
+        reports = self.world.drain_refbox_reports()  # from inputs applied between steps
+        if reports and now is not None and self._last_sync_ns != self.world.time_ns:
+            self._sync_if_allowed(now)
+        self._refbox_out += [to_refbox_message(r) for r in reports]
 
     # -- draining ------------------------------------------------------------------------------
     def drain_robot_messages(self) -> list[tuple[int, Message]]:

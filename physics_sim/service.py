@@ -1,8 +1,10 @@
 """The simulator as an asyncio process: a thin shell around :class:`SimulationHub`.
 
 It owns the sockets and the one timer: a TCP server for the robot links, a TCP client to the
-referee box's port (MachineInfo in; SimTimeSync and machine events out), and a loop that calls
-``hub.poll(now)`` at the deadline the hub asks for, or at once when a message arrives.
+referee box's port (MachineInfo and GameState in; SimTimeSync and machine events out), and a
+loop that calls ``hub.poll(now)`` at the deadline the hub asks for, or at once when a message
+arrives. When the hub refuses to send its clock to the referee box (``hub.refusal``, see
+refbox_gate), ``refused`` is set and the loop stops; the process then exits saying why.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import structlog
 from physics_sim.hub import SimulationHub
 from physics_sim.render import top_down_png
 from wireformat.errors import ProtocolError, UsageError
-from wireformat.msgs.llsf_msgs import MachineInfo_pb2, SimTimeSync_pb2
+from wireformat.msgs.llsf_msgs import GameState_pb2, MachineInfo_pb2, SimTimeSync_pb2
 from wireformat.transport import Received, StreamClient, StreamConnection, StreamServer
 from wireformat.transport.common import Address, format_address
 
@@ -56,7 +58,7 @@ class SimService:
                 settings.refbox_host,
                 settings.refbox_port,
                 on_message=self._on_refbox_message,
-                on_connect=lambda: log.info("referee box connected"),
+                on_connect=self._on_refbox_connect,
                 on_disconnect=self._on_refbox_lost,
                 on_error=self._on_protocol_error,
             )
@@ -66,6 +68,7 @@ class SimService:
         self._task: asyncio.Task[None] | None = None
         self._stopping = False
         self.refbox_dropped = 0  # messages for a referee box that was not connected
+        self.refused = asyncio.Event()  # the hub refused the referee box (hub.refusal says why)
 
     async def start(self) -> None:
         await self.server.start()
@@ -88,6 +91,7 @@ class SimService:
             with contextlib.suppress(asyncio.CancelledError):
                 await self._task
             self._task = None
+        log.info("simulator stopped", sim_time=self.hub.world.time, syncs_sent=self.hub.syncs_sent)
         if self.settings.picture_path is not None:
             self.write_picture(self.settings.picture_path)
         if self.refbox is not None:
@@ -105,6 +109,13 @@ class SimService:
         while not self._stopping:
             deadline = self.hub.poll(loop.time())
             self._flush()
+            for note in self.hub.gate.notes:
+                log.info("referee box clock", decision=note, sim_time=self.hub.world.time)
+            self.hub.gate.notes.clear()
+            if self.hub.refusal is not None:
+                log.error("not sending the clock to this referee box", reason=self.hub.refusal)
+                self.refused.set()
+                return
             self._wake.clear()
             if deadline is None:  # lockstep: only a message can move time on
                 await self._wake.wait()
@@ -159,9 +170,17 @@ class SimService:
             self._wake.set()
 
     # -- referee box -------------------------------------------------------------------------
+    def _on_refbox_connect(self) -> None:
+        log.info("referee box connected")
+        self.hub.refbox_connected(asyncio.get_running_loop().time())
+        self._wake.set()
+
     def _on_refbox_message(self, received: Received) -> None:
         msg = received.message
-        if isinstance(msg, MachineInfo_pb2.MachineInfo):
+        if isinstance(msg, GameState_pb2.GameState):
+            self.hub.on_game_state(msg, asyncio.get_running_loop().time())
+            self._wake.set()
+        elif isinstance(msg, MachineInfo_pb2.MachineInfo):
             self.hub.on_machine_info(msg)
             self._wake.set()
         elif isinstance(msg, SimTimeSync_pb2.SimTimeSync):  # the emulator's acknowledgement

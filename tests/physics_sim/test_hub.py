@@ -76,7 +76,8 @@ def test_paced_mode_follows_wall_time_and_syncs_the_refbox() -> None:
     hub.poll(100.5)  # half a wall second at 4x: two simulated seconds
     assert math.isclose(hub.world.time, 2.0, abs_tol=0.02)
     syncs = [m for m in hub.drain_refbox_messages() if isinstance(m, SimTimeSync_pb2.SimTimeSync)]
-    assert 18 <= len(syncs) <= 22  # 10 Hz of simulated time
+    # no acknowledgements (a real refbox): one sync for the poll, with the newest time
+    assert [(s.sim_time.sec, s.sim_time.nsec) for s in syncs] == [(2, 0)]
     assert syncs[-1].real_time_factor == 4.0 and not syncs[-1].paused
     hub.poll(200.0)  # a long stall: the hub drops time instead of bursting
     assert hub.stats.slips == 1
@@ -114,7 +115,7 @@ def _delivered_at(hub: SimulationHub, extra_steps: int) -> int:
         hub.world.step()
     for _ in range(200):
         hub._apply_inputs()
-        hub._step()
+        hub._step(0.0, last=True)
         for m in hub.drain_refbox_messages():
             if isinstance(m, MachineCommands_pb2.SetMachineState):
                 return hub.world.clock.steps
