@@ -2,7 +2,11 @@
 
 ``SimEnvironment`` starts both as child processes with matching settings, waits until both
 answer, tells where robots and team software connect, follows the game over the referee box's
-TCP port, and stops both when asked or when either dies, leaving a run folder:
+TCP port, and stops both when asked or when either dies. It talks only to the referee box
+it started: before starting anything it checks that the TCP ports are free (a foreign referee
+box on the port stops the run with a one-line error naming the port and ``--port-base``), and a
+child counts as up only once its own log says it listens, so a child that dies at start stops
+the run at once and nothing reaches another program's port. The run folder:
 
     run/refbox.out, run/refbox.log.jsonl        the emulator's console and structured log
     run/simulator.out, run/simulator.log.jsonl  the simulator's
@@ -22,6 +26,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from match_runner.ports import PortInUse, check_free
 from match_runner.processes import Child, python_module
 from wireformat.msgs.llsf_msgs import GameInfo_pb2, GameState_pb2, Team_pb2
 from wireformat.transport import Received, StreamClient
@@ -140,8 +145,13 @@ class SimEnvironment:
             "--log-file", str(self.run_dir / "simulator.log.jsonl"),
             "--processing-time-scale", str(s.processing_time_scale),
             # a sync every physics step: the referee box then acts within one step of the
-            # simulator's events, whatever the speed (lockstep, 1x and 10x play the same game)
+            # simulator's events, whatever the speed (lockstep, 1x and 10x play the same game);
+            # no wall limit: that protects a real refbox, our emulator keeps up (it acknowledges
+            # and paces the simulator; with --no-sim-link-extensions it still keeps up)
             "--time-sync-hz", "60",
+            "--time-sync-wall-hz", "0",
+            # the emulator was started for this simulator a moment ago, and waits for its clock
+            "--fresh-refbox",
         ]  # fmt: skip
         # the clock starts when the expected robots are there, in every mode
         args += ["--expected-robots", str(s.expected_robots)]
@@ -155,10 +165,15 @@ class SimEnvironment:
     async def start(self) -> None:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self._started_at = time.time()
-        await self.refbox.start()
-        await self._wait_port(self.settings.ports.refbox_tcp, self.refbox)
-        await self.simulator.start()
-        await self._wait_port(self.settings.ports.robots, self.simulator)
+        p = self.settings.ports
+        try:
+            check_free({p.refbox_tcp: "referee box TCP", p.robots: "simulator robot links"})
+        except PortInUse as error:
+            raise EnvironmentError_(str(error)) from None
+        await self._start_child(self.refbox, self.run_dir / "refbox.log.jsonl", "refbox started")
+        await self._start_child(
+            self.simulator, self.run_dir / "simulator.log.jsonl", "simulator started"
+        )
         self._watch = StreamClient(
             self.settings.host, self.settings.ports.refbox_tcp, on_message=self._on_refbox
         )
@@ -172,23 +187,21 @@ class SimEnvironment:
                 self._watch.send(GameInfo_pb2.SetTeamName(team_name=name, team_color=color))
         self._monitor = asyncio.get_running_loop().create_task(self._watch_children())
 
-    async def _wait_port(self, port: int, child: Child) -> None:
+    async def _start_child(self, child: Child, log_path: Path, event: str) -> None:
+        """Start ``child`` and wait until its own structured log says ``event`` (it listens):
+        a port that answers could be another program's, a log line of our child cannot."""
+        offset = log_path.stat().st_size if log_path.exists() else 0
+        await child.start()
         deadline = time.monotonic() + self.settings.startup_timeout
-        while time.monotonic() < deadline:
+        while not _logged(log_path, offset, event):
             if not child.running:
+                raise EnvironmentError_(_start_failure(child, self.settings.ports))
+            if time.monotonic() > deadline:
                 raise EnvironmentError_(
-                    f"{child.name} exited with code {child.returncode}:\n{child.tail()}"
+                    f"{child.name} did not start in {self.settings.startup_timeout:g} s "
+                    f"(its output: {child.log_path})"
                 )
-            try:
-                _, writer = await asyncio.open_connection(self.settings.host, port)
-            except OSError:
-                await asyncio.sleep(0.1)
-                continue
-            writer.close()
-            with contextlib.suppress(OSError):
-                await writer.wait_closed()
-            return
-        raise EnvironmentError_(f"{child.name} did not open port {port} in time:\n{child.tail()}")
+            await asyncio.sleep(0.05)
 
     async def _watch_children(self) -> None:
         while self.refbox.running and self.simulator.running:
@@ -278,3 +291,35 @@ class SimEnvironment:
                 ),
             ]
         )
+
+
+def _logged(log_path: Path, offset: int, event: str) -> bool:
+    """``event`` is in a JSON log line written after ``offset``."""
+    try:
+        with log_path.open("rb") as log:
+            log.seek(offset)
+            lines = log.read().splitlines()
+    except OSError:
+        return False
+    for line in lines:
+        with contextlib.suppress(ValueError):
+            entry = json.loads(line)
+            if isinstance(entry, dict) and entry.get("event") == event:
+                return True
+    return False
+
+
+def _start_failure(child: Child, ports: Ports) -> str:
+    """One line on why ``child`` exited at start."""
+    tail = [line.strip() for line in child.tail(40).splitlines() if line.strip()]
+    where = f"(its output: {child.log_path})"
+    if any("Address already in use" in line or "Errno 98" in line for line in tail):
+        udp = sorted({*ports.public, *ports.cyan, *ports.magenta})
+        return (
+            f"{child.name} could not listen: one of its ports (referee box TCP "
+            f"{ports.refbox_tcp}, UDP {udp[0]}-{udp[-1]}, robots {ports.robots}) is already in"
+            f" use, probably by another referee box or simulator; move every port of this run"
+            f" with --port-base {where}"
+        )
+    last = tail[-1] if tail else "no output"
+    return f"{child.name} exited at start with code {child.returncode}: {last} {where}"
