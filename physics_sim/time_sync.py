@@ -12,8 +12,12 @@ Two limits, both on physics-step boundaries (a sync always carries a step's exac
   pace the world (the hub never runs more than a step or two ahead of them), so the referee box
   cannot fall behind whatever the rate, and only ``sim_hz`` applies.
 
-A machine event's step always gets its sync (``force``), so the referee box stamps the event
-with the time it happened; events are a few per minute, so this does not flood.
+A machine event's step always gets its sync, so the referee box stamps the event with the time
+it happened; events are a few per minute, so this does not flood.
+
+Measured with the defaults (25 and 25; ``benchmarks/bench_time_sync.py``, no robots): without
+acknowledgements 25.0 per wall second at 1x, at 10x and flat out; with the emulator's echo 30/s
+at 1x (every 2nd 60 Hz step), 300/s at 10x, and flat out about 5,000/s (world at 170x).
 """
 
 from __future__ import annotations

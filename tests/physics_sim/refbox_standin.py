@@ -30,6 +30,14 @@ GS = GameState_pb2.GameState
 TIMED = (GS.SETUP, GS.EXPLORATION, GS.PRODUCTION)
 
 
+def game_state(phase: int, state: int, game_time: float) -> GameState_pb2.GameState:
+    """A GameState as the refbox sends it (game time at microsecond resolution)."""
+    msg = GS(phase=phase, state=state)  # type: ignore[arg-type]
+    ns = round(game_time * 1e6) * 1000
+    msg.game_time.sec, msg.game_time.nsec = ns // 1_000_000_000, ns % 1_000_000_000
+    return msg
+
+
 @dataclass
 class RealRefboxTime:
     """The 2016 refbox's clock and game time; ``tick(wall)`` is its 40 ms timer."""
@@ -61,10 +69,7 @@ class RealRefboxTime:
         self.last_time = self.now
 
     def game_state(self) -> GameState_pb2.GameState:
-        msg = GS(state=self.state, phase=self.phase)  # type: ignore[arg-type]
-        ns = round(self.game_time * 1e9)
-        msg.game_time.sec, msg.game_time.nsec = ns // 1_000_000_000, ns % 1_000_000_000
-        return msg
+        return game_state(self.phase, self.state, self.game_time)
 
 
 class RefboxStandIn:

@@ -7,18 +7,11 @@ import math
 
 from physics_sim import ClockMode, HubConfig, SimConfig, SimulationHub
 from physics_sim.refbox_gate import GateConfig, GateState
-from tests.physics_sim.refbox_standin import RealRefboxTime
+from tests.physics_sim.refbox_standin import RealRefboxTime, game_state
 from tests.physics_sim.sim_harness import make_world
 from wireformat.msgs.llsf_msgs import GameState_pb2, SimTimeSync_pb2
 
 GS = GameState_pb2.GameState
-
-
-def game_state(phase: int, state: int, game_time: float) -> GameState_pb2.GameState:
-    msg = GS(phase=phase, state=state)  # type: ignore[arg-type]
-    ns = round(game_time * 1e9)
-    msg.game_time.sec, msg.game_time.nsec = ns // 1_000_000_000, ns % 1_000_000_000
-    return msg
 
 
 def _hub(**gate: bool) -> SimulationHub:

@@ -14,6 +14,7 @@ from physics_sim import ClockMode, HubConfig, SimConfig, SimulationHub, World
 from physics_sim.geometry import StationPoint
 from physics_sim.service import SimService, SimServiceSettings
 from tests.conftest import UNIT
+from tests.physics_sim.refbox_standin import GS, game_state
 from tests.physics_sim.sim_harness import FAST_STATIONS, f16_poses, info, machine_msg, pose_in_front
 from tests.wireformat.netutil import eventually
 from wireformat.msgs.llsf_msgs import MachineCommands_pb2, SimTimeSync_pb2
@@ -41,6 +42,8 @@ async def test_machine_events_reach_the_referee_box_over_tcp() -> None:
     to_refbox: list[Message] = []
 
     def on_connect(conn: StreamConnection) -> None:
+        # a game that has not started: the simulator may send its clock at once
+        conn.send(game_state(GS.PRE_GAME, GS.WAIT_START, 0.0))
         # the emulator's full-detail MachineInfo: pose, state, instruction (dispense a red base)
         bs = machine_msg("C-BS", "PROCESSING", pose=f16_poses()["C-BS"])
         bs.instruction_bs.side, bs.instruction_bs.color = 2, 1  # type: ignore[assignment]
