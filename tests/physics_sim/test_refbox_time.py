@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+import sys
 
 import pytest
 
@@ -98,3 +99,24 @@ async def test_a_reconnect_into_the_running_game_goes_on() -> None:
             await service.close()
     assert service.hub.refusal is None and not core.went_back
     assert refbox.sync_times == sorted(refbox.sync_times)
+
+
+async def test_the_simulator_process_refuses_saying_why() -> None:
+    core = RealRefboxTime(phase=GS.PRODUCTION, state=GS.RUNNING, game_time=5.2, now=285.7)
+    async with RefboxStandIn(core, game_state_period=0.25) as refbox:
+        child = await asyncio.create_subprocess_exec(
+            sys.executable, "-m", "physics_sim", "--refbox", f"127.0.0.1:{refbox.port}",
+            "--robot-host", "127.0.0.1", "--robot-port", "0", "--log-level", "warning",
+            stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE,
+        )  # fmt: skip
+        try:
+            _, err = await asyncio.wait_for(child.communicate(), 30 * UNIT)
+        finally:
+            if child.returncode is None:
+                child.kill()
+                await child.wait()
+        assert refbox.syncs == [] and core.game_time == 5.2
+    assert child.returncode == 2
+    last = err.decode().strip().splitlines()[-1]
+    assert last.startswith("error: not starting: the referee box's game is RUNNING in PRODUCTION")
+    assert "rcll referee pause" in last
