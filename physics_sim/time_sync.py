@@ -17,7 +17,8 @@ it happened; events are a few per minute, so this does not flood.
 
 Measured with the defaults (25 and 25; ``benchmarks/bench_time_sync.py``, no robots): without
 acknowledgements 25.0 per wall second at 1x, at 10x and flat out; with the emulator's echo 30/s
-at 1x (every 2nd 60 Hz step), 300/s at 10x, and flat out about 5,000/s (world at 170x).
+at 1x (every 2nd 60 Hz step), 300/s at 10x, and flat out 3,900 to 6,800/s (world at 130x
+to 225x; as fast as the emulator answers).
 """
 
 from __future__ import annotations
