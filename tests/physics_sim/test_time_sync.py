@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from physics_sim import ClockMode, HubConfig, SimConfig, SimulationHub
@@ -109,8 +110,9 @@ def test_lockstep_with_the_emulator_syncs_every_tick_and_waits_for_its_echo() ->
         hub.on_refbox_time(_sync_ns(sync))
 
 
+@settings(max_examples=1000)  # a scheduler, not a codec: 1,000 examples also in CI
 @given(
-    gaps=st.lists(st.floats(min_value=0.0, max_value=0.2), min_size=1, max_size=300),
+    gaps=st.lists(st.floats(min_value=0.0, max_value=0.2), min_size=1, max_size=200),
     hz=st.sampled_from([5.0, 25.0, 60.0]),
 )
 def test_no_wall_window_holds_more_than_its_share_plus_two(gaps: list[float], hz: float) -> None:
@@ -121,9 +123,11 @@ def test_no_wall_window_holds_more_than_its_share_plus_two(gaps: list[float], hz
         if schedule.due(steps, now, acknowledged=False):
             schedule.record(steps, now)
             sent.append(now)
-    for i in range(len(sent)):
-        for j in range(i, len(sent)):
-            assert j - i + 1 <= (sent[j] - sent[i]) * hz + 2 + 1e-9
+    t, k = np.array(sent), np.arange(len(sent))
+    span = t[None, :] - t[:, None]  # window from send i to send j
+    count = k[None, :] - k[:, None] + 1
+    later = count >= 1
+    assert np.all(count[later] <= span[later] * hz + 2 + 1e-9)
 
 
 def test_the_long_run_average_keeps_the_wall_rate() -> None:
