@@ -92,7 +92,8 @@ from wireformat.cli_params import EndpointParam
     type=float,
     default=25.0,
     show_default=True,
-    help="At most this many SimTimeSync per simulated second (25 = the refbox's 40 ms tick).",
+    help="At most this many SimTimeSync per simulated second, on step boundaries (25: every "
+    "2nd 60 Hz step, 30 per simulated second).",
 )
 @click.option(
     "--time-sync-wall-hz",
