@@ -9,7 +9,9 @@ learns from GameState whether T can matter before it sends any sync:
 
 * not RUNNING in SETUP, EXPLORATION or PRODUCTION: the refbox's game clock does not advance; it
   takes our time as its new last time, and the game goes on from where it stood once it runs;
-* RUNNING at game time 0: no simulator has driven this game yet (the clock is 0 as well);
+* RUNNING at game time 0: no simulator has driven this game yet (the clock is 0 as well).
+  Not told apart: a referee who switched the phase while no simulator was attached (game time
+  0, clock at the stopped simulator's time); that game loses the stopped simulator's time once;
 * RUNNING with a game time that moves between two GameStates while we send nothing: the refbox
   runs on its own clock (time sync off, or the emulator, which keeps its clock continuous);
 * this simulator already sent its clock to a referee box at this address (a reconnect): our
