@@ -50,6 +50,7 @@ services:
       - "4450"
       - --speed
       - "1"
+      - --fresh-refbox  # the refbox service is this compose file's own emulator
       - --picture
       - /runs/field.png
       - --log-file
