@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from tests.conftest import UNIT
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -14,6 +16,6 @@ def test_generated_code_is_up_to_date() -> None:
         [sys.executable, str(ROOT / "protos" / "generate.py"), "--check"],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=120 * UNIT,
     )
     assert done.returncode == 0, done.stderr

@@ -7,6 +7,7 @@ import asyncio
 from typing import Any
 
 from examples.robot_client import MAX_SCRIPT_ROUNDS, ExampleRobot, RobotSettings
+from tests.conftest import UNIT
 from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as link
 from wireformat.msgs.rcll_sim import SimSensorData_pb2 as sensors
 
@@ -69,7 +70,7 @@ async def test_tick_is_answered_when_a_script_waits_for_something_else() -> None
     task = asyncio.ensure_future(script())
     await asyncio.sleep(0)
     _at(robot, 1)
-    await asyncio.wait_for(robot._lockstep_tick(8), 10)
+    await asyncio.wait_for(robot._lockstep_tick(8), 10 * UNIT)
     assert [type(m).__name__ for m in recorder.sent] == ["SimTickAck"]
     assert MAX_SCRIPT_ROUNDS >= 100
     task.cancel()

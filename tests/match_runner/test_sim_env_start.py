@@ -38,7 +38,15 @@ def _free_base() -> int:
 
 
 def _settings(tmp_path: Path, base: int) -> SimEnvSettings:
-    return SimEnvSettings(run_dir=tmp_path / "run", ports=Ports.offset(base), cyan="Carologistics")
+    return SimEnvSettings(
+        run_dir=tmp_path / "run",
+        ports=Ports.offset(base),
+        cyan="Carologistics",
+        startup_timeout=STARTUP_TIMEOUT,
+    )
+
+
+STARTUP_TIMEOUT = 120 * UNIT
 
 
 async def _start_fails(env: SimEnvironment) -> str:
@@ -46,7 +54,8 @@ async def _start_fails(env: SimEnvironment) -> str:
     with pytest.raises(EnvironmentError_) as caught:
         async with env:
             pass
-    assert time.monotonic() - started < 10 * UNIT  # at once, not after a startup timeout
+    # at once: a run that waited for its startup timeout would take all of it
+    assert time.monotonic() - started < STARTUP_TIMEOUT
     assert not env.refbox.running and not env.simulator.running
     message = str(caught.value)
     assert "\n" not in message

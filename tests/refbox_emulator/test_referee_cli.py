@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from tests.conftest import UNIT
 from tests.wireformat.netutil import free_tcp_port, free_udp_port
 
 pytestmark = pytest.mark.timeout(120)
@@ -29,7 +30,7 @@ def refbox(tmp_path_factory: pytest.TempPathFactory) -> Iterator[int]:
             stdout=out, stderr=subprocess.STDOUT,
         )  # fmt: skip
         try:
-            deadline = time.monotonic() + 20
+            deadline = time.monotonic() + 20 * UNIT
             while time.monotonic() < deadline:
                 if referee(port, "status").returncode == 0:
                     break
@@ -42,10 +43,20 @@ def refbox(tmp_path_factory: pytest.TempPathFactory) -> Iterator[int]:
 
 def referee(port: int, *args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "rcll_cli", "referee", "--port", str(port), "--timeout", "5", *args],
+        [
+            sys.executable,
+            "-m",
+            "rcll_cli",
+            "referee",
+            "--port",
+            str(port),
+            "--timeout",
+            str(5 * UNIT),
+            *args,
+        ],
         capture_output=True,
         text=True,
-        timeout=60,
+        timeout=60 * UNIT,
     )
 
 
@@ -64,7 +75,7 @@ def test_a_referee_drives_the_game(refbox: int) -> None:
     assert referee(refbox, "status").stdout == first  # paused: game time stands still
     assert referee(refbox, "maintenance", "--team", "cyan", "--robot", "1").returncode == 0
     assert referee(refbox, "state", "RUNNING").returncode == 0
-    watch = referee(refbox, "watch", "--duration", "1.5", "--all")
+    watch = referee(refbox, "watch", "--duration", str(1.5 * UNIT), "--all")
     assert "EXPLORATION" in watch.stdout and "llsf_msgs.ExplorationInfo" not in watch.stdout
     assert "llsf_msgs.MachineInfo" in watch.stdout
 

@@ -106,7 +106,7 @@ async def test_own_messages_are_filtered_unless_switched_off() -> None:
     inbox = Inbox()
     async with inbox.peer("127.0.0.1", port, port) as peer:  # same-port mode, sends to itself
         peer.send(game_state(1))
-        await asyncio.sleep(0.2)
+        await eventually(lambda: peer.stats.own == 1)  # heard back, and not delivered
         assert inbox.messages == [] and inbox.errors == []
         peer.filter_self = False
         peer.send(game_state(2))

@@ -12,6 +12,7 @@ import pytest
 from click.testing import CliRunner
 from google.protobuf import json_format
 
+from tests.conftest import UNIT
 from tests.wireformat.netutil import eventually, free_udp_port
 from tests.wireformat.test_broadcast import game_state
 from tests.wireformat.test_vectors import FRAMES, message_of
@@ -90,10 +91,14 @@ def test_bad_input_gives_one_line_error_and_exit_code_2(args: list[str]) -> None
 def test_module_and_rcll_entry_points() -> None:
     frame = V2[0]["frame_hex"]
     for cmd in ([sys.executable, "-m", "wireformat"], [sys.executable, "-m", "rcll_cli", "wire"]):
-        done = subprocess.run([*cmd, "decode", frame], capture_output=True, text=True, timeout=30)
+        done = subprocess.run(
+            [*cmd, "decode", frame], capture_output=True, text=True, timeout=30 * UNIT
+        )
         assert done.returncode == 0, done.stderr
         assert json.loads(done.stdout)["type"] == "llsf_msgs.BeaconSignal"
-        bad = subprocess.run([*cmd, "decode", "00"], capture_output=True, text=True, timeout=30)
+        bad = subprocess.run(
+            [*cmd, "decode", "00"], capture_output=True, text=True, timeout=30 * UNIT
+        )
         assert bad.returncode == 2 and bad.stderr.startswith("error:")
 
 
@@ -118,13 +123,13 @@ async def test_sniff_prints_udp_and_tcp_messages() -> None:
             "--count",
             "3",
             "--duration",
-            "20",
+            str(20 * UNIT),
             stdout=asyncio.subprocess.PIPE,
             stderr=asyncio.subprocess.PIPE,
         )
         try:
-            await eventually(lambda: len(server.connections) == 1, timeout=15)
-            await asyncio.sleep(0.3)  # the UDP taps are bound before the TCP client connects
+            await eventually(lambda: len(server.connections) == 1, timeout=15 * UNIT)
+            # connected: its UDP taps are bound too (the sniffer binds them first)
             async with BroadcastPeer(
                 "127.255.255.255", plain_port, src_port, on_message=got.append
             ) as a:
@@ -132,7 +137,7 @@ async def test_sniff_prints_udp_and_tcp_messages() -> None:
                 a.set_crypto(CryptoSettings("randomkey"))
                 a.send(game_state(12), to=("127.255.255.255", team_port))
                 server.broadcast(game_state(13))
-                out, err = await asyncio.wait_for(proc.communicate(), 20)
+                out, err = await asyncio.wait_for(proc.communicate(), 20 * UNIT)
         finally:
             if proc.returncode is None:
                 proc.kill()

@@ -154,6 +154,7 @@ class BroadcastPeer(asyncio.DatagramProtocol):
 
     def datagram_received(self, data: bytes, addr: Address) -> None:
         if self.filter_self and (addr[0], addr[1]) in self._own:
+            self.stats.own += 1
             return
         try:
             if self.version == 2:

@@ -34,6 +34,7 @@ class TransportStats:
 
     received: int = 0
     sent: int = 0
+    own: int = 0  # our own broadcasts heard back and not delivered (BroadcastPeer.filter_self)
     errors: Counter[str] = field(default_factory=Counter)
 
     def count_error(self, error: Exception) -> None:
