@@ -50,7 +50,8 @@ services:
       - "4450"
       - --speed
       - "1"
-      - --fresh-refbox  # the refbox service is this compose file's own emulator
+      - --fresh-refbox  # the refbox service is this compose file's own emulator ...
+      - --refbox-echoes  # ... with its simulator-link extensions on
       - --picture
       - /runs/field.png
       - --log-file

@@ -150,8 +150,10 @@ class SimEnvironment:
             # and paces the simulator; with --no-sim-link-extensions it still keeps up)
             "--time-sync-hz", "60",
             "--time-sync-wall-hz", "0",
-            # the emulator was started for this simulator a moment ago, and waits for its clock
+            # the emulator was started for this simulator a moment ago, and waits for its clock;
+            # whether it echoes is known, not guessed from a wall-clock timeout
             "--fresh-refbox",
+            "--refbox-echoes" if s.sim_link_extensions else "--refbox-does-not-echo",
         ]  # fmt: skip
         # the clock starts when the expected robots are there, in every mode
         args += ["--expected-robots", str(s.expected_robots)]

@@ -111,6 +111,14 @@ from wireformat.cli_params import EndpointParam
     "at once instead of first reading its GameState (a running game whose clock a stopped "
     "simulator left behind makes the simulator refuse to start).",
 )
+@click.option(
+    "--refbox-echoes/--refbox-does-not-echo",
+    "refbox_echoes",
+    default=None,
+    help="Whether the referee box echoes SimTimeSync (the emulator does unless started with "
+    "--no-sim-link-extensions; a real refbox does not). Default: find out from the first "
+    "sync, waiting up to 2 s (a guess on a loaded machine; the runner always says).",
+)
 @log_options
 def simulator(
     refbox: tuple[str, int],
@@ -128,6 +136,7 @@ def simulator(
     time_sync_hz: float,
     time_sync_wall_hz: float,
     fresh_refbox: bool,
+    refbox_echoes: bool | None,
     log_level: str,
     log_file: Path | None,
 ) -> None:
@@ -161,7 +170,7 @@ def simulator(
             steps_per_tick=steps_per_tick,
             time_sync_hz=time_sync_hz,
             time_sync_wall_hz=time_sync_wall_hz,
-            gate=GateConfig(check_game_clock=not fresh_refbox),
+            gate=GateConfig(check_game_clock=not fresh_refbox, echoes=refbox_echoes),
         ),
     )
     settings = SimServiceSettings(

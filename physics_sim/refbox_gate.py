@@ -50,6 +50,10 @@ class GateConfig:
     game_state_timeout: float = 3.0  # wall s; a 2016 refbox sends GameState every 1 s
     echo_timeout: float = 2.0  # wall s; the emulator echoes within milliseconds
     check_game_clock: bool = True  # False: the caller knows the referee box is fresh
+    # Whether the referee box echoes SimTimeSync: None: find out, waiting up to echo_timeout
+    # (a wall-clock guess: on a loaded machine a late echo looks like none); True / False: the
+    # caller knows (its own emulator with / without the extensions), so no guess at all.
+    echoes: bool | None = None
 
 
 class RefboxClockGate:
@@ -65,6 +69,7 @@ class RefboxClockGate:
         self._deadline: float | None = None
         self._first_game_time: int | None = None
         self._synced_before = False
+        self._first_sent = False  # this link's first sync is out
 
     @property
     def holds_world(self) -> bool:
@@ -77,7 +82,7 @@ class RefboxClockGate:
     @property
     def wants_first_sync(self) -> bool:
         """Open for the first sync of this link: the hub sends it, then ``first_sync_sent``."""
-        return self.state is GateState.AWAIT_ECHO and self._deadline is None
+        return self.state is GateState.AWAIT_ECHO and not self._first_sent
 
     @property
     def may_sync(self) -> bool:
@@ -135,7 +140,12 @@ class RefboxClockGate:
 
     def first_sync_sent(self, now: float) -> None:
         self._synced_before = True
-        self._deadline = now + self.config.echo_timeout
+        self._first_sent = True
+        if self.config.echoes is None:
+            self._deadline = now + self.config.echo_timeout
+        elif not self.config.echoes:
+            self.state, self._deadline = GateState.OPEN, None
+            self.notes.append("the referee box does not echo (told): it does not pace us")
 
     def on_echo(self) -> None:
         if self.state is GateState.AWAIT_ECHO:
@@ -158,4 +168,5 @@ class RefboxClockGate:
 
     def _to_first_sync(self, why: str) -> None:
         self.state, self._deadline = GateState.AWAIT_ECHO, None
+        self._first_sent = False
         self.notes.append(f"sending the clock: {why}")

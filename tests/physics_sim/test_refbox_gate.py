@@ -14,7 +14,7 @@ from wireformat.msgs.llsf_msgs import GameState_pb2, SimTimeSync_pb2
 GS = GameState_pb2.GameState
 
 
-def _hub(**gate: bool) -> SimulationHub:
+def _hub(**gate: bool | None) -> SimulationHub:
     config = HubConfig(mode=ClockMode.PACED, speed=1.0, gate=GateConfig(**gate))
     return SimulationHub(make_world(SimConfig(seed=3)), config)
 
@@ -127,3 +127,25 @@ def test_the_standin_applies_a_backward_step_as_the_real_refbox_does() -> None:
     core.on_sync(SimTimeSync_pb2.SimTimeSync(real_time_factor=1.0, paused=False))
     core.tick(0.04)
     assert math.isclose(core.game_time, -280.5) and core.went_back
+
+
+def test_a_referee_box_known_to_echo_is_waited_for_however_late_the_echo() -> None:
+    """Told that the referee box echoes, the world waits for the echo however long a loaded
+    machine takes: no wall-clock timeout decides whether the barrier holds."""
+    hub = _hub(check_game_clock=False, echoes=True)
+    hub.refbox_connected(0.0)
+    _run(hub, 0.0, 60.0)  # a minute without the echo
+    assert _syncs(hub) == [0]  # one first sync, not one per poll
+    assert hub.gate.state is GateState.AWAIT_ECHO and hub.world.clock.steps == 0
+    hub.on_refbox_time(0)
+    _run(hub, 60.0, 60.2)
+    assert hub.gate.state is GateState.OPEN and hub.world.clock.steps > 0
+
+
+def test_a_referee_box_known_not_to_echo_is_not_waited_for() -> None:
+    hub = _hub(check_game_clock=False, echoes=False)
+    hub.refbox_connected(0.0)
+    hub.poll(0.0)
+    assert _syncs(hub) == [0] and hub.gate.state is GateState.OPEN
+    _run(hub, 0.0, 0.2)
+    assert hub.world.clock.steps > 0
