@@ -1,0 +1,1 @@
+"""The robot agent: one robot's mid-level executive and low-level skills."""

@@ -1,0 +1,169 @@
+"""Histograms of oriented gradients over a scale pyramid, for the signal-tower window detector.
+
+OpenCV 5 dropped ``cv2.HOGDescriptor`` and ``cv2.ml`` from its main modules, so the descriptor of
+Dalal and Triggs is computed here with cv2 filters and numpy: per-pixel gradients (the colour
+channel of largest magnitude), 9 unsigned orientation bins with linear interpolation, cells,
+2 x 2-cell blocks with L2-Hys normalisation, a window of ``WINDOW_CELLS`` cells.
+
+Scales: gradients are taken once, at the image's own resolution; the finest level pools them
+into cells of ``CELL_SIZES[0]`` pixels and each coarser level pools the cells of the one before
+(cv2.resize with INTER_AREA), so a level costs a small resize and some numpy, not a new
+gradient pass (the "fast feature pyramid" idea of Dollar et al.).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "BASE_SIZE",
+    "BINS",
+    "BLOCK_DIM",
+    "FEATURE_DIM",
+    "WINDOW_BLOCKS",
+    "WINDOW_CELLS",
+    "Box",
+    "Level",
+    "feature_pyramid",
+    "normalise_image",
+]
+
+Image = npt.NDArray[np.uint8]
+Floats = npt.NDArray[np.float32]
+
+BASE_SIZE = (160, 120)  # (width, height) the model works on; other sizes are resized to it
+BINS = 9
+WINDOW_CELLS = (4, 12)  # (wide, tall): the lamp stack fills the middle 8 rows, 2 cells wide
+WINDOW_BLOCKS = (WINDOW_CELLS[0] - 1, WINDOW_CELLS[1] - 1)
+BLOCK_DIM = 4 * BINS
+FEATURE_DIM = WINDOW_BLOCKS[0] * WINDOW_BLOCKS[1] * BLOCK_DIM
+# Cell sizes in pixels: window heights from 22 to 93 px of a 160 x 120 image, i.e. a tower
+# from about 2.1 m down to 0.4 m in front of the default camera.
+CELL_SIZES = tuple(1.8 * 1.2**k for k in range(8))
+
+
+@dataclass(frozen=True, slots=True)
+class Box:
+    """An axis-aligned box in image pixels (x, y = top-left corner)."""
+
+    x: float
+    y: float
+    w: float
+    h: float
+
+    def iou(self, other: Box) -> float:
+        """Intersection over union with another box."""
+        ix = max(0.0, min(self.x + self.w, other.x + other.w) - max(self.x, other.x))
+        iy = max(0.0, min(self.y + self.h, other.y + other.h) - max(self.y, other.y))
+        inter = ix * iy
+        union = self.w * self.h + other.w * other.h - inter
+        return inter / union if union > 0 else 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class Level:
+    """One pyramid level: normalised block features and the cell size (in base pixels)."""
+
+    blocks: Floats  # (blocks down, blocks across, BLOCK_DIM)
+    cell: float
+
+    @property
+    def positions(self) -> tuple[int, int]:
+        """Window positions (down, across) at this level."""
+        by, bx = self.blocks.shape[:2]
+        return max(0, by - WINDOW_BLOCKS[1] + 1), max(0, bx - WINDOW_BLOCKS[0] + 1)
+
+    def box(self, row: int, col: int) -> Box:
+        """The image box of the window whose top-left cell is (row, col)."""
+        c = self.cell
+        return Box(col * c, row * c, WINDOW_CELLS[0] * c, WINDOW_CELLS[1] * c)
+
+    def window(self, row: int, col: int) -> Floats:
+        """The descriptor (FEATURE_DIM,) of one window."""
+        wy, wx = WINDOW_BLOCKS[1], WINDOW_BLOCKS[0]
+        return self.blocks[row : row + wy, col : col + wx].reshape(-1)
+
+    def scores(self, weights: Floats, bias: float) -> Floats:
+        """Linear scores of every window position: (down, across)."""
+        ny, nx = self.positions
+        if ny == 0 or nx == 0:
+            return np.empty((0, 0), dtype=np.float32)
+        wy, wx = WINDOW_BLOCKS[1], WINDOW_BLOCKS[0]
+        by, bx = self.blocks.shape[:2]
+        # Response of every block to every block slot of the window, then summed along the
+        # diagonals: one matrix product instead of a product per window.
+        resp = self.blocks.reshape(-1, BLOCK_DIM) @ weights.reshape(wy * wx, BLOCK_DIM).T
+        resp = resp.reshape(by, bx, wy * wx)
+        out = np.full((ny, nx), bias, dtype=np.float32)
+        for i in range(wy):
+            for j in range(wx):
+                out += resp[i : i + ny, j : j + nx, i * wx + j]
+        return out
+
+
+def normalise_image(image: Image) -> Image:
+    """The image at the model's size (BGR, uint8)."""
+    if image.ndim != 3 or image.shape[2] != 3:
+        raise ValueError("expected a BGR image")
+    if (image.shape[1], image.shape[0]) != BASE_SIZE:
+        image = np.asarray(cv2.resize(image, BASE_SIZE, interpolation=cv2.INTER_AREA), np.uint8)
+    return image
+
+
+def _orientation_channels(image: Image) -> Floats:
+    """Gradient magnitude split into BINS orientation channels (H, W, BINS)."""
+    f = image.astype(np.float32)
+    gx = cv2.Sobel(f, cv2.CV_32F, 1, 0, ksize=1)
+    gy = cv2.Sobel(f, cv2.CV_32F, 0, 1, ksize=1)
+    mag2 = gx * gx + gy * gy
+    best = np.argmax(mag2, axis=2)[:, :, None]
+    gx1 = np.take_along_axis(gx, best, axis=2)[:, :, 0]
+    gy1 = np.take_along_axis(gy, best, axis=2)[:, :, 0]
+    mag = np.sqrt(np.take_along_axis(mag2, best, axis=2)[:, :, 0])
+    pos = (np.arctan2(gy1, gx1) % np.pi) * (BINS / np.pi) - 0.5  # unsigned orientation
+    out = np.empty((*mag.shape, BINS), dtype=np.float32)
+    for b in range(BINS):
+        dist = np.abs(pos - b)
+        dist = np.minimum(dist, BINS - dist)  # orientation wraps around
+        out[:, :, b] = mag * np.maximum(0.0, 1.0 - dist)
+    return out
+
+
+def _pool(channels: Floats, size: tuple[int, int]) -> Floats:
+    """Channels averaged down to ``size`` (width, height); cv2 resizes 3 channels at a time."""
+    parts = [
+        cv2.resize(channels[:, :, k : k + 3], size, interpolation=cv2.INTER_AREA)
+        for k in range(0, BINS, 3)
+    ]
+    return np.concatenate(parts, axis=2).astype(np.float32)
+
+
+def _blocks(cells: Floats) -> Floats:
+    """2 x 2-cell blocks, L2-Hys normalised: (cells down - 1, cells across - 1, BLOCK_DIM)."""
+    v = np.concatenate(
+        [cells[:-1, :-1], cells[:-1, 1:], cells[1:, :-1], cells[1:, 1:]], axis=2
+    )
+    eps = 1e-3
+    v = v / np.sqrt((v * v).sum(axis=2, keepdims=True) + eps)
+    v = np.minimum(v, 0.2)
+    v = v / np.sqrt((v * v).sum(axis=2, keepdims=True) + eps)
+    return v.astype(np.float32)
+
+
+def feature_pyramid(image: Image) -> list[Level]:
+    """Block features of a BGR image (any size; resized to BASE_SIZE) at every level."""
+    cells = _orientation_channels(normalise_image(image))
+    width, height = BASE_SIZE
+    levels = []
+    for cell in CELL_SIZES:
+        size = (round(width / cell), round(height / cell))
+        if size[0] < WINDOW_CELLS[0] + 1 or size[1] < WINDOW_CELLS[1] + 1:
+            break
+        cells = _pool(cells, size)
+        # The cell size of the rounded grid, so that boxes match the pooled cells.
+        levels.append(Level(_blocks(cells), height / size[1]))
+    return levels

@@ -1,0 +1,1 @@
+"""Project tools run by developers (training the light-signal model, ...)."""
