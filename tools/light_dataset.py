@@ -153,7 +153,7 @@ def _bystander(rng: np.random.Generator, robot: Pose2D, machine: Pose2D) -> Robo
 def render(
     rng: np.random.Generator,
     code: int,
-    env: Envelope = Envelope(),  # noqa: B008 - frozen, shared default
+    env: Envelope = Envelope(),
     blink: set[SimLamp] | None = None,
     blink_hz: float = 2.0,
     renderer: CameraRenderer | None = None,
@@ -192,7 +192,7 @@ def _transmit(rng: np.random.Generator, img: Image, env: Envelope) -> Image:
     return np.asarray(out, dtype=np.uint8)
 
 
-def render_empty(rng: np.random.Generator, env: Envelope = Envelope()) -> Image:  # noqa: B008
+def render_empty(rng: np.random.Generator, env: Envelope = Envelope()) -> Image:
     """An image with no tower in it: the hall, machines whose tower is out of view, robots."""
     cam = _camera(rng, env)
     while True:
@@ -219,7 +219,7 @@ def render_empty(rng: np.random.Generator, env: Envelope = Envelope()) -> Image:
 
 
 def samples(
-    seed: int, codes: tuple[int, ...], per_code: int, env: Envelope = Envelope()  # noqa: B008
+    seed: int, codes: tuple[int, ...], per_code: int, env: Envelope = Envelope()
 ) -> Iterator[Sample]:
     """``per_code`` samples of each code, reproducible from ``seed``; each camera serves a
     few images, as a robot's camera would."""
@@ -232,3 +232,26 @@ def samples(
                 cam = _camera(rng, env)
             n += 1
             yield render(rng, code, env, renderer=cam)
+
+
+def sequence(
+    rng: np.random.Generator,
+    lamps: dict[SimLamp, SimLampState],
+    times: list[float],
+    env: Envelope = Envelope(),
+    blink_hz: float = 2.0,
+) -> list[Sample]:
+    """Images of one still robot's camera at ``times`` of a machine showing ``lamps`` (BLINK
+    allowed), each labelled with the lamps lit at its time."""
+    cam = _camera(rng, env)
+    while True:
+        machine, robot, d = _front_view(rng, env)
+        box = tower_box(cam, robot, machine)
+        if box is not None and inside(box):
+            break
+    view = MachineView(machine, dict(lamps), Team.CYAN)
+    out = []
+    for t in times:
+        img = _transmit(rng, cam.render(robot, [view], [], t, 0.0, blink_hz), env)
+        out.append(Sample(img, _lit_code(lamps, t, blink_hz), box, (), d))
+    return out

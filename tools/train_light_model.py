@@ -1,6 +1,6 @@
 """Train the light-signal model on images rendered by the simulator's camera.
 
-    nice -n 19 python -m tools.train_light_model [--per-code 250] [--seed 1] [--out PATH]
+    nice -n 19 python -m tools.train_light_model [--per-code 150] [--seed 1] [--out PATH]
 
 1. Render a labelled set (tools.light_dataset): every lamp combination 0..7 ``--per-code``
    times plus images without a tower; split 70 / 15 / 15 % into training, validation and test
@@ -117,29 +117,39 @@ def _hard_negatives(item: Item, w: Floats, b: float, n: int) -> list[Floats]:
     return [f.copy() for _, f in found[:n]]
 
 
-def train_svm(x: Floats, y: Floats, lam: float = 1e-4, steps: int = 600) -> tuple[Floats, float]:
-    """Linear L2-SVM (squared hinge) by Adam on the primal; classes weighted equally."""
+def train_svm(
+    x: Floats, y: Floats, lam: float = 1e-4, iterations: int = 30
+) -> tuple[Floats, float]:
+    """Linear L2-SVM (squared hinge, classes weighted equally, bias not regularised) by the
+    finite Newton method of Keerthi and DeCoste: on the current set of margin violators the
+    objective is quadratic, so solve it, step with backtracking, repeat until the set holds."""
+    n, d = x.shape
+    x1 = np.concatenate([x, np.ones((n, 1), dtype=np.float32)], axis=1).astype(np.float64)
     pos = y > 0
-    weight = np.where(pos, 0.5 / max(int(pos.sum()), 1), 0.5 / max(int((~pos).sum()), 1))
-    weight = weight.astype(np.float32)
-    w = np.zeros(x.shape[1], dtype=np.float32)
-    b = np.float32(0.0)
-    m = np.zeros(x.shape[1] + 1, dtype=np.float32)
-    v = np.zeros_like(m)
-    lr, beta1, beta2 = 0.05, 0.9, 0.999
-    for t in range(1, steps + 1):
-        margin = 1.0 - y * (x @ w + b)
-        active = np.maximum(margin, 0.0) * weight
-        g_w = -2.0 * (x.T @ (active * y)) + lam * w
-        g_b = -2.0 * float((active * y).sum())
-        g = np.concatenate([g_w, [g_b]]).astype(np.float32)
-        m = beta1 * m + (1 - beta1) * g
-        v = beta2 * v + (1 - beta2) * g * g
-        step = lr * (m / (1 - beta1**t)) / (np.sqrt(v / (1 - beta2**t)) + 1e-8)
-        lr_t = step * (0.5 * (1 + math.cos(math.pi * t / steps)) + 0.02)
-        w = (w - lr_t[:-1]).astype(np.float32)
-        b = np.float32(b - lr_t[-1])
-    return w, float(b)
+    c = np.where(pos, 0.5 / max(int(pos.sum()), 1), 0.5 / max(int((~pos).sum()), 1))
+    reg = np.full(d + 1, lam)
+    reg[-1] = 1e-9
+    yd = y.astype(np.float64)
+
+    def objective(wf: npt.NDArray[np.float64]) -> float:
+        m = np.maximum(1.0 - yd * (x1 @ wf), 0.0)
+        return float(0.5 * (reg * wf * wf).sum() + (c * m * m).sum())
+
+    wf = np.zeros(d + 1)
+    active = np.ones(n, dtype=bool)
+    for _ in range(iterations):
+        xa, ca, ya = x1[active], c[active], yd[active]
+        hess = 2.0 * (xa.T @ (ca[:, None] * xa)) + np.diag(reg)
+        target = np.linalg.solve(hess, 2.0 * (xa.T @ (ca * ya)))
+        step, f0 = 1.0, objective(wf)
+        while step > 1e-4 and objective(wf + step * (target - wf)) > f0:
+            step *= 0.5
+        wf = wf + step * (target - wf)
+        now = 1.0 - yd * (x1 @ wf) > 0
+        if np.array_equal(now, active):
+            break
+        active = now
+    return wf[:-1].astype(np.float32), float(wf[-1])
 
 
 def train_detector(
@@ -285,8 +295,8 @@ def train_network(
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--per-code", type=int, default=250, help="images per lamp combination")
-    parser.add_argument("--empty", type=int, default=400, help="images without a tower")
+    parser.add_argument("--per-code", type=int, default=150, help="images per lamp combination")
+    parser.add_argument("--empty", type=int, default=300, help="images without a tower")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--out", type=Path, default=DEFAULT_MODEL)
     args = parser.parse_args()
@@ -336,7 +346,9 @@ def main() -> None:
     towers = sum(1 for it in test if it.box is not None)
     false_pos = sum(1 for it in test if it.box is None and clf.classify(it.image).found)
     n_empty = sum(1 for it in test if it.box is None)
-    print(f"test: {right}/{towers} combinations right; {false_pos}/{n_empty} towers in empty images")
+    print(
+        f"test: {right}/{towers} combinations right; {false_pos}/{n_empty} towers in empty images"
+    )
     model.info.update({"test_right": right, "test_towers": towers, "test_false_towers": false_pos})
     model.save(args.out)
     print(f"wrote {args.out} ({args.out.stat().st_size} bytes) in {time.perf_counter() - t0:.0f} s")

@@ -29,7 +29,9 @@ class TowerDetection:
     score: float
 
 
-def best_window(levels: list[Level], weights: npt.NDArray[np.float32], bias: float) -> TowerDetection:
+def best_window(
+    levels: list[Level], weights: npt.NDArray[np.float32], bias: float
+) -> TowerDetection:
     """The highest-scoring window over all levels (score -inf if no level has a window)."""
     best = TowerDetection(Box(0.0, 0.0, 0.0, 0.0), float("-inf"))
     for level in levels:

@@ -3,7 +3,9 @@
 OpenCV 5 dropped ``cv2.HOGDescriptor`` and ``cv2.ml`` from its main modules, so the descriptor of
 Dalal and Triggs is computed here with cv2 filters and numpy: per-pixel gradients (the colour
 channel of largest magnitude), 9 unsigned orientation bins with linear interpolation, cells,
-2 x 2-cell blocks with L2-Hys normalisation, a window of ``WINDOW_CELLS`` cells.
+2 x 2-cell blocks with L2-Hys normalisation, a window of ``WINDOW_CELLS`` cells. Each window
+also carries the mean colour of its cells (BGR in [0, 1]): lit lamps are what is most
+distinctive about a signal tower, and gradients alone do not see colour.
 
 Scales: gradients are taken once, at the image's own resolution; the finest level pools them
 into cells of ``CELL_SIZES[0]`` pixels and each coarser level pools the cells of the one before
@@ -23,7 +25,9 @@ __all__ = [
     "BASE_SIZE",
     "BINS",
     "BLOCK_DIM",
+    "COLOR_DIM",
     "FEATURE_DIM",
+    "GRADIENT_DIM",
     "WINDOW_BLOCKS",
     "WINDOW_CELLS",
     "Box",
@@ -40,7 +44,9 @@ BINS = 9
 WINDOW_CELLS = (4, 12)  # (wide, tall): the lamp stack fills the middle 8 rows, 2 cells wide
 WINDOW_BLOCKS = (WINDOW_CELLS[0] - 1, WINDOW_CELLS[1] - 1)
 BLOCK_DIM = 4 * BINS
-FEATURE_DIM = WINDOW_BLOCKS[0] * WINDOW_BLOCKS[1] * BLOCK_DIM
+GRADIENT_DIM = WINDOW_BLOCKS[0] * WINDOW_BLOCKS[1] * BLOCK_DIM
+COLOR_DIM = WINDOW_CELLS[0] * WINDOW_CELLS[1] * 3
+FEATURE_DIM = GRADIENT_DIM + COLOR_DIM
 # Cell sizes in pixels: window heights from 22 to 93 px of a 160 x 120 image, i.e. a tower
 # from about 2.1 m down to 0.4 m in front of the default camera.
 CELL_SIZES = tuple(1.8 * 1.2**k for k in range(8))
@@ -66,9 +72,11 @@ class Box:
 
 @dataclass(frozen=True, slots=True)
 class Level:
-    """One pyramid level: normalised block features and the cell size (in base pixels)."""
+    """One pyramid level: normalised block features, cell colours and the cell size (in base
+    pixels)."""
 
     blocks: Floats  # (blocks down, blocks across, BLOCK_DIM)
+    colors: Floats  # (cells down, cells across, 3)
     cell: float
 
     @property
@@ -83,26 +91,36 @@ class Level:
         return Box(col * c, row * c, WINDOW_CELLS[0] * c, WINDOW_CELLS[1] * c)
 
     def window(self, row: int, col: int) -> Floats:
-        """The descriptor (FEATURE_DIM,) of one window."""
+        """The descriptor (FEATURE_DIM,) of one window: gradient blocks, then cell colours."""
         wy, wx = WINDOW_BLOCKS[1], WINDOW_BLOCKS[0]
-        return self.blocks[row : row + wy, col : col + wx].reshape(-1)
+        cy, cx = WINDOW_CELLS[1], WINDOW_CELLS[0]
+        grad = self.blocks[row : row + wy, col : col + wx].reshape(-1)
+        color = self.colors[row : row + cy, col : col + cx].reshape(-1)
+        return np.concatenate([grad, color])
 
     def scores(self, weights: Floats, bias: float) -> Floats:
         """Linear scores of every window position: (down, across)."""
         ny, nx = self.positions
         if ny == 0 or nx == 0:
             return np.empty((0, 0), dtype=np.float32)
-        wy, wx = WINDOW_BLOCKS[1], WINDOW_BLOCKS[0]
-        by, bx = self.blocks.shape[:2]
-        # Response of every block to every block slot of the window, then summed along the
-        # diagonals: one matrix product instead of a product per window.
-        resp = self.blocks.reshape(-1, BLOCK_DIM) @ weights.reshape(wy * wx, BLOCK_DIM).T
-        resp = resp.reshape(by, bx, wy * wx)
         out = np.full((ny, nx), bias, dtype=np.float32)
-        for i in range(wy):
-            for j in range(wx):
-                out += resp[i : i + ny, j : j + nx, i * wx + j]
+        _correlate(out, self.blocks, weights[:GRADIENT_DIM], WINDOW_BLOCKS)
+        _correlate(out, self.colors, weights[GRADIENT_DIM:], WINDOW_CELLS)
         return out
+
+
+def _correlate(out: Floats, grid: Floats, weights: Floats, window: tuple[int, int]) -> None:
+    """Add to ``out`` the dot product of every window of ``grid`` with ``weights``.
+
+    The response of every grid cell to every slot of the window, summed along the diagonals:
+    one matrix product instead of one per window."""
+    ny, nx = out.shape
+    wx, wy = window
+    gy, gx, dim = grid.shape
+    resp = (grid.reshape(-1, dim) @ weights.reshape(wy * wx, dim).T).reshape(gy, gx, wy * wx)
+    for i in range(wy):
+        for j in range(wx):
+            out += resp[i : i + ny, j : j + nx, i * wx + j]
 
 
 def normalise_image(image: Image) -> Image:
@@ -144,19 +162,20 @@ def _pool(channels: Floats, size: tuple[int, int]) -> Floats:
 
 def _blocks(cells: Floats) -> Floats:
     """2 x 2-cell blocks, L2-Hys normalised: (cells down - 1, cells across - 1, BLOCK_DIM)."""
-    v = np.concatenate(
-        [cells[:-1, :-1], cells[:-1, 1:], cells[1:, :-1], cells[1:, 1:]], axis=2
-    )
+    v = np.concatenate([cells[:-1, :-1], cells[:-1, 1:], cells[1:, :-1], cells[1:, 1:]], axis=2)
     eps = 1e-3
     v = v / np.sqrt((v * v).sum(axis=2, keepdims=True) + eps)
     v = np.minimum(v, 0.2)
     v = v / np.sqrt((v * v).sum(axis=2, keepdims=True) + eps)
-    return v.astype(np.float32)
+    out: Floats = v.astype(np.float32)
+    return out
 
 
 def feature_pyramid(image: Image) -> list[Level]:
     """Block features of a BGR image (any size; resized to BASE_SIZE) at every level."""
-    cells = _orientation_channels(normalise_image(image))
+    img = normalise_image(image)
+    cells = _orientation_channels(img)
+    colors = img.astype(np.float32) * np.float32(1.0 / 255.0)
     width, height = BASE_SIZE
     levels = []
     for cell in CELL_SIZES:
@@ -164,6 +183,7 @@ def feature_pyramid(image: Image) -> list[Level]:
         if size[0] < WINDOW_CELLS[0] + 1 or size[1] < WINDOW_CELLS[1] + 1:
             break
         cells = _pool(cells, size)
+        colors = np.asarray(cv2.resize(colors, size, interpolation=cv2.INTER_AREA), np.float32)
         # The cell size of the rounded grid, so that boxes match the pooled cells.
-        levels.append(Level(_blocks(cells), height / size[1]))
+        levels.append(Level(_blocks(cells), colors, height / size[1]))
     return levels

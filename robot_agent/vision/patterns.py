@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import enum
 from collections.abc import Iterable, Mapping
+from typing import Protocol
 
 __all__ = [
     "ALL_DARK",
@@ -18,6 +19,7 @@ __all__ = [
     "EXPLORATION_CODES",
     "Lamp",
     "LampState",
+    "LightSpecLike",
     "code_of",
     "code_of_specs",
     "lamps_of",
@@ -62,12 +64,26 @@ def lamps_of(code: int) -> frozenset[Lamp]:
     return frozenset(lamp for lamp, bit in _BIT.items() if code & bit)
 
 
-def code_of_specs(specs: Iterable[tuple[int, int]] | Mapping[Lamp, LampState]) -> int:
-    """The code of an exploration signal given as (colour, state) pairs with the values of
-    ``llsf_msgs.LightColor``/``LightState`` (an ExplorationSignal's LightSpecs) or as a map.
+class LightSpecLike(Protocol):
+    """What a ``llsf_msgs.LightSpec`` has (colour and state as the enums' numbers)."""
+
+    @property
+    def color(self) -> int: ...
+
+    @property
+    def state(self) -> int: ...
+
+
+def code_of_specs(specs: Iterable[LightSpecLike] | Mapping[Lamp, LampState]) -> int:
+    """The code of an exploration signal: the LightSpecs of an ``ExplorationSignal`` (or a
+    lamp -> state map). Lamps not named are off.
 
     Raises ValueError for a BLINK state: the 2016 exploration codes are steady."""
-    pairs = specs.items() if isinstance(specs, Mapping) else specs
+    pairs: Iterable[tuple[int, int]] = (
+        specs.items()
+        if isinstance(specs, Mapping)
+        else ((int(s.color), int(s.state)) for s in specs)
+    )
     lit: list[Lamp] = []
     for color, state in pairs:
         st = LampState(int(state))
@@ -81,5 +97,7 @@ def code_of_specs(specs: Iterable[tuple[int, int]] | Mapping[Lamp, LampState]) -
 def name_of(code: int) -> str:
     """A short name of a code for logs and reports: ``R+Y``, ``G``; ``dark`` for 0."""
     lit = lamps_of(code)
-    names = [c for lamp, c in ((Lamp.RED, "R"), (Lamp.YELLOW, "Y"), (Lamp.GREEN, "G")) if lamp in lit]
+    names = [
+        c for lamp, c in ((Lamp.RED, "R"), (Lamp.YELLOW, "Y"), (Lamp.GREEN, "G")) if lamp in lit
+    ]
     return "+".join(names) if names else "dark"
