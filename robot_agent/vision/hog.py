@@ -112,15 +112,18 @@ class Level:
 def _correlate(out: Floats, grid: Floats, weights: Floats, window: tuple[int, int]) -> None:
     """Add to ``out`` the dot product of every window of ``grid`` with ``weights``.
 
-    The response of every grid cell to every slot of the window, summed along the diagonals:
-    one matrix product instead of one per window."""
+    The response of every grid cell to every slot of the window (one matrix product), then
+    for each window the sum of its cells' responses to their slots: a strided view
+    ``diag[y, x, i, j] = resp[y + i, x + j, i, j]`` summed in one pass."""
     ny, nx = out.shape
     wx, wy = window
     gy, gx, dim = grid.shape
-    resp = (grid.reshape(-1, dim) @ weights.reshape(wy * wx, dim).T).reshape(gy, gx, wy * wx)
-    for i in range(wy):
-        for j in range(wx):
-            out += resp[i : i + ny, j : j + nx, i * wx + j]
+    resp = (grid.reshape(-1, dim) @ weights.reshape(wy * wx, dim).T).reshape(gy, gx, wy, wx)
+    s0, s1, s2, s3 = resp.strides
+    diag = np.lib.stride_tricks.as_strided(
+        resp, (ny, nx, wy, wx), (s0, s1, s0 + s2, s1 + s3), writeable=False
+    )
+    out += diag.sum(axis=(2, 3), dtype=np.float32)
 
 
 def normalise_image(image: Image) -> Image:
@@ -162,12 +165,15 @@ def _pool(channels: Floats, size: tuple[int, int]) -> Floats:
 
 def _blocks(cells: Floats) -> Floats:
     """2 x 2-cell blocks, L2-Hys normalised: (cells down - 1, cells across - 1, BLOCK_DIM)."""
+    eps = np.float32(1e-3)
+    # A block's squared norm is the sum of its four cells' (cheaper than over the blocks).
+    sq = np.einsum("ijk,ijk->ij", cells, cells)
+    block_sq = sq[:-1, :-1] + sq[:-1, 1:] + sq[1:, :-1] + sq[1:, 1:]
     v = np.concatenate([cells[:-1, :-1], cells[:-1, 1:], cells[1:, :-1], cells[1:, 1:]], axis=2)
-    eps = 1e-3
-    v = v / np.sqrt((v * v).sum(axis=2, keepdims=True) + eps)
-    v = np.minimum(v, 0.2)
-    v = v / np.sqrt((v * v).sum(axis=2, keepdims=True) + eps)
-    out: Floats = v.astype(np.float32)
+    v *= (1.0 / np.sqrt(block_sq + eps))[:, :, None]
+    np.minimum(v, np.float32(0.2), out=v)
+    v *= (1.0 / np.sqrt(np.einsum("ijk,ijk->ij", v, v) + eps))[:, :, None]
+    out: Floats = v.astype(np.float32, copy=False)
     return out
 
 

@@ -16,6 +16,10 @@ import cv2
 import numpy as np
 import pytest
 
+from field_model import Pose2D, StationPoint, Team, approach_pose
+from physics_sim import CameraShot, SimConfig, World
+from physics_sim.frames import CameraFrame
+from physics_sim.link import camera_image_message
 from physics_sim.machines import Lamp as SimLamp
 from physics_sim.machines import LampState as SimLampState
 from robot_agent.vision import (
@@ -134,3 +138,28 @@ def test_the_runtime_imports_no_other_process_package() -> None:
 def test_the_model_file_is_package_data() -> None:
     text = (ROOT / "pyproject.toml").read_text()
     assert '"robot_agent.vision" = ["light_model.npz"]' in text
+
+
+def test_images_from_the_simulated_world_through_the_link(classifier: LightClassifier) -> None:
+    """The whole path a robot sees: World camera -> SimCameraImage (JPEG) -> classifier,
+    standing where the explore plan stands (field_model.approach_pose)."""
+    world = World(SimConfig())
+    machine = Pose2D(1.5, 3.0, 0.7)
+    world.place_machine("C-RS1", machine)
+    world.set_lamps("C-RS1", {SimLamp.RED: SimLampState.ON, SimLamp.GREEN: SimLampState.ON})
+    views = [(StationPoint.CONVEYOR_INPUT, 0.4), (StationPoint.CONVEYOR_OUTPUT, 0.6)]
+    for number, (point, back) in enumerate(views, start=1):
+        rid = world.add_robot(Team.CYAN, number, pose=approach_pose(machine, point, 0.28, back))
+        world.apply(rid, CameraShot(number))
+    world.step()
+    frames = [o for o in world.drain_outputs() if isinstance(o, CameraFrame)]
+    assert len(frames) == 2
+    for frame in frames:
+        assert classifier.classify_encoded(camera_image_message(frame).data).code == 5
+    # A third robot behind the first sees the tower hidden by it: no tower, not a wrong code.
+    far = approach_pose(machine, StationPoint.CONVEYOR_INPUT, 0.28, 1.2)
+    rid = world.add_robot(Team.CYAN, 3, pose=far)
+    world.apply(rid, CameraShot(3))
+    world.step()
+    (hidden,) = [o for o in world.drain_outputs() if isinstance(o, CameraFrame)]
+    assert not classifier.classify_encoded(camera_image_message(hidden).data).found
