@@ -23,6 +23,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse
 import statistics
+import subprocess
 import sys
 import time
 from collections import Counter
@@ -131,6 +132,32 @@ def bench_blinking(clf: LightClassifier, seed: int, n: int, rate_hz: float = 5.0
     )
 
 
+_STARTUP = """
+import time
+t0 = time.process_time()
+import numpy, cv2
+t1 = time.process_time()
+import robot_agent.vision as v
+t2 = time.process_time()
+v.LightClassifier()
+t3 = time.process_time()
+print(f"{1000 * (t1 - t0):.0f} {1000 * (t2 - t1):.1f} {1000 * (t3 - t2):.1f}")
+"""
+
+
+def bench_startup() -> None:
+    """CPU time the light recognition adds to an agent's start-up, in a fresh interpreter."""
+    root = Path(__file__).resolve().parent.parent
+    done = subprocess.run(
+        [sys.executable, "-c", _STARTUP], cwd=root, capture_output=True, text=True, check=True
+    )
+    base, vision, load = done.stdout.split()
+    print(
+        f"start-up CPU: numpy + cv2 import {base} ms (baseline); robot_agent.vision import "
+        f"{vision} ms; model load and classifier {load} ms"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--per-pattern", type=int, default=100)
@@ -143,6 +170,7 @@ def main() -> None:
     load_ms = 1000 * (time.perf_counter() - t0)
     size_kib = args.model.stat().st_size / 1024
     print(f"model {args.model.name}: {size_kib:.0f} KiB, load {load_ms:.1f} ms")
+    bench_startup()
     clf = LightClassifier(model)
     bench_patterns(clf, args.seed, args.per_pattern)
     bench_dark_and_empty(clf, args.seed + 1, args.per_pattern)
