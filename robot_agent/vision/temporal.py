@@ -97,11 +97,17 @@ class LampStateFilter:
             self.reset()  # time went backwards: a new clock or a restarted simulation
         if frame.found:
             self._frames.append((time, frame))
-        while self._frames and self._frames[0][0] < time - self.window:
+        self._forget(time)
+
+    def _forget(self, now: float) -> None:
+        while self._frames and self._frames[0][0] < now - self.window:
             self._frames.popleft()
 
-    def estimate(self) -> LightSignal:
-        """Per lamp ON/OFF/BLINK (None: undecided) over the frames in the window."""
+    def estimate(self, now: float | None = None) -> LightSignal:
+        """Per lamp ON/OFF/BLINK (None: undecided) over the frames in the window (ending at
+        ``now`` if given, else at the last frame)."""
+        if now is not None:
+            self._forget(now)
         frames = [f for _, f in self._frames]
         times = [t for t, _ in self._frames]
         covered = phase_covered(times, self.blink_hz, self.coverage, self.min_each)

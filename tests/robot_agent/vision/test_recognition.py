@@ -163,3 +163,20 @@ def test_images_from_the_simulated_world_through_the_link(classifier: LightClass
     world.step()
     (hidden,) = [o for o in world.drain_outputs() if isinstance(o, CameraFrame)]
     assert not classifier.classify_encoded(camera_image_message(hidden).data).found
+
+
+def test_any_image_gives_a_frame_and_odd_ones_no_tower(classifier: LightClassifier) -> None:
+    rng = np.random.default_rng(7600)
+    odd = [
+        np.zeros((120, 160, 3), np.uint8),
+        np.full((120, 160, 3), 255, np.uint8),
+        rng.integers(0, 256, (120, 160, 3), dtype=np.uint8),
+        rng.integers(0, 256, (6, 8, 3), dtype=np.uint8),
+        rng.integers(0, 256, (480, 640, 3), dtype=np.uint8),
+    ]
+    for img in odd:
+        frame = classifier.classify(img)
+        assert not frame.found and frame.code is None
+        assert frame.pattern_probabilities() == (0.0,) * 7
+    with pytest.raises(ValueError):
+        classifier.classify(np.zeros((120, 160), np.uint8))

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from robot_agent.vision import (
     Box,
@@ -98,6 +100,7 @@ def test_the_window_forgets_old_frames_and_a_clock_reset() -> None:
         t = 7.0 + k / 5.0
         f.add(t, frame(lit_at(green, t)))
     assert f.estimate().lamps == green
+    assert f.estimate(now=20.0).frames == 0  # nothing seen for longer than the window
     f.add(0.5, frame({Lamp.RED}))  # time went backwards: start again
     assert f.estimate().frames == 1
 
@@ -115,3 +118,21 @@ def test_phase_coverage() -> None:
     assert phase_covered([0.0, 0.125, 0.25, 0.375], 2.0, 0.45, 1)
     with pytest.raises(ValueError):
         LampStateFilter(coverage=0.7)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(st.floats(0.0, 10.0, allow_nan=False), min_size=0, max_size=12),
+    st.integers(1, 3),
+)
+def test_phase_coverage_matches_a_brute_force_check(times: list[float], min_each: int) -> None:
+    arc, hz = 0.45, 2.0
+    phases = [(t * hz) % 1.0 for t in times]
+
+    def count(a: float) -> int:  # frames in the open arc (a, a + arc)
+        return sum(1 for p in phases if 0.0 < (p - a) % 1.0 < arc)
+
+    # The emptiest open arcs start at a frame's phase.
+    starts = phases + [k / 200 for k in range(200)]
+    brute = len(times) >= 2 * min_each and all(count(a) >= min_each for a in starts)
+    assert phase_covered(times, hz, arc, min_each) == brute
