@@ -1,9 +1,10 @@
 """Per-image light classification: tower window, then a small feed-forward network.
 
-As in the thesis (section 6.3.3), the region of interest is scaled to a fixed size and its
-colour pixels, serialised, are the network's input; one logistic hidden layer and a softmax
-give a probability for each of the eight lit/dark combinations of the three lamps (the seven
-exploration patterns and "all dark", which single frames of blinking lamps show).
+As in the thesis (section 6.3.3), the region of interest (here with a margin) is scaled to a
+fixed size and its colour pixels, serialised, are the network's input; one logistic hidden
+layer and a softmax give a probability for each of the eight lit/dark combinations of the
+three lamps (the seven exploration patterns and "all dark", which single frames of blinking
+lamps show).
 """
 
 from __future__ import annotations
@@ -15,8 +16,8 @@ import numpy as np
 import numpy.typing as npt
 
 from robot_agent.vision.detector import TowerDetection, TowerDetector
-from robot_agent.vision.hog import BASE_SIZE, Box, normalise_image
-from robot_agent.vision.model import PATCH_SIZE, LightModel, default_model
+from robot_agent.vision.hog import Box, normalise_image
+from robot_agent.vision.model import CROP_MARGIN, PATCH_SIZE, LightModel, default_model
 from robot_agent.vision.patterns import EXPLORATION_CODES, Lamp, lamps_of
 
 __all__ = ["LightClassifier", "LightFrame", "patch_features"]
@@ -27,13 +28,18 @@ _LAMP_MASKS = {lamp: np.array([lamp in lamps_of(c) for c in range(8)]) for lamp 
 
 
 def patch_features(image: Image, box: Box) -> Floats:
-    """The window's pixels scaled to PATCH_SIZE, BGR in [0, 1], serialised row by row."""
-    width, height = BASE_SIZE
-    x0 = min(max(round(box.x), 0), width - 1)
-    y0 = min(max(round(box.y), 0), height - 1)
-    x1 = min(max(round(box.x + box.w), x0 + 1), width)
-    y1 = min(max(round(box.y + box.h), y0 + 1), height)
-    crop = image[y0:y1, x0:x1]
+    """The window and a margin around it (CROP_MARGIN of its size on each side, so that a
+    window placed a cell or two off still holds all three lamps) scaled to PATCH_SIZE; BGR in
+    [0, 1], serialised row by row. Beyond the image border the edge pixels repeat."""
+    mx, my = CROP_MARGIN[0] * box.w, CROP_MARGIN[1] * box.h
+    pad = round(max(box.w + 2 * mx, box.h + 2 * my)) + 1
+    x0 = round(box.x - mx) + pad
+    y0 = round(box.y - my) + pad
+    x1 = max(round(box.x + box.w + mx) + pad, x0 + 1)
+    y1 = max(round(box.y + box.h + my) + pad, y0 + 1)
+    padded = cv2.copyMakeBorder(image, pad, pad, pad, pad, cv2.BORDER_REPLICATE)
+    h, w = padded.shape[:2]
+    crop = padded[min(max(y0, 0), h - 1) : min(y1, h), min(max(x0, 0), w - 1) : min(x1, w)]
     patch = cv2.resize(crop, PATCH_SIZE, interpolation=cv2.INTER_AREA)
     return np.asarray(patch, dtype=np.float32).reshape(-1) * np.float32(1.0 / 255.0)
 

@@ -20,12 +20,20 @@ import numpy.typing as npt
 
 from robot_agent.vision.hog import BINS, CELL_SIZES, FEATURE_DIM, WINDOW_CELLS
 
-__all__ = ["DEFAULT_MODEL", "PATCH_SIZE", "LightModel", "ModelError", "default_model"]
+__all__ = [
+    "CROP_MARGIN",
+    "DEFAULT_MODEL",
+    "PATCH_SIZE",
+    "LightModel",
+    "ModelError",
+    "default_model",
+]
 
 Floats = npt.NDArray[np.float32]
 DEFAULT_MODEL = Path(__file__).resolve().parent / "light_model.npz"
-PATCH_SIZE = (8, 24)  # (width, height) of the tower window as the classifier sees it
-FORMAT = 1
+PATCH_SIZE = (12, 32)  # (width, height) of the cropped window as the classifier sees it
+CROP_MARGIN = (0.25, 1.0 / 6.0)  # of the window's width and height, on each side: 1 and 2 cells
+FORMAT = 2
 
 
 class ModelError(Exception):
@@ -39,6 +47,7 @@ def _geometry() -> dict[str, Any]:
         "window_cells": list(WINDOW_CELLS),
         "cell_sizes": [round(c, 6) for c in CELL_SIZES],
         "patch_size": list(PATCH_SIZE),
+        "crop_margin": [round(m, 6) for m in CROP_MARGIN],
     }
 
 
