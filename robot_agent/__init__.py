@@ -1,0 +1,8 @@
+"""One robot's agent: the thesis's mid level (a procedural reasoning executive and its plan
+library, ``robot_agent.executive`` and ``robot_agent.plans``) over its low level (skills on the
+robot's own sensors, ``robot_agent.skills``). Everything here is I/O-free; the asyncio shell
+that binds it to the simulator's robot link and the team link comes separately.
+
+This package never imports the simulator, the referee box or the teamserver: the agent knows
+the field only from ``field_model`` and its own sensors.
+"""
