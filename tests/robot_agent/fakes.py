@@ -74,7 +74,9 @@ def fails(reason: str, running: int = 0) -> Behaviour:
     return lambda _args, _attempt: (running, SkillState.fail(reason))
 
 
-def fails_then_succeeds(failures: int, result: Hashable = None, reason: str = "blocked") -> Behaviour:
+def fails_then_succeeds(
+    failures: int, result: Hashable = None, reason: str = "blocked"
+) -> Behaviour:
     def behaviour(_args: tuple[Hashable, ...], attempt: int) -> tuple[int, SkillState]:
         if attempt < failures:
             return 0, SkillState.fail(reason)

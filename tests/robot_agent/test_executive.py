@@ -72,16 +72,18 @@ def test_a_failed_test_fails_with_the_missing_fact() -> None:
     ex = Executive([], FakeSkills())
     i = ex.post(test("robotPosition", X, Y, THETA))
     assert ticks(ex, i, [0.0]) == [FAILURE]
-    assert i.outcome is not None and "(robotPosition $X $Y $THETA) does not hold" in i.outcome.reason
+    assert i.outcome is not None
+    assert "(robotPosition $X $Y $THETA) does not hold" in i.outcome.reason
 
 
 def test_wait_sleeps_until_the_fact_holds() -> None:
     ex = Executive([], FakeSkills())
-    i = ex.post(wait("gripperState", X))
+    state = Var[str]("STATE")
+    i = ex.post(wait("gripperState", state))
     assert ticks(ex, i, [0.0, 1.0]) == [RUNNING, RUNNING]
     ex.database.add(fact("gripperState", "ready"))
     assert ticks(ex, i, [2.0]) == [SUCCESS]
-    assert i.outcome is not None and i.outcome[X] == "ready"
+    assert i.outcome is not None and i.outcome[state] == "ready"
 
 
 def test_wait_with_a_timeout_ends_not_ok_when_the_injected_clock_passes_it() -> None:
@@ -119,6 +121,7 @@ def test_achieve_is_true_at_once_when_the_fact_is_in_the_database() -> None:
     def open_gripper(b: Bindings) -> Body:
         """Open the gripper."""
         yield act("gripper", "open")
+        return None
 
     ex = Executive([open_gripper], skills)
     ex.database.add(fact("gripperOpened"))
@@ -164,6 +167,7 @@ def test_the_context_selects_the_plan_and_binds_its_variables() -> None:
     def goto_known(b: Bindings) -> Body:
         """Go to a machine whose way-point is known."""
         yield act("move", wp)
+        return None
 
     @plan(achieve("goto", machine))
     def goto_unknown(b: Bindings) -> Body:
@@ -196,6 +200,7 @@ def test_when_a_plan_fails_the_next_applicable_plan_is_tried() -> None:
     def slow_way(b: Bindings) -> Body:
         """Take the long way."""
         yield act("slow")
+        return None
 
     ex = Executive([fast_way, slow_way], skills)
     i = ex.post(achieve("there"))
@@ -209,6 +214,7 @@ def test_no_applicable_plan_says_why() -> None:
     def align(b: Bindings) -> Body:
         """Needs the game running."""
         yield act("align")
+        return None
 
     ex = Executive([align], FakeSkills())
     a = ex.post(achieve("align", "C-CS1"))
@@ -267,7 +273,8 @@ def test_a_failed_skill_is_written_as_a_fact_with_what_where_and_when() -> None:
     i = ex.post(achieve("grab", "C-BS"))
     assert ticks(ex, i, [5.0, 5.5]) == [RUNNING, FAILURE]
     [failed] = ex.database.facts(SKILL_FAILED)
-    assert failed.args == ("gripper", ("pick", "C-BS"), "nothing there", "grab", (1.0, 2.0, 0.0), 5.5)
+    what, where, when = ("gripper", ("pick", "C-BS"), "nothing there"), "grab", 5.5
+    assert failed.args == (*what, where, (1.0, 2.0, 0.0), when)
     [plan_failed] = ex.database.facts(PLAN_FAILED)
     assert plan_failed.args == ("grab", "gripper failed: nothing there", "grab", 5.5)
 
@@ -314,6 +321,7 @@ def test_preserve_fails_the_guarded_goal_as_soon_as_the_condition_goes() -> None
     def open_gripper(b: Bindings) -> Body:
         """Open the gripper."""
         yield act("gripper", "open")
+        return None
 
     ex = Executive([open_gripper], skills)
     ex.database.add(fact("robotStatus", "running"))
@@ -342,6 +350,7 @@ def test_maintain_interrupts_the_intention_restores_the_condition_and_resumes_it
     def recharge(b: Bindings) -> Body:
         """Go and recharge."""
         yield act("recharge")
+        return None
 
     ex = Executive([drive_to, recharge], skills)
     ex.database.add(fact("battery_ok"))
