@@ -7,6 +7,7 @@ current time. Skills of the low level are started and polled through a ``SkillRu
 
 from robot_agent.executive.database import DatabaseError, FactDatabase
 from robot_agent.executive.goals import (
+    Achieve,
     Goal,
     Outcome,
     achieve,
@@ -36,6 +37,7 @@ __all__ = [
     "PLAN_FAILED",
     "ROBOT_POSE",
     "SKILL_FAILED",
+    "Achieve",
     "Bindings",
     "Body",
     "DatabaseError",
