@@ -91,14 +91,16 @@ class AlignmentGains:
     raw_speed: float = 0.35
     raw_omega: float = 0.8
     # Stage 3 (eqs. 6.5-6.10)
-    fine_i: float = 1.0
-    fine_p: float = 0.8  # 0 is the thesis's pure integral law (see the module docstring)
-    fine_anti_windup: float = 4.0  # T_k
-    fine_speed: float = 0.08  # v_max = -v_min
+    fine_i: float = 0.3
+    fine_p: float = 1.0  # 0 is the thesis's pure integral law (see the module docstring)
+    fine_anti_windup: float = 1.0  # T_k
+    fine_speed: float = 0.12  # v_max = -v_min
     fine_omega: float = 0.25  # omega_max = -omega_min
     fine_tolerance_xy: float = 0.004
     fine_tolerance_theta: float = math.radians(0.4)
-    settle_steps: int = 3  # consecutive updates within tolerance that end a stage
+    settle_speed: float = 0.02  # m/s: and the command is this slow (not passing through)
+    settle_omega: float = 0.05  # rad/s
+    settle_steps: int = 5  # a stage ends when the mean error of this many updates is within
 
 
 def sat(value: float, low: float, high: float) -> float:
@@ -134,13 +136,13 @@ class AlignmentController:
     def __post_init__(self) -> None:
         self._ix, self._iy, self._it = _Integrator(), _Integrator(), _Integrator()
         self._last = (0.0, 0.0, 0.0)  # unsaturated v_x, v_y, omega of the last step
-        self._settled = 0
+        self._recent: list[tuple[float, float, float]] = []
 
     def reset(self) -> None:
         for i in (self._ix, self._iy, self._it):
             i.reset()
         self._last = (0.0, 0.0, 0.0)
-        self._settled = 0
+        self._recent.clear()
 
     def update(self, error: FaceError, dt: float) -> tuple[Velocity, bool]:
         """The command for the measured errors after ``dt`` seconds; True once settled."""
@@ -149,32 +151,36 @@ class AlignmentController:
         et = error.dtheta - self.target.theta
         g = self.gains
         if self.stage is AlignStage.SAFE_DISTANCE:
-            vx = sat(g.safe_p * ex, -g.safe_speed, g.safe_speed)  # eq. 6.1
-            within = abs(ex) < g.safe_tolerance
-            face = (vx, 0.0, 0.0)
+            face = (sat(g.safe_p * ex, -g.safe_speed, g.safe_speed), 0.0, 0.0)  # eq. 6.1
         elif self.stage is AlignStage.RAW_SAFE_DISTANCE:
             face = (
                 self._pi(self._ix, ex, dt, g.raw_speed),  # eq. 6.2
                 self._pi(self._iy, ey, dt, g.raw_speed),  # eq. 6.3
                 self._pi(self._it, et, dt, g.raw_omega),  # eq. 6.4
             )
-            within = (
-                abs(ex) < g.raw_tolerance_xy
-                and abs(ey) < g.raw_tolerance_xy
-                and abs(et) < g.raw_tolerance_theta
-            )
         else:
             face = self._fine(ex, ey, et, dt)
-            within = (
-                abs(ex) < g.fine_tolerance_xy
-                and abs(ey) < g.fine_tolerance_xy
-                and abs(et) < g.fine_tolerance_theta
-            )
-        self._settled = self._settled + 1 if within else 0
-        done = self._settled >= g.settle_steps
+        done = self._settle(ex, ey, et) and _at_rest(face, g)
         if done:
             return Velocity.zero(), True
         return _to_robot(face, error.dtheta), False
+
+    def _settle(self, ex: float, ey: float, et: float) -> bool:
+        """True once the mean error of the last ``settle_steps`` updates is within the
+        stage's tolerance (the mean, since single lidar measurements are noisy)."""
+        g = self.gains
+        self._recent.append((ex, ey, et))
+        del self._recent[: -g.settle_steps]
+        if len(self._recent) < g.settle_steps:
+            return False
+        mx, my, mt = (sum(e[k] for e in self._recent) / len(self._recent) for k in range(3))
+        if self.stage is AlignStage.SAFE_DISTANCE:
+            return abs(mx) < g.safe_tolerance
+        if self.stage is AlignStage.RAW_SAFE_DISTANCE:
+            tol_xy, tol_t = g.raw_tolerance_xy, g.raw_tolerance_theta
+        else:
+            tol_xy, tol_t = g.fine_tolerance_xy, g.fine_tolerance_theta
+        return abs(mx) < tol_xy and abs(my) < tol_xy and abs(mt) < tol_t
 
     def _pi(self, integ: _Integrator, e: float, dt: float, limit: float) -> float:
         # Clamp the integral so that its share alone cannot exceed the limit.
@@ -201,11 +207,22 @@ class AlignmentController:
         )
 
 
+def _at_rest(face: tuple[float, float, float], gains: AlignmentGains) -> bool:
+    """The commanded motion is small: the robot is not passing through the target."""
+    vx, vy, omega = face
+    limit = gains.settle_speed
+    return abs(vx) < limit and abs(vy) < limit and abs(omega) < gains.settle_omega
+
+
 def _to_robot(face: tuple[float, float, float], dtheta: float) -> Velocity:
     """A face-frame velocity in the robot frame: the face frame's x axis lies at ``dtheta``."""
     c, s = math.cos(dtheta), math.sin(dtheta)
     vx, vy, omega = face
     return Velocity(c * vx - s * vy, s * vx + c * vy, omega)
+
+
+MIN_FACE_WIDTH = 0.2  # m: shorter runs are noise or a robot
+MAX_FACE_WIDTH = 0.85  # m: a machine face is 0.70 m (0.35 m at its sides)
 
 
 def point_lateral(point: StationPoint) -> float:
@@ -250,6 +267,7 @@ class MachineAlignment:
         self.lost_limit = lost_limit
         self._last_time: float | None = None
         self._last_seen: float | None = None
+        self._bearing = 0.0  # towards the face centre last measured; straight ahead at first
 
     def step(self, scan: LaserScan, tag_visible: bool, now: float) -> tuple[Velocity, SkillState]:
         dt = 0.0 if self._last_time is None else max(now - self._last_time, 0.0)
@@ -257,11 +275,14 @@ class MachineAlignment:
         if self._last_seen is None:
             self._last_seen = now
         try:
-            front = detect_machine_front(scan, tag_visible)
+            front = detect_machine_front(scan, tag_visible, bearing=self._bearing)
+            if not MIN_FACE_WIDTH <= front.width <= MAX_FACE_WIDTH:
+                raise MachineDetectionError(f"a face {front.width:.2f} m wide is no machine's")
         except MachineDetectionError as exc:
             if now - self._last_seen >= self.lost_limit:
                 return Velocity.zero(), SkillState.fail(f"machine lost: {exc}")
             return Velocity.zero(), SkillState.running()
         self._last_seen = now
+        self._bearing = math.atan2(front.center[1], front.center[0])
         command, done = self.controller.update(FaceError.from_front(front, self.lateral), dt)
         return command, SkillState.success() if done else SkillState.running()
