@@ -39,6 +39,7 @@ from robot_agent.skills.machine_front import (
     MachineFront,
     detect_machine_front,
 )
+from robot_agent.skills.motion import Velocity
 from robot_agent.skills.scan import LaserScan
 from robot_agent.vocabulary import AlignStage
 
@@ -59,19 +60,6 @@ class FaceError:
         # The target in the face frame: rotate the robot-frame point by -theta.
         c, s = math.cos(theta), math.sin(theta)
         return FaceError(front.distance, -s * tx + c * ty, theta)
-
-
-@dataclass(frozen=True, slots=True)
-class Velocity:
-    """A drive command in the robot frame."""
-
-    vx: float
-    vy: float
-    omega: float
-
-    @staticmethod
-    def zero() -> Velocity:
-        return Velocity(0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True, slots=True)
