@@ -8,7 +8,9 @@ The law, applied to every scan:
    them when they lie clearly to one side and to the right otherwise, so that two robots
    meeting head-on both swerve to their right and pass each other (a traffic rule that makes
    the law symmetric between robots of either team).
-3. Brake: along the resulting direction, the speed falls linearly from full at ``slow`` to
+3. Personal space: a reflection closer than ``personal`` to the robot's surface pushes away
+   from whichever side it is, so that swerving does not slide the robot into what it passes.
+4. Brake: along the resulting direction, the speed falls linearly from full at ``slow`` to
    zero at ``stop`` metres of free corridor (as wide as the robot plus a clearance), so that
    whatever the field looks like the robot does not drive into what its lidar sees.
 
@@ -34,6 +36,8 @@ class AvoidanceParams:
     repulsion: float = 1.2  # weight of the push away at the robot's surface
     keep_right: float = 1.0  # weight of the sideways push, relative to the repulsion
     right_bias: float = 0.15  # pass on the left only if the push leans this far left
+    personal: float = 0.12  # m beyond the robot's surface that nothing may come, from any side
+    detour_speed: float = 0.3  # fraction of the speed left when moving against the wanted way
     stop: float = 0.04  # m of free corridor at which the robot stands
     slow: float = 1.2  # m of free corridor from which it drives at full speed
 
@@ -88,10 +92,19 @@ def avoid(
         side = 1.0 if lateral > p.right_bias * math.hypot(mx, my) else -1.0  # +1: left
         dx += p.keep_right * strength * opposing * side * -uy
         dy += p.keep_right * strength * opposing * side * ux
+    # Personal space: whatever comes closer than ``personal`` to the robot's surface pushes
+    # away from any side, so that no swerve slides the robot into what it passes.
+    close = d < p.robot_radius + p.personal
+    if close.any():
+        k = (p.robot_radius + p.personal - d[close]) / p.personal
+        dx -= float(np.sum(k * pts[close, 0] / d[close]))
+        dy -= float(np.sum(k * pts[close, 1] / d[close]))
     norm = math.hypot(dx, dy)
     if norm < 1e-9:
         return 0.0, 0.0
     dx, dy = dx / norm, dy / norm
     free = free_corridor(pts, (dx, dy), p.robot_radius + p.corridor_margin)
     scale = min(max((free - p.stop) / (p.slow - p.stop), 0.0), 1.0)
+    # Slower the further the motion turns from the wanted one (a swerve is no sprint).
+    scale *= max(dx * ux + dy * uy, p.detour_speed)
     return dx * speed * scale, dy * speed * scale
