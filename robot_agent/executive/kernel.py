@@ -87,6 +87,13 @@ class Executive:
             self._graph.remove(intention)
         return finished
 
+    def next_deadline(self) -> float | None:
+        """The earliest time a wait or a skill's timeout expires, or None. Skills are polled
+        at every tick; when none runs, the caller need not tick before this time unless the
+        database changed."""
+        times = [t for i in self._graph if (t := i.step.deadline()) is not None]
+        return min(times) if times else None
+
     def drop(self, intention: Intention) -> None:
         """Abort an intention (its skills are cancelled) and remove it from the task graph."""
         if intention in self._graph:

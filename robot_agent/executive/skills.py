@@ -114,7 +114,11 @@ class SkillTable:
         instance = self._running.get(call)
         if instance is None:
             return SkillState.fail(f"no running skill call {call}")
-        state = instance.update(now)
+        try:
+            state = instance.update(now)
+        except Exception as exc:  # a faulty skill fails its call; the executive goes on
+            instance.cancel(now)
+            state = SkillState.fail(f"skill raised {exc!r}")
         if state.status is not SkillStatus.RUNNING:
             del self._running[call]
         return state

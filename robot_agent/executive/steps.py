@@ -96,6 +96,10 @@ class Step:
     def _update(self, ctx: Context) -> Outcome | None:
         raise NotImplementedError
 
+    def deadline(self) -> float | None:
+        """The earliest time at which a timeout below this step expires, if any."""
+        return None
+
     def interrupt(self, ctx: Context) -> None:
         """Stop what runs below, keep the place; the next tick resumes."""
 
@@ -139,6 +143,9 @@ class ActStep(Step):
             return self._failed(ctx, f"timed out after {self.timeout:g} s")
         return None
 
+    def deadline(self) -> float | None:
+        return self._deadline if self.outcome is None else None
+
     def _failed(self, ctx: Context, reason: str) -> Outcome:
         where, pose = _where(self.path), ctx.robot_pose()
         ctx.database.add(fact(SKILL_FAILED, self.skill, self.args, reason, where, pose, ctx.now))
@@ -148,6 +155,7 @@ class ActStep(Step):
         if self._call is not None:
             ctx.skills.cancel(self._call, ctx.now)
             self._call = None
+        self._deadline = None  # a restarted skill gets its full timeout again
 
     def abort(self, ctx: Context) -> None:
         self.interrupt(ctx)
@@ -197,21 +205,29 @@ class WaitStep(Step):
         self.condition = goal.condition
         self.timeout = goal.timeout
         self.bindings = bindings
-        self.deadline: float | None = None
+        self.deadline_at: float | None = None
 
     def _update(self, ctx: Context) -> Outcome | None:
-        if self.deadline is None and self.timeout is not None:
-            self.deadline = ctx.now + self.timeout
+        if self.deadline_at is None and self.timeout is not None:
+            self.deadline_at = ctx.now + self.timeout
         if self.condition is not None:
             found = ctx.database.holds(self.condition, self.bindings)
             if found is not None:
                 return success(bindings=found)
-        if self.deadline is not None and ctx.now >= self.deadline:
+        if self.deadline_at is not None and ctx.now >= self.deadline_at:
             if self.condition is None:
                 return success()
             shown = substitute(self.condition, self.bindings)
             return failure(f"timed out after {self.timeout:g} s waiting for {shown}")
         return None
+
+    def deadline(self) -> float | None:
+        return self.deadline_at if self.outcome is None else None
+
+
+def _earliest(*times: float | None) -> float | None:
+    found = [t for t in times if t is not None]
+    return min(found) if found else None
 
 
 class PlanStep(Step):
@@ -252,6 +268,9 @@ class PlanStep(Step):
             self._child = make_step(goal, self.bindings, self.path)
         self._body.close()
         return self._finish(ctx, failure(f"plan {self.plan.name} loops without waiting"))
+
+    def deadline(self) -> float | None:
+        return None if self._child is None else self._child.deadline()
 
     def _finish(self, ctx: Context, outcome: Outcome) -> Outcome:
         if not isinstance(outcome, Outcome):
@@ -315,6 +334,9 @@ class AchieveStep(Step):
             self._reasons.append(outcome.reason)
             self._running = None
 
+    def deadline(self) -> float | None:
+        return None if self._running is None else self._running.deadline()
+
     def interrupt(self, ctx: Context) -> None:
         if self._running is not None:
             self._running.interrupt(ctx)
@@ -364,6 +386,10 @@ class GuardedStep(Step):
         if self.main.tick(ctx) is Status.RUNNING:
             return None
         return self.main.outcome
+
+    def deadline(self) -> float | None:
+        restoring = None if self.restoring is None else self.restoring[1].deadline()
+        return _earliest(restoring, self.main.deadline())
 
     def _violated(self, ctx: Context) -> Guard | None:
         for guard in self.guards:

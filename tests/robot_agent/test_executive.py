@@ -14,6 +14,8 @@ from robot_agent.executive import (
     Body,
     Executive,
     FactDatabase,
+    SkillState,
+    SkillTable,
     Status,
     Var,
     achieve,
@@ -91,6 +93,19 @@ def test_wait_with_a_timeout_ends_not_ok_when_the_injected_clock_passes_it() -> 
     i = ex.post(wait("gripperState", "ready", timeout=60.0))
     assert ticks(ex, i, [100.0, 130.0, 159.9, 160.0]) == [RUNNING, RUNNING, RUNNING, FAILURE]
     assert i.outcome is not None and "timed out after 60 s" in i.outcome.reason
+
+
+def test_the_kernel_reports_its_next_deadline() -> None:
+    skills = FakeSkills({"align": succeeds(running=100)})
+    ex = Executive([], skills)
+    assert ex.next_deadline() is None
+    ex.post(wait("gripperState", "ready", timeout=60.0))
+    ex.post(act("align", timeout=20.0) & maintain("running"))
+    ex.database.add(fact("running"))
+    ex.tick(10.0)
+    assert ex.next_deadline() == 30.0
+    ex.tick(30.0)
+    assert ex.next_deadline() == 70.0
 
 
 def test_a_wait_without_condition_is_a_delay() -> None:
@@ -288,6 +303,22 @@ def test_a_skill_running_past_its_timeout_is_cancelled_and_recorded() -> None:
     [failed] = ex.database.facts(SKILL_FAILED)
     assert failed.args[0] == "align" and failed.args[2] == "timed out after 3 s"
     assert failed.args[4] is None  # no pose known
+    assert skills.running_calls == 0
+
+
+def test_a_skill_that_raises_fails_its_call() -> None:
+    class Broken:
+        def update(self, now: float) -> SkillState:
+            raise ZeroDivisionError("bug")
+
+        def cancel(self, now: float) -> None:
+            return None
+
+    skills = SkillTable({"broken": lambda args, now: Broken()})
+    ex = Executive([], skills)
+    i = ex.post(act("broken"))
+    assert ticks(ex, i, [0.0]) == [FAILURE]
+    assert i.outcome is not None and "skill raised ZeroDivisionError('bug')" in i.outcome.reason
     assert skills.running_calls == 0
 
 
