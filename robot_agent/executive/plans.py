@@ -44,6 +44,17 @@ class Plan:
     retracts: tuple[Fact, ...] = ()
     documentation: str = ""
 
+    def describe(self) -> str:
+        """The plan's header as an OP figure prints it (figure 6.7)."""
+        lines = [self.name, f"INVOCATION: (! {self.invocation})"]
+        if self.context:
+            lines.append("CONTEXT: " + " ".join(str(c) for c in self.context))
+        effects = [f"(=> {f})" for f in self.asserts] + [f"(~> {f})" for f in self.retracts]
+        if effects:
+            lines.append("EFFECTS: " + " ".join(effects))
+        lines.append(f"DOCUMENTATION: {self.documentation}")
+        return "\n".join(lines)
+
     def applies(self, goal: Fact, database: FactDatabase) -> Bindings | None:
         """The bindings under which this plan applies to a ground goal, or None."""
         b = match(self.invocation, goal, EMPTY)

@@ -29,6 +29,16 @@ def test_every_task_kind_has_a_plan_and_every_plan_is_documented() -> None:
         assert p.documentation, p.name
 
 
+def test_a_plan_describes_itself_like_an_op_figure() -> None:
+    text = plan_library().get("alignment").describe()
+    assert text.splitlines()[:3] == [
+        "alignment",
+        "INVOCATION: (! (align $MACHINE $SIDE $POINT $RETRIES))",
+        "CONTEXT: (running)",
+    ]
+    assert text.splitlines()[3].startswith("DOCUMENTATION: Figure 6.7")
+
+
 # --- move -------------------------------------------------------------------------------------
 
 
