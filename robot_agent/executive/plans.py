@@ -21,6 +21,7 @@ success(result=...)`` hands a value to the goal that invoked the plan.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Generator, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
@@ -93,7 +94,7 @@ def plan(
             context=tuple(context),
             asserts=tuple(asserts),
             retracts=tuple(retracts),
-            documentation=(body.__doc__ or "").strip(),
+            documentation=inspect.cleandoc(body.__doc__ or ""),
         )
 
     return make
