@@ -30,7 +30,13 @@ from robot_agent.executive.skills import (
     SkillStatus,
     SkillTable,
 )
-from robot_agent.executive.steps import PLAN_FAILED, ROBOT_POSE, SKILL_FAILED, Status
+from robot_agent.executive.steps import (
+    PLAN_FAILED,
+    ROBOT_POSE,
+    SKILL_FAILED,
+    ExecutionEvent,
+    Status,
+)
 from robot_agent.executive.terms import Bindings, Fact, Var, fact, variables
 
 __all__ = [
@@ -41,6 +47,7 @@ __all__ = [
     "Bindings",
     "Body",
     "DatabaseError",
+    "ExecutionEvent",
     "Executive",
     "Fact",
     "FactDatabase",

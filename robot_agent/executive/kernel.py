@@ -15,7 +15,7 @@ from robot_agent.executive.database import FactDatabase
 from robot_agent.executive.goals import Goal, Outcome
 from robot_agent.executive.plans import Plan, PlanLibrary
 from robot_agent.executive.skills import SkillRunner
-from robot_agent.executive.steps import Context, Status, Step, make_step
+from robot_agent.executive.steps import Context, ExecutionEvent, Status, Step, make_step
 from robot_agent.executive.terms import EMPTY, Bindings
 
 
@@ -80,12 +80,18 @@ class Executive:
         self._ctx.now = now
         finished = []
         for intention in list(self._graph):
+            self._ctx.intention = intention.id
             if intention.step.tick(self._ctx) is not Status.RUNNING:
                 intention.finished_at = now
                 finished.append(intention)
         for intention in finished:
             self._graph.remove(intention)
         return finished
+
+    def drain_events(self) -> list[ExecutionEvent]:
+        """What the executive did since the last call, oldest first (for the shell's log)."""
+        events, self._ctx.events = self._ctx.events, []
+        return events
 
     def next_deadline(self) -> float | None:
         """The earliest time a wait or a skill's timeout expires, or None. Skills are polled
@@ -97,6 +103,7 @@ class Executive:
     def drop(self, intention: Intention) -> None:
         """Abort an intention (its skills are cancelled) and remove it from the task graph."""
         if intention in self._graph:
+            self._ctx.intention = intention.id
             intention.step.abort(self._ctx)
             intention.finished_at = self._ctx.now
             self._graph.remove(intention)

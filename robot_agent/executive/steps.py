@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import enum
 from collections.abc import Hashable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from robot_agent.executive.database import DatabaseError, FactDatabase
 from robot_agent.executive.goals import (
@@ -58,6 +58,19 @@ class Status(enum.Enum):
     FAILURE = "FAILURE"
 
 
+@dataclass(frozen=True, slots=True)
+class ExecutionEvent:
+    """Something the executive did, for the shell's log: ``kind`` is one of plan_started,
+    plan_succeeded, plan_failed, skill_started, skill_succeeded, skill_failed, interrupted."""
+
+    time: float
+    intention: int
+    kind: str
+    where: str
+    what: str
+    detail: str = ""
+
+
 @dataclass(slots=True)
 class Context:
     """What a step may use while it is ticked."""
@@ -66,6 +79,13 @@ class Context:
     library: PlanLibrary
     skills: SkillRunner
     now: float = 0.0
+    intention: int = 0
+    events: list[ExecutionEvent] = field(default_factory=list)
+
+    def record(self, kind: str, path: tuple[str, ...], what: str, detail: str = "") -> None:
+        self.events.append(
+            ExecutionEvent(self.now, self.intention, kind, _where(path), what, detail)
+        )
 
     def robot_pose(self) -> tuple[float, float, float] | None:
         b = self.database.holds(fact(ROBOT_POSE, _X, _Y, _YAW))
@@ -129,10 +149,12 @@ class ActStep(Step):
             return failure(f"skill {self.skill} called with unbound arguments {self.args}")
         if self._call is None:
             self._call = ctx.skills.start(self.skill, self.args, ctx.now)
+            ctx.record("skill_started", self.path, self.skill, repr(self.args))
             self._deadline = None if self.timeout is None else ctx.now + self.timeout
         state = ctx.skills.poll(self._call, ctx.now)
         if state.status is SkillStatus.SUCCESS:
             self._call = None
+            ctx.record("skill_succeeded", self.path, self.skill, repr(state.result))
             return success(state.result)
         if state.status is SkillStatus.FAIL:
             self._call = None
@@ -147,6 +169,7 @@ class ActStep(Step):
         return self._deadline if self.outcome is None else None
 
     def _failed(self, ctx: Context, reason: str) -> Outcome:
+        ctx.record("skill_failed", self.path, self.skill, reason)
         where, pose = _where(self.path), ctx.robot_pose()
         ctx.database.add(fact(SKILL_FAILED, self.skill, self.args, reason, where, pose, ctx.now))
         return failure(f"{self.skill} failed: {reason}")
@@ -238,10 +261,14 @@ class PlanStep(Step):
         self.plan = plan
         self.bindings = bindings
         self._body = plan.body(bindings)
+        self._started = False
         self._child: Step | None = None
         self._reply: Outcome | None = None
 
     def _update(self, ctx: Context) -> Outcome | None:
+        if not self._started:
+            self._started = True
+            ctx.record("plan_started", self.path, self.plan.name, str(self.plan.invocation))
         for _ in range(MAX_INSTANT_GOALS):
             if self._child is not None:
                 if self._child.tick(ctx) is Status.RUNNING:
@@ -275,6 +302,12 @@ class PlanStep(Step):
     def _finish(self, ctx: Context, outcome: Outcome) -> Outcome:
         if not isinstance(outcome, Outcome):
             outcome = failure(f"plan {self.plan.name} returned {outcome!r}")
+        ctx.record(
+            "plan_succeeded" if outcome.ok else "plan_failed",
+            self.path,
+            self.plan.name,
+            outcome.reason,
+        )
         if outcome.ok:
             for item in self.plan.retracts:
                 ctx.database.remove(item, self.bindings)
@@ -382,6 +415,7 @@ class GuardedStep(Step):
             assert isinstance(violated, Maintain)
             self.main.interrupt(ctx)
             self.interruptions += 1
+            ctx.record("interrupted", self.path, str(condition), "maintained condition lost")
             self.restoring = (condition, AchieveStep(Achieve(condition), self.bindings, self.path))
         if self.main.tick(ctx) is Status.RUNNING:
             return None

@@ -174,6 +174,33 @@ def test_a_plan_runs_its_skill_tick_by_tick_and_asserts_its_effects_on_success()
     assert skills.log.starts("gripper") == [("open",)]
 
 
+def test_the_executive_tells_what_it_did_for_the_log() -> None:
+    skills = FakeSkills({"gripper": fails("NOTHING_THERE", running=1)})
+
+    @plan(achieve("grab"))
+    def grab(b: Bindings) -> Body:
+        """Grab."""
+        grabbed = yield act("gripper", "pick")
+        if not grabbed:
+            return failure(grabbed.reason)
+        return None
+
+    ex = Executive([grab], skills)
+    i = ex.post(achieve("grab"))
+    ex.tick(1.0)
+    ex.tick(2.0)
+    events = ex.drain_events()
+    assert [(e.time, e.intention, e.kind, e.where, e.what) for e in events] == [
+        (1.0, i.id, "plan_started", "grab", "grab"),
+        (1.0, i.id, "skill_started", "grab", "gripper"),
+        (2.0, i.id, "skill_failed", "grab", "gripper"),
+        (2.0, i.id, "plan_failed", "grab", "grab"),
+    ]
+    assert events[2].detail == "NOTHING_THERE"
+    assert events[3].detail == "gripper failed: NOTHING_THERE"
+    assert ex.drain_events() == []
+
+
 def test_the_context_selects_the_plan_and_binds_its_variables() -> None:
     skills = FakeSkills({"move": succeeds()})
     machine, wp = Var[str]("MACHINE"), Var[str]("WP")
