@@ -48,6 +48,7 @@ ROBOT_POSE = "robot_pose"
 
 MAX_INSTANT_GOALS = 1000  # a body reaching this many instant goals in one tick loops forever
 MAX_PLAN_DEPTH = 64
+MAX_EVENTS = 10_000
 
 _X, _Y, _YAW = Var[float]("_x"), Var[float]("_y"), Var[float]("_yaw")
 
