@@ -148,7 +148,9 @@ class AlignmentController:
             )
         else:
             face = self._fine(ex, ey, et, dt)
-        done = self._settle(ex, ey, et) and _at_rest(face, g)
+        # A stage with integral action may pass through the target fast: it must also rest.
+        at_rest = self.stage is AlignStage.SAFE_DISTANCE or _at_rest(face, g)
+        done = self._settle(ex, ey, et) and at_rest
         if done:
             return Velocity.zero(), True
         return _to_robot(face, error.dtheta), False
