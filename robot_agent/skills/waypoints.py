@@ -39,9 +39,16 @@ class WaypointTable:
         self.team = team
         self.machines = machines
         self.safe_distance = safe_distance
+        self._defined: dict[str, NavigationGoal] = {}
+
+    def define(self, name: str, goal: NavigationGoal) -> None:
+        """Add a way-point of one's own (a parking spot, a goal of a test or benchmark)."""
+        self._defined[name] = goal
 
     def resolve(self, name: str) -> NavigationGoal | None:
         """The goal of a way-point, or None if it does not exist (yet)."""
+        if name in self._defined:
+            return self._defined[name]
         zone = parse_zone_waypoint(name)
         if zone is not None:
             x, y = field_zone_center(zone)

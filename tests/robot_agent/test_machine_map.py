@@ -18,7 +18,7 @@ from field_model import (
     zone_center,
 )
 from robot_agent.skills.machine_map import MachineMap, TagFilter, TagSighting
-from robot_agent.skills.waypoints import WaypointTable
+from robot_agent.skills.waypoints import NavigationGoal, WaypointTable
 from robot_agent.skills.zones import zone_name, zone_of_point
 
 MACHINE = Pose2D(3.0, 2.25, 0.6)  # in Z6
@@ -153,3 +153,5 @@ def test_waypoints_of_zones_starts_and_seen_machines() -> None:
     assert table.zone_of("C-RS1-output") == 6  # the machine's zone, not the spot's
     assert table.zone_of("Z13") == 13
     assert not table.exists("nowhere") and table.zone_of("nowhere") is None
+    table.define("parking", NavigationGoal(3.0, 0.6))
+    assert table.resolve("parking") == NavigationGoal(3.0, 0.6) and table.zone_of("parking") == 5

@@ -12,7 +12,12 @@ import pytest
 from field_model import Pose2D, Team, insertion_area, zone_center
 from robot_agent.executive import SkillStatus
 from robot_agent.skills.navigation.avoidance import avoid, free_corridor
-from robot_agent.skills.navigation.grid import CLEARANCE, ROBOT_RADIUS, known_map
+from robot_agent.skills.navigation.grid import (
+    CLEARANCE,
+    ROBOT_RADIUS,
+    known_map,
+    with_obstacles,
+)
 from robot_agent.skills.navigation.navigator import NavigationParams, WaypointNavigation
 from robot_agent.skills.navigation.planner import NoPath, plan_path
 from robot_agent.skills.scan import LaserScan
@@ -72,6 +77,17 @@ def test_goals_and_starts_inside_obstacles_snap_to_free_space() -> None:
                   poses["C-RS1"].y + 0.45 * math.sin(poses["C-RS1"].yaw))  # fmt: skip
     path = plan_path(grid, at_machine, (4.5, -0.5))
     assert path[0] == at_machine and grid.free(*path[1])
+
+
+def test_what_the_lidar_sees_can_block_the_map_too() -> None:
+    grid = known_map(Team.CYAN)
+    wall = np.array([[1.0, y] for y in np.arange(1.0, 5.0, 0.02)])
+    blocked = with_obstacles(grid, wall, ROBOT_RADIUS)
+    assert grid.free(1.0, 3.0) and not blocked.free(1.0, 3.0)
+    assert not blocked.free(1.0 + ROBOT_RADIUS - 0.02, 3.0) and blocked.free(1.4, 3.0)
+    path = plan_path(blocked, (0.0, 3.0), (2.0, 3.0))
+    assert all(blocked.segment_free(a, b) for a, b in itertools.pairwise(path))
+    assert min(abs(p[1] - 3.0) for p in path[1:-1]) > 1.9  # round one end of the wall
 
 
 def test_no_path_into_the_other_team_s_insertion_area() -> None:

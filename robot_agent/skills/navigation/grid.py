@@ -116,6 +116,22 @@ class OccupancyGrid:
         return float(xs[k]), float(ys[k])
 
 
+def with_obstacles(
+    grid: OccupancyGrid, points: npt.NDArray[np.float64], radius: float
+) -> OccupancyGrid:
+    """The grid with field-frame points (e.g. what the lidar sees now) as obstacles too,
+    inflated by ``radius``."""
+    spec = grid.spec
+    r = spec.resolution
+    rows = ((points[:, 1] - spec.y_min) // r).astype(np.int64)
+    cols = ((points[:, 0] - spec.x_min) // r).astype(np.int64)
+    n_rows, n_cols = grid.blocked.shape
+    inside = (rows >= 0) & (rows < n_rows) & (cols >= 0) & (cols < n_cols)
+    seen = np.zeros_like(grid.blocked)
+    seen[rows[inside], cols[inside]] = True
+    return OccupancyGrid(spec, grid.blocked | inflate(seen, radius + r / 2, r))
+
+
 def _centres(spec: GridSpec) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     rows, cols = spec.shape
     r = spec.resolution

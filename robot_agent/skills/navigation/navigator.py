@@ -4,8 +4,9 @@ Fed the robot's pose (localisation, field frame) and its latest scan, ``Waypoint
 plans a path on the known map, pursues a carrot point ``lookahead`` metres ahead on it, lets
 ``avoid`` make that motion safe, turns the robot towards where it goes (so that its camera sees
 the machines on the way) and, near the goal, to the goal's heading. It re-plans periodically
-(the map grows as machines are seen) and when it makes no progress; it fails when there is no
-path or when it stays stuck, and it succeeds within the goal tolerances.
+(the map grows as machines are seen) and when it makes no progress, then with what the lidar
+sees as obstacles too (a machine whose tags it never saw, robots in its way); it fails when
+there is no path or when it stays stuck, and it succeeds within the goal tolerances.
 """
 
 from __future__ import annotations
@@ -14,11 +15,13 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
+
 from field_model import Pose2D, normalize_angle
 from robot_agent.executive import SkillState
 from robot_agent.skills.motion import Velocity
 from robot_agent.skills.navigation.avoidance import AvoidanceParams, avoid
-from robot_agent.skills.navigation.grid import OccupancyGrid
+from robot_agent.skills.navigation.grid import OccupancyGrid, with_obstacles
 from robot_agent.skills.navigation.planner import NoPath, Point, plan_path
 from robot_agent.skills.scan import LaserScan
 from robot_agent.skills.waypoints import NavigationGoal
@@ -38,6 +41,7 @@ class NavigationParams:
     stuck_time: float = 5.0  # s without ``stuck_progress`` m of progress: re-plan...
     stuck_progress: float = 0.1
     give_up_after: int = 3  # ...and after this many stuck re-plans in a row, fail
+    seen_obstacle_range: float = 2.0  # m: what the lidar sees this near blocks a stuck re-plan
 
 
 class WaypointNavigation:
@@ -60,10 +64,24 @@ class WaypointNavigation:
         self._best = math.inf
         self._stuck = 0
 
-    def _plan(self, pose: Pose2D, now: float) -> str | None:
+    def _plan(self, pose: Pose2D, now: float, scan: LaserScan | None = None) -> str | None:
+        """Plan on the known map; with a scan, what the lidar sees now blocks too (the way
+        out when stuck behind an obstacle the map does not know, or in traffic)."""
+        grid = self._map()
+        if scan is not None:
+            pts = scan.points()
+            pts = pts[np.hypot(pts[:, 0], pts[:, 1]) < self.params.seen_obstacle_range]
+            c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+            world = np.stack(
+                [pose.x + c * pts[:, 0] - s * pts[:, 1], pose.y + s * pts[:, 0] + c * pts[:, 1]],
+                axis=1,
+            )
+            grid = with_obstacles(grid, world, self.avoidance.robot_radius + 0.05)
         try:
-            self.path = plan_path(self._map(), (pose.x, pose.y), (self.goal.x, self.goal.y))
+            self.path = plan_path(grid, (pose.x, pose.y), (self.goal.x, self.goal.y))
         except NoPath as exc:
+            if scan is not None:  # what blocks now may move away: keep the old path
+                return None
             return str(exc)
         self._planned_at = now
         return None
@@ -91,7 +109,7 @@ class WaypointNavigation:
             if self._stuck >= p.give_up_after:
                 return Velocity.zero(), SkillState.fail(f"blocked {left:.2f} m before the goal")
             self._progress_at = now
-            failed = self._plan(pose, now)
+            failed = self._plan(pose, now, scan)
             if failed is not None:
                 return Velocity.zero(), SkillState.fail(failed)
             i, t, along = self._project(pose)
