@@ -6,10 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from field_model import MACHINE_WIDTH, Pose2D, Team
 from robot_agent.skills.machine_front import (
     EdgeNotVisible,
+    MachineDetectionError,
     NoMachineFound,
     NotAMachine,
     detect_machine_front,
@@ -113,3 +116,32 @@ def test_the_simulator_s_lidar_gives_the_same_face() -> None:
     assert front.distance == pytest.approx(0.5, abs=0.005)
     assert front.heading_error == pytest.approx(0.1, abs=math.radians(1.5))
     assert front.width == pytest.approx(MACHINE_WIDTH, abs=0.04)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    ranges=st.lists(
+        st.one_of(
+            st.floats(0.0, 6.0),
+            st.just(math.inf),
+            st.just(math.nan),
+            st.floats(allow_nan=True, allow_infinity=True),
+        ),
+        min_size=3,
+        max_size=400,
+    ),
+    bearing=st.floats(-math.pi, math.pi),
+    full=st.booleans(),
+)
+def test_any_scan_gives_a_front_or_a_detection_error(
+    ranges: list[float], bearing: float, full: bool
+) -> None:
+    n = len(ranges)
+    increment = 2 * math.pi / n if full else math.radians(1.0)
+    scan = LaserScan(np.array(ranges, dtype=np.float64), -increment * (n // 2), increment)
+    try:
+        front = detect_machine_front(scan, bearing=bearing)
+    except MachineDetectionError:
+        return
+    assert math.isfinite(front.distance) and math.isfinite(front.normal_yaw)
+    assert front.points >= 5 and front.width >= 0.0

@@ -8,6 +8,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from field_model import Pose2D, Team, insertion_area, zone_center
 from robot_agent.executive import SkillStatus
@@ -240,3 +242,23 @@ def test_robots_of_both_teams_pass_each_other_head_on(offset: float) -> None:
     status, touched = _drive(world, navs, 40.0)  # type: ignore[arg-type]
     assert status == {cyan: SkillStatus.SUCCESS, magenta: SkillStatus.SUCCESS}
     assert not touched
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    hit_rate=st.floats(0.0, 1.0),
+    nearest=st.floats(0.0, 2.0),
+    wanted=st.tuples(st.floats(-1.0, 1.0), st.floats(-1.0, 1.0)),
+)
+def test_the_avoidance_law_is_finite_and_never_faster_than_wanted(
+    seed: int, hit_rate: float, nearest: float, wanted: tuple[float, float]
+) -> None:
+    rng = np.random.default_rng(seed)
+    ranges = nearest + rng.exponential(1.0, 360)
+    ranges[rng.random(360) > hit_rate] = math.inf
+    ranges[rng.random(360) < 0.02] = math.nan
+    scan = LaserScan(ranges, -math.pi, 2 * math.pi / 360)
+    vx, vy = avoid(wanted, scan)
+    assert math.isfinite(vx) and math.isfinite(vy)
+    assert math.hypot(vx, vy) <= math.hypot(*wanted) + 1e-9
