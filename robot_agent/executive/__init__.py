@@ -5,6 +5,13 @@ context, body, effects and documentation) and a task graph of intentions, ticked
 current time. Skills of the low level are started and polled through a ``SkillRunner``.
 """
 
+from robot_agent.executive.context import (
+    PLAN_FAILED,
+    ROBOT_POSE,
+    SKILL_FAILED,
+    ExecutionEvent,
+    Status,
+)
 from robot_agent.executive.database import DatabaseError, FactDatabase
 from robot_agent.executive.goals import (
     Achieve,
@@ -29,13 +36,6 @@ from robot_agent.executive.skills import (
     SkillState,
     SkillStatus,
     SkillTable,
-)
-from robot_agent.executive.steps import (
-    PLAN_FAILED,
-    ROBOT_POSE,
-    SKILL_FAILED,
-    ExecutionEvent,
-    Status,
 )
 from robot_agent.executive.terms import Bindings, Fact, Var, fact, variables
 

@@ -11,11 +11,12 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
+from robot_agent.executive.context import Context, ExecutionEvent, Status, Step
 from robot_agent.executive.database import FactDatabase
 from robot_agent.executive.goals import Goal, Outcome
 from robot_agent.executive.plans import Plan, PlanLibrary
 from robot_agent.executive.skills import SkillRunner
-from robot_agent.executive.steps import Context, ExecutionEvent, Status, Step, make_step
+from robot_agent.executive.steps import make_step
 from robot_agent.executive.terms import EMPTY, Bindings
 
 
