@@ -1,0 +1,256 @@
+"""The fleet and its tasks: who is live, who does what, what goes back to the queue (I/O-free).
+
+A robot is live while its link is up and its latest beacon is at most ``robot_timeout`` seconds
+of game time old. A robot that is not live is lost: its task goes back to the queue (the
+scheduler says how) and the next free live robot gets it, first in line before anything new.
+A lost robot that beacons again over a live link is re-attached under its number; if its old task
+went to someone else, a cancel for it goes out and the robot is free for new work. A result
+for a task that is not the robot's current task (re-assigned, cancelled, unknown) is stale: it is
+acknowledged (so the robot stops re-sending it) and otherwise ignored.
+
+Every call takes ``now``, the game time; :meth:`Dispatcher.tick` returns what to send.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections import deque
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+from teamserver.schedulers.base import Decision, Scheduler
+from teamserver.tasks import FailureReason, TaskResult
+
+
+class TaskStatus(enum.StrEnum):
+    RUNNING = "running"
+    SUCCEEDED = "succeeded"
+    FAILED = "failed"
+    REQUEUED = "requeued"  # its robot was lost; the decision went back to the queue
+    CANCELLED = "cancelled"
+
+
+@dataclass
+class RobotRecord:
+    number: int
+    name: str = ""
+    connected: bool = False
+    last_beacon: float = float("-inf")
+    task_id: int | None = None
+    lost: bool = True
+    pose: tuple[float, float, float] | None = None
+
+
+@dataclass
+class TaskRecord:
+    task_id: int
+    robot: int
+    decision: Decision
+    sent_at: float
+    status: TaskStatus = TaskStatus.RUNNING
+    result: TaskResult | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Assignment:
+    """Send this task to this robot."""
+
+    task: TaskRecord
+
+
+@dataclass(frozen=True, slots=True)
+class Cancel:
+    """Tell this robot to stop this task."""
+
+    robot: int
+    task_id: int
+    reason: str
+
+
+class Verdict(enum.StrEnum):
+    ACCEPTED = "accepted"
+    STALE = "stale"  # not the robot's current task: ignored
+    UNKNOWN = "unknown"
+
+
+@dataclass
+class DispatchEvents:
+    """What a tick decided: tasks to send, cancels, status changes to store, robots lost."""
+
+    assignments: list[Assignment] = field(default_factory=list)
+    cancels: list[Cancel] = field(default_factory=list)
+    changed: list[TaskRecord] = field(default_factory=list)
+    lost: list[int] = field(default_factory=list)
+    attached: list[int] = field(default_factory=list)
+
+    def __bool__(self) -> bool:
+        return bool(self.assignments or self.cancels or self.changed or self.lost or self.attached)
+
+
+class Dispatcher:
+    """Robots, tasks and the queue of returned decisions, around one exchangeable scheduler."""
+
+    def __init__(
+        self, scheduler: Scheduler, robot_timeout: float = 2.0, first_task_id: int = 1
+    ) -> None:
+        self.scheduler = scheduler
+        self.robot_timeout = robot_timeout
+        self.robots: dict[int, RobotRecord] = {}
+        self.tasks: dict[int, TaskRecord] = {}
+        self.requeued: deque[Decision] = deque()
+        self._next_id = first_task_id
+        self._pending = DispatchEvents()
+        self._withdrawn: set[int] = set()
+        self.paused = False  # no new tasks (outside the phases a scheduler plays)
+
+    # -- robots ----------------------------------------------------------------------------
+    def robot(self, number: int) -> RobotRecord:
+        if number not in self.robots:
+            self.robots[number] = RobotRecord(number)
+        return self.robots[number]
+
+    def is_live(self, record: RobotRecord, now: float) -> bool:
+        return record.connected and now - record.last_beacon <= self.robot_timeout
+
+    def link_up(self, number: int, now: float) -> None:
+        self.robot(number).connected = True
+
+    def link_down(self, number: int, now: float) -> None:
+        self.robot(number).connected = False
+        self._check(self.robot(number), now)
+
+    def beacon(
+        self,
+        number: int,
+        now: float,
+        name: str = "",
+        pose: tuple[float, float, float] | None = None,
+    ) -> None:
+        record = self.robot(number)
+        record.last_beacon = max(record.last_beacon, now)
+        record.name = name or record.name
+        record.pose = pose or record.pose
+        self._check(record, now)
+
+    def _check(self, record: RobotRecord, now: float) -> None:
+        live = self.is_live(record, now)
+        if live and record.lost:
+            record.lost = False
+            self._pending.attached.append(record.number)
+            for task in self.tasks.values():  # it may still work on a task given away
+                if (
+                    task.robot == record.number
+                    and task.status is TaskStatus.REQUEUED
+                    and task.task_id not in self._withdrawn
+                ):
+                    self._withdrawn.add(task.task_id)
+                    self._pending.cancels.append(
+                        Cancel(record.number, task.task_id, "re-assigned while lost")
+                    )
+        elif not live and not record.lost:
+            record.lost = True
+            self._pending.lost.append(record.number)
+            self._return_task(record, now)
+
+    def _return_task(self, record: RobotRecord, now: float) -> None:
+        if record.task_id is None:
+            return
+        task = self.tasks[record.task_id]
+        record.task_id = None
+        if task.status is not TaskStatus.RUNNING:
+            return
+        task.status = TaskStatus.REQUEUED
+        self._pending.changed.append(task)
+        again = self.scheduler.task_returned(task.decision, now)
+        if again is not None:
+            self.requeued.append(again)
+
+    # -- tasks -----------------------------------------------------------------------------
+    def restore_task(self, task: TaskRecord, now: float) -> None:
+        """A task that was in flight when the teamserver stopped: its robot gets
+        ``robot_timeout`` from now to come back with its result (or it is re-queued)."""
+        self.tasks[task.task_id] = task
+        self._next_id = max(self._next_id, task.task_id + 1)
+        if task.status is TaskStatus.RUNNING:
+            record = self.robot(task.robot)
+            record.task_id = task.task_id
+            record.lost = False
+            record.last_beacon = max(record.last_beacon, now)
+
+    def reserve_ids(self, after: int) -> None:
+        """Never reuse an id up to ``after`` (ids of a previous run of this match)."""
+        self._next_id = max(self._next_id, after + 1)
+
+    def result(self, result: TaskResult, now: float) -> Verdict:
+        task = self.tasks.get(result.task_id)
+        if task is None:
+            return Verdict.UNKNOWN
+        record = self.robot(result.robot)
+        if task.robot != result.robot or record.task_id != task.task_id:
+            return Verdict.STALE
+        if task.status is not TaskStatus.RUNNING:
+            return Verdict.STALE
+        task.status = TaskStatus.SUCCEEDED if result.success else TaskStatus.FAILED
+        task.result = result
+        record.task_id = None
+        self._pending.changed.append(task)
+        self.scheduler.task_done(task.decision, result, now)
+        return Verdict.ACCEPTED
+
+    def replace_scheduler(self, scheduler: Scheduler, now: float, reason: str) -> None:
+        """Switch schedulers (a new phase): running tasks are cancelled, the queue cleared."""
+        for task in self.tasks.values():
+            if task.status is TaskStatus.RUNNING:
+                task.status = TaskStatus.CANCELLED
+                self._pending.changed.append(task)
+                self._pending.cancels.append(Cancel(task.robot, task.task_id, reason))
+                record = self.robot(task.robot)
+                if record.task_id == task.task_id:
+                    record.task_id = None
+        self.requeued.clear()
+        self.scheduler = scheduler
+
+    def cancel(self, task_id: int, now: float, reason: str) -> None:
+        """Withdraw one running task (the scheduler gave up on it)."""
+        task = self.tasks.get(task_id)
+        if task is None or task.status is not TaskStatus.RUNNING:
+            return
+        task.status = TaskStatus.CANCELLED
+        task.result = TaskResult(task_id, task.robot, False, FailureReason.CANCELLED, reason)
+        self._pending.changed.append(task)
+        self._pending.cancels.append(Cancel(task.robot, task_id, reason))
+        record = self.robot(task.robot)
+        if record.task_id == task_id:
+            record.task_id = None
+
+    def running(self) -> Iterable[TaskRecord]:
+        return (t for t in self.tasks.values() if t.status is TaskStatus.RUNNING)
+
+    def tick(self, now: float) -> DispatchEvents:
+        """Detect lost robots, then give every free live robot a task (returned ones first)."""
+        for record in list(self.robots.values()):
+            self._check(record, now)
+        if not self.paused:
+            for record in sorted(self.robots.values(), key=lambda r: r.number):
+                if record.lost or record.task_id is not None or not self.is_live(record, now):
+                    continue
+                decision = self._take_requeued(record.number)
+                if decision is None:
+                    decision = self.scheduler.next_task(record.number, now)
+                if decision is None:
+                    continue
+                task = TaskRecord(self._next_id, record.number, decision, now)
+                self._next_id += 1
+                self.tasks[task.task_id] = task
+                record.task_id = task.task_id
+                self._pending.assignments.append(Assignment(task))
+                self._pending.changed.append(task)
+        events, self._pending = self._pending, DispatchEvents()
+        return events
+
+    def _take_requeued(self, robot: int) -> Decision | None:
+        for decision in self.requeued:
+            if decision.robot is None or decision.robot == robot:
+                self.requeued.remove(decision)
+                return decision
+        return None

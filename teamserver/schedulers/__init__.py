@@ -1,0 +1,1 @@
+"""Schedulers behind one interface (:class:`teamserver.schedulers.base.Scheduler`)."""

@@ -1,0 +1,1 @@
+"""Generated protobuf modules of package rcll_team (see protos/generate.py)."""
