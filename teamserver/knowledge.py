@@ -137,8 +137,11 @@ class KnowledgeBase:
         self.certain: dict[str, int] = {}
         self._log_odds: dict[str, dict[int, float]] = defaultdict(dict)
         self._lights: dict[str, Counter[tuple[int, LampPattern]]] = defaultdict(Counter)
+        self._mirror = {z: layout.mirror(z) for z in layout.zones}
+        self._mate = {m: counterpart(m) for m in self.machines}
+        self._merged: dict[str, dict[int, float]] = {m: {} for m in self.machines}
         self._version = 0
-        self._cache: tuple[int, dict[str, Placement]] | None = None
+        self._cache: tuple[int, dict[str, Placement], dict[int, str]] | None = None
 
     # -- what the referee box told us ------------------------------------------------------
     def set_exploration_info(
@@ -171,15 +174,16 @@ class KnowledgeBase:
         if cell is None:
             return
         if isinstance(sighting, MachineSighting):
-            if sighting.machine not in self.machines:
+            if sighting.machine not in self._mate:
                 return
             cell.counts[sighting.machine] = cell.counts.get(sighting.machine, 0.0) + 1.0
+            self._merge(sighting.machine, sighting.zone, 1.0)
             p = min(max(sighting.confidence, 0.5), 0.999)
             n = len(self.layout.zones)
             weight = math.log(p * (n - 1) / (1 - p))
             self._evidence(sighting.machine, sighting.zone, weight)
         elif isinstance(sighting, LightSighting):
-            if sighting.machine not in self.machines:
+            if sighting.machine not in self._mate:
                 return
             self._lights[pair_of(sighting.machine)][(sighting.zone, sighting.pattern)] += 1
             if cell.state is ZoneState.SCHEDULED:
@@ -189,8 +193,9 @@ class KnowledgeBase:
                 cell.state = ZoneState.LIGHT_FOUND
         else:
             factor = 1.0 - self.decay
-            for machine in cell.counts:
-                cell.counts[machine] *= factor
+            for machine, old in cell.counts.items():
+                cell.counts[machine] = old * factor
+                self._merge(machine, sighting.zone, old * factor - old)
             for machine in self.machines:
                 self._evidence(machine, sighting.zone, math.log(self.miss_rate))
         cell.observations.append(sighting)
@@ -202,20 +207,16 @@ class KnowledgeBase:
         self._log_odds[mate][mirror] = self._log_odds[mate].get(mirror, 0.0) + weight
 
     # -- Algorithm 2 and 3 -----------------------------------------------------------------
+    def _merge(self, machine: str, zone: int, delta: float) -> None:
+        row = self._merged[machine]
+        row[zone] = row.get(zone, 0.0) + delta
+        mate_row, mirror = self._merged[self._mate[machine]], self._mirror[zone]
+        mate_row[mirror] = mate_row.get(mirror, 0.0) + delta
+
     def merged_counts(self) -> dict[str, dict[int, float]]:
-        """Algorithm 2: per machine, its counts plus its counterpart's counts mirrored."""
-        merged: dict[str, dict[int, float]] = defaultdict(dict)
-        mirror = self.layout.mirror
-        for cell in self.zones.values():
-            for machine, count in cell.counts.items():
-                if count <= 0.0:
-                    continue
-                row = merged[machine]
-                row[cell.number] = row.get(cell.number, 0.0) + count
-                mate_row = merged[counterpart(machine)]
-                m = mirror(cell.number)
-                mate_row[m] = mate_row.get(m, 0.0) + count
-        return merged
+        """Algorithm 2: per machine, its counts plus its counterpart's counts mirrored (kept
+        up to date on every observation; do not modify)."""
+        return self._merged
 
     def _allowed(self, machine: str, zone: int) -> bool:
         zones = self.team_zones.get(machine_team(machine))
@@ -224,8 +225,11 @@ class KnowledgeBase:
     def conflict_free(self) -> dict[str, Placement]:
         """Algorithm 3: at most one zone per machine and one machine per zone, mirror-consistent
         (cached until the next observation)."""
+        return self._placement()[0]
+
+    def _placement(self) -> tuple[dict[str, Placement], dict[int, str]]:
         if self._cache is not None and self._cache[0] == self._version:
-            return self._cache[1]
+            return self._cache[1], self._cache[2]
         placed: dict[str, Placement] = {}
         used: set[int] = set()
         mirror = self.layout.mirror
@@ -233,7 +237,7 @@ class KnowledgeBase:
             zone = self.certain[machine]
             placed[machine] = Placement(zone, math.inf, certain=True)
             used.add(zone)
-        merged = self.merged_counts()
+        merged = self._merged
         cyan = {pair_of(m): m for m in self.machines if machine_team(m) is Team.CYAN}
         candidates: list[tuple[float, str, int]] = []
         for pair, machine in cyan.items():
@@ -251,20 +255,19 @@ class KnowledgeBase:
             placed[machine] = Placement(zone, -neg_count)
             placed[counterpart(machine)] = Placement(mirror_zone, -neg_count)
             used.update((zone, mirror_zone))
-        self._cache = (self._version, placed)
-        return placed
+        by_zone = {p.zone: machine for machine, p in placed.items()}
+        self._cache = (self._version, placed, by_zone)
+        return placed, by_zone
 
     def machine_in(self, zone: int) -> str | None:
         """The machine the conflict-free field places in ``zone``."""
-        for machine, placement in self.conflict_free().items():
-            if placement.zone == zone:
-                return machine
-        return None
+        return self._placement()[1].get(zone)
 
     def count_in(self, zone: int) -> float:
         """The conflict-free count of the machine placed in ``zone`` (0 if none)."""
-        machine = self.machine_in(zone)
-        return 0.0 if machine is None else self.conflict_free()[machine].count
+        placed, by_zone = self._placement()
+        machine = by_zone.get(zone)
+        return 0.0 if machine is None else placed[machine].count
 
     # -- belief (section 3.4) --------------------------------------------------------------
     def belief(self, machine: str) -> dict[int, float]:
