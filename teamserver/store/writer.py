@@ -1,0 +1,167 @@
+"""Batched writes off the decision path: rows are queued at once, committed in batches.
+
+:meth:`StoreWriter.put` never waits; a background task takes everything queued so far (up to
+``max_batch`` rows), writes it in one transaction (consecutive rows of one table and kind as one
+executemany), commits, and only then runs each row's ``on_commit`` callback: that is where an
+observation becomes acknowledged. A failing commit is retried with backoff and nothing is dropped;
+a row that violates a uniqueness constraint is skipped (``ignore_duplicates``, for observations a
+robot re-sent) or updated (``upsert_keys``).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import enum
+import itertools
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import structlog
+from sqlalchemy import Table, update
+from sqlalchemy.dialects import postgresql, sqlite
+from sqlalchemy.exc import SQLAlchemyError
+from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine
+
+log = structlog.get_logger("teamserver.store")
+
+
+class WriteKind(enum.Enum):
+    INSERT = "insert"
+    INSERT_NEW = "insert-new"  # skip rows that violate a unique index
+    UPSERT = "upsert"
+    UPDATE = "update"  # update where the key columns match
+
+
+@dataclass(frozen=True, slots=True)
+class Write:
+    table: Table
+    values: dict[str, Any]
+    kind: WriteKind = WriteKind.INSERT
+    keys: tuple[str, ...] = ()  # conflict target (UPSERT) or match columns (UPDATE)
+    on_commit: Callable[[], None] | None = None
+
+
+@dataclass
+class WriterStats:
+    rows: int = 0
+    batches: int = 0
+    failures: int = 0
+    largest_batch: int = 0
+
+
+@dataclass
+class _Flush:
+    done: asyncio.Future[None] = field(
+        default_factory=lambda: asyncio.get_running_loop().create_future()
+    )
+
+
+class StoreWriter:
+    """One writer task per engine."""
+
+    def __init__(self, engine: AsyncEngine, max_batch: int = 5000) -> None:
+        self.engine = engine
+        self.max_batch = max_batch
+        self.stats = WriterStats()
+        self._queue: asyncio.Queue[Write | _Flush] = asyncio.Queue()
+        self._task: asyncio.Task[None] | None = None
+        self._dialect = engine.dialect.name
+
+    def start(self) -> None:
+        if self._task is None:
+            self._task = asyncio.get_running_loop().create_task(self._run(), name="store-writer")
+
+    def put(self, write: Write) -> None:
+        """Queue one row; returns at once."""
+        self._queue.put_nowait(write)
+
+    @property
+    def pending(self) -> int:
+        return self._queue.qsize()
+
+    async def flush(self) -> None:
+        """Wait until everything queued before this call is committed."""
+        marker = _Flush()
+        self._queue.put_nowait(marker)
+        await marker.done
+
+    async def close(self) -> None:
+        """Commit what is queued, then stop."""
+        if self._task is None:
+            return
+        await self.flush()
+        self._task.cancel()
+        with contextlib.suppress(asyncio.CancelledError):
+            await self._task
+        self._task = None
+
+    async def _run(self) -> None:
+        while True:
+            batch: list[Write] = []
+            markers: list[_Flush] = []
+            item = await self._queue.get()
+            while True:
+                if isinstance(item, _Flush):
+                    markers.append(item)
+                    break  # commit what is before the marker, then release it
+                batch.append(item)
+                if len(batch) >= self.max_batch or self._queue.empty():
+                    break
+                item = self._queue.get_nowait()
+            if batch:
+                await self._commit(batch)
+            for marker in markers:
+                if not marker.done.done():
+                    marker.done.set_result(None)
+
+    async def _commit(self, batch: list[Write]) -> None:
+        delay = 0.05
+        while True:
+            try:
+                async with self.engine.begin() as conn:
+                    for (table, kind, keys), group in itertools.groupby(
+                        batch, key=lambda w: (w.table, w.kind, w.keys)
+                    ):
+                        await self._execute(conn, table, kind, keys, [w.values for w in group])
+                break
+            except SQLAlchemyError as error:
+                self.stats.failures += 1
+                log.warning("store commit failed; retrying", error=str(error), rows=len(batch))
+                await asyncio.sleep(delay)
+                delay = min(2.0, delay * 2)
+        self.stats.rows += len(batch)
+        self.stats.batches += 1
+        self.stats.largest_batch = max(self.stats.largest_batch, len(batch))
+        for write in batch:
+            if write.on_commit is not None:
+                try:
+                    write.on_commit()
+                except Exception:  # a callback must not stop the writer
+                    log.exception("store on_commit callback failed")
+
+    async def _execute(
+        self,
+        conn: AsyncConnection,
+        table: Table,
+        kind: WriteKind,
+        keys: tuple[str, ...],
+        rows: list[dict[str, Any]],
+    ) -> None:
+        if kind is WriteKind.UPDATE:
+            for row in rows:
+                where = [table.c[k] == row[k] for k in keys]
+                values = {k: v for k, v in row.items() if k not in keys}
+                await conn.execute(update(table).where(*where).values(**values))
+            return
+        insert = postgresql.insert if self._dialect == "postgresql" else sqlite.insert
+        stmt = insert(table)
+        if kind is WriteKind.INSERT_NEW:
+            stmt = stmt.on_conflict_do_nothing()
+        elif kind is WriteKind.UPSERT:
+            columns = {c for row in rows for c in row} - set(keys)
+            stmt = stmt.on_conflict_do_update(
+                index_elements=list(keys), set_={c: stmt.excluded[c] for c in columns}
+            )
+        await conn.execute(stmt, rows)

@@ -1,0 +1,143 @@
+"""The SQL store on SQLite and PostgreSQL: migrations, batched writes, acks on commit, resume."""
+
+from __future__ import annotations
+
+import pytest
+from alembic.autogenerate import compare_metadata
+from alembic.migration import MigrationContext
+from sqlalchemy import func, select
+
+from teamserver.dispatch import TaskRecord, TaskStatus
+from teamserver.knowledge import EmptyZoneSighting, LightSighting, MachineSighting
+from teamserver.lights import LampPattern, LampState
+from teamserver.referee_view import Order
+from teamserver.schedulers.base import Decision, ReportEntry
+from teamserver.store import models as m
+from teamserver.store.store import Store
+from teamserver.tasks import TaskKind, TaskResult, TaskSpec
+from tests.conftest import UNIT
+
+pytestmark = pytest.mark.timeout(60 * UNIT)
+ON, OFF = LampState.ON, LampState.OFF
+
+
+async def opened(url: str, clock: list[float] | None = None) -> Store:
+    wall = clock or [1000.0]
+    store = Store(url, wall_clock=lambda: wall[0])
+    await store.open()
+    return store
+
+
+async def test_migrations_create_exactly_the_models_tables(store_url: str) -> None:
+    store = await opened(store_url)
+    try:
+        async with store.engine.connect() as conn:
+            diff = await conn.run_sync(
+                lambda c: compare_metadata(MigrationContext.configure(c), m.Base.metadata)
+            )
+        assert diff == []
+        await store.open()  # upgrading an up-to-date store is a no-op
+    finally:
+        await store.close()
+
+
+async def test_an_observation_is_acknowledged_only_once_committed(store_url: str) -> None:
+    store = await opened(store_url)
+    try:
+        match = await store.begin_match("t", 0, "Carologistics", "exploration", {"k": 0.5})
+        acked: list[int] = []
+        for oid in (1, 2, 1):  # the third is a robot's re-send of the first
+            store.record_sighting(
+                oid, oid, MachineSighting(1, 3, "C-RS1"), on_commit=lambda o=oid: acked.append(o)
+            )
+        assert acked == []  # nothing is acknowledged before the commit
+        await store.flush()
+        assert acked == [1, 2, 1]
+        other = Store(store_url)
+        async with other.engine.connect() as conn:
+            rows = (
+                await conn.execute(
+                    select(func.count())
+                    .select_from(m.RobotObservation)
+                    .where(m.RobotObservation.match_id == match.id)
+                )
+            ).scalar()
+        await other.engine.dispose()
+        assert rows == 2
+    finally:
+        await store.close()
+
+
+async def test_a_match_is_resumed_with_its_observations_reports_and_tasks(store_url: str) -> None:
+    clock = [1000.0]
+    store = await opened(store_url, clock)
+    match = await store.begin_match("final", 1, "Solidus", "exploration", {"o_min": 25})
+    assert not match.resumed
+    pattern = LampPattern(ON, OFF, ON)
+    store.record_sighting(1, 10, MachineSighting(2, 24, "M-CS1", 0.9, 12.5))
+    store.record_sighting(2, 11, EmptyZoneSighting(2, 17, 13.0))
+    store.record_sighting(3, 12, LightSighting(2, 24, "M-CS1", pattern, 0.8, 14.0))
+    store.record_game_state(("Carologistics", "Solidus"), (0, 8), 15.0, 20, 2)
+    store.record_report(ReportEntry("M-CS1", 24, None, "count"), 15.0)
+    store.record_report_ack("M-CS1", 16.0)
+    spec = TaskSpec(TaskKind.EXPLORE, machine="M-CS1", zone=24)
+    task = TaskRecord(7, 2, Decision(spec, "swapped zone", key="Z24"), 11.0)
+    store.record_task(task, "exploration")
+    done = TaskRecord(
+        8, 3, Decision(TaskSpec(TaskKind.EXPLORE, zone=17), "random", key="Z17"), 11.0
+    )
+    store.record_task(done, "exploration")
+    done.status, done.result = TaskStatus.SUCCEEDED, TaskResult(8, 3, True)
+    store.record_task_status(done, 13.0)
+    store.record_orders([Order(1, 0, 2, (), 2, 1, 0, 0.0, 900.0, 2)], 1)
+    store.record_orders([Order(1, 0, 2, (), 2, 1, 1, 0.0, 900.0, 2)], 1)  # updated in place
+    store.record_rings({1: 2, 2: 1})
+    store.record_decision(11.0, "exploration", "task", "swapped zone", robot=2, task_id=7)
+    store.record_phase(20, finished=False)
+    await store.close()
+
+    clock[0] = 1100.0
+    again = await opened(store_url, clock)
+    try:
+        resumed = await again.begin_match("final", 1, "Solidus", "exploration", {})
+        assert resumed.resumed and resumed.id == match.id
+        snap = await again.load()
+        assert [s for _r, _o, s in snap.sightings] == [
+            MachineSighting(2, 24, "M-CS1", 0.9, 12.5),
+            EmptyZoneSighting(2, 17, 13.0),
+            LightSighting(2, 24, "M-CS1", pattern, 0.8, 14.0),
+        ]
+        assert [(r, o) for r, o, _s in snap.sightings] == [(2, 10), (2, 11), (2, 12)]
+        assert snap.max_arrival == 3 and snap.reports == [("M-CS1", 24, None)]
+        assert [(t.task_id, t.status, t.spec) for t in snap.tasks] == [
+            (7, "running", {"kind": "explore", "machine": "M-CS1", "zone": 24}),
+            (8, "succeeded", {"kind": "explore", "zone": 17}),
+        ]
+        assert snap.max_task_id == 8 and snap.last_phase == 20
+        async with again.engine.connect() as conn:
+            delivered = (
+                (await conn.execute(select(m.ProductOrder.quantity_delivered_magenta)))
+                .scalars()
+                .all()
+            )
+        assert delivered == [1]
+        other = await again.begin_match("other", 1, "Solidus", "random", {})
+        assert not other.resumed and other.id != match.id
+    finally:
+        await again.close()
+
+
+async def test_a_stale_or_finished_match_is_not_resumed(store_url: str) -> None:
+    clock = [1000.0]
+    store = await opened(store_url, clock)
+    try:
+        first = await store.begin_match("m", 0, "A", "exploration", {})
+        clock[0] = 5000.0  # long silent: a new match
+        second = await store.begin_match("m", 0, "A", "exploration", {}, resume_window=900.0)
+        assert not second.resumed and second.id != first.id
+        store.record_phase(40, finished=True)
+        await store.flush()
+        third = await store.begin_match("m", 0, "A", "exploration", {})
+        assert not third.resumed
+    finally:
+        await store.close()
