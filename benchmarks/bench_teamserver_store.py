@@ -65,9 +65,7 @@ async def ceiling(url: str, n: int) -> float:
     ]  # fmt: skip
     start = time.perf_counter()
     async with store.engine.begin() as conn:
-        await conn.execute(
-            sqlite.insert(m.RobotObservation.__table__).on_conflict_do_nothing(), rows
-        )  # type: ignore[arg-type]
+        await conn.execute(sqlite.insert(m.RobotObservation).on_conflict_do_nothing(), rows)
     elapsed = time.perf_counter() - start
     await store.close()
     return n / elapsed
