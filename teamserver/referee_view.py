@@ -102,21 +102,23 @@ class RefereeView:
         if Team(msg.team_color) is self.team:
             self.reported = set(msg.reported_machines)
 
-    def on_machine_info(self, msg: MachineInfo_pb2.MachineInfo) -> list[MachineView]:
-        """Team MachineInfo; returns the machines whose state changed."""
+    def on_machine_info(self, msg: MachineInfo_pb2.MachineInfo, now: float) -> list[MachineView]:
+        """Team MachineInfo (``now``: the teamserver's clock); returns the machines that
+        changed."""
         changed: list[MachineView] = []
         for m in msg.machines:
             if m.HasField("team_color") and Team(m.team_color) is not self.team:
                 continue
             view = self.machines.setdefault(m.name, MachineView(m.name))
             state = parse_state(m.state) if m.HasField("state") else view.state
-            if state is not view.state:
+            zone = m.zone if m.HasField("zone") else view.zone
+            if state is not view.state or zone != view.zone:
                 changed.append(view)
             view.state = state
             view.type = m.type or view.type
-            view.zone = m.zone if m.HasField("zone") else view.zone
+            view.zone = zone
             view.rings = tuple(m.ring_colors) or view.rings
-            view.seen_at = self.game_time
+            view.seen_at = now
         return changed
 
     def on_ring_info(self, msg: RingInfo_pb2.RingInfo) -> None:

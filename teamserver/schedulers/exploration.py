@@ -11,7 +11,8 @@ Decisions of this implementation where the thesis is silent (docs/teamserver.md)
 * Only zones the ExplorationInfo lists for the team are explored (they hold all its machines);
   before ExplorationInfo arrived, every zone is a candidate.
 * Scheduled and reported zones are never handed out again; the random fallback draws among the
-  unexplored zones, then among the explored ones; when nothing is left the robot gets no task.
+  unexplored zones, then among the explored ones; when nothing is left, or every machine of the
+  team has both fields reported, the robot gets no task.
 * Reports: a machine's zone goes out once its conflict-free count reaches O_min (and is above
   zero, so O_min = 0 still needs one observation); its type string once the light pattern seen in
   that zone pairs with an ExplorationInfo signal. Each field is proposed once; a zone becomes
@@ -115,7 +116,14 @@ class ExplorationScheduler:
             + by_count(ZoneState.LIGHT_FOUND)
         )
 
+    def done(self) -> bool:
+        """Every machine of the team has its zone and type reported."""
+        own = self.book.own_machines()
+        return all(m in self.book.zone_sent and m in self.book.type_sent for m in own)
+
     def next_task(self, robot: int, now: float) -> Decision | None:
+        if self.done():
+            return None  # nothing left that could score
         queue = self.queue()
         if queue:
             zone, reason = queue[0], f"Algorithm 4 queue head (count {self.kb.count_in(queue[0])})"

@@ -4,8 +4,11 @@
 ``max_batch`` rows), writes it in one transaction (consecutive rows of one table and kind as one
 executemany), commits, and only then runs each row's ``on_commit`` callback: that is where an
 observation becomes acknowledged. A failing commit is retried with backoff and nothing is dropped;
-a row that violates a uniqueness constraint is skipped (``ignore_duplicates``, for observations a
-robot re-sent) or updated (``upsert_keys``).
+a row that violates a uniqueness constraint is skipped (``INSERT_NEW``, for observations a
+robot re-sent) or updated (``UPSERT``). A commit that fails because the database is unreachable
+or busy is retried with backoff and nothing is dropped; a batch that fails for another reason
+is written row by row, and a row that the database refuses is logged and dropped without its
+callback (an observation then stays unacknowledged, and its robot sends it again).
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from typing import Any
 import structlog
 from sqlalchemy import Table, update
 from sqlalchemy.dialects import postgresql, sqlite
-from sqlalchemy.exc import SQLAlchemyError
+from sqlalchemy.exc import DBAPIError, OperationalError, SQLAlchemyError
 from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine
 
 log = structlog.get_logger("teamserver.store")
@@ -120,26 +123,41 @@ class StoreWriter:
         delay = 0.05
         while True:
             try:
-                async with self.engine.begin() as conn:
-                    for (table, kind, keys), group in itertools.groupby(
-                        batch, key=lambda w: (w.table, w.kind, w.keys)
-                    ):
-                        await self._execute(conn, table, kind, keys, [w.values for w in group])
+                await self._write(batch)
+                committed = batch
                 break
-            except SQLAlchemyError as error:
+            except (OperationalError, ConnectionError, OSError) as error:
                 self.stats.failures += 1
-                log.warning("store commit failed; retrying", error=str(error), rows=len(batch))
+                log.warning("store unavailable; retrying", error=str(error), rows=len(batch))
                 await asyncio.sleep(delay)
                 delay = min(2.0, delay * 2)
-        self.stats.rows += len(batch)
+            except (SQLAlchemyError, DBAPIError) as error:
+                self.stats.failures += 1
+                log.warning("store batch refused; writing row by row", error=str(error))
+                committed = []
+                for write in batch:
+                    try:
+                        await self._write([write])
+                        committed.append(write)
+                    except SQLAlchemyError as row_error:
+                        log.error("store row dropped", table=write.table.name, error=str(row_error))
+                break
+        self.stats.rows += len(committed)
         self.stats.batches += 1
         self.stats.largest_batch = max(self.stats.largest_batch, len(batch))
-        for write in batch:
+        for write in committed:
             if write.on_commit is not None:
                 try:
                     write.on_commit()
                 except Exception:  # a callback must not stop the writer
                     log.exception("store on_commit callback failed")
+
+    async def _write(self, batch: list[Write]) -> None:
+        async with self.engine.begin() as conn:
+            for (table, kind, keys, _columns), group in itertools.groupby(
+                batch, key=lambda w: (w.table, w.kind, w.keys, tuple(w.values))
+            ):
+                await self._execute(conn, table, kind, keys, [w.values for w in group])
 
     async def _execute(
         self,

@@ -1,0 +1,3 @@
+from teamserver.cli import main
+
+main()

@@ -1,0 +1,55 @@
+"""The teamserver's time: the referee box's game time, made continuous across phases.
+
+The referee box's GameState carries the game time of the current phase (reset at every phase)
+once a second. :class:`MatchClock` turns that into one monotonic clock: it advances by the game
+time that passed between GameStates (a new phase adds its own time from its start), and between
+GameStates it extrapolates with the wall clock at the observed rate of game time per wall second,
+never by more than ``max_extrapolation`` game seconds. A paused game stops the clock. Everything
+that decides on time (robot timeouts, re-sends, schedulers) reads this clock, so the teamserver
+plays the same at any simulation speed. The clock starts at 0 with the first GameState it sees.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+
+class MatchClock:
+    def __init__(
+        self,
+        wall: Callable[[], float] = time.monotonic,
+        rate: float = 1.0,
+        max_extrapolation: float = 2.0,
+    ) -> None:
+        self._wall = wall
+        self.rate = rate
+        self.max_extrapolation = max_extrapolation
+        self._base = 0.0
+        self._phase: int | None = None
+        self._phase_time = 0.0
+        self._running = False
+        self._at_wall = wall()
+        self._last = 0.0
+
+    def update(self, phase: int, phase_time: float, running: bool) -> float:
+        """A GameState arrived; returns the clock's time."""
+        wall = self._wall()
+        if self._phase is not None:
+            advance = phase_time - self._phase_time if phase == self._phase else phase_time
+            if advance > 0:
+                elapsed = wall - self._at_wall
+                if self._running and elapsed > 0.2:  # learn the speed (ignore bursts)
+                    observed = advance / elapsed
+                    self.rate = min(100.0, max(0.05, 0.5 * self.rate + 0.5 * observed))
+                self._base += advance
+        self._phase, self._phase_time, self._running = phase, phase_time, running
+        self._at_wall = wall
+        return self.now()
+
+    def now(self) -> float:
+        extra = 0.0
+        if self._running:
+            extra = min(self.max_extrapolation, (self._wall() - self._at_wall) * self.rate)
+        self._last = max(self._last, self._base + extra)
+        return self._last

@@ -1,0 +1,392 @@
+"""The teamserver's brain without I/O: messages in, messages out, all on the match clock.
+
+:class:`TeamCore` is fed what the referee box and the robots send (already parsed) together with
+the current time, and :meth:`TeamCore.tick` returns what to send: tasks, cancels and acks to
+robots, MachineReport and PrepareMachine to the referee box. The store is given every row as it
+happens (its calls only queue; see :mod:`teamserver.store.writer`); acknowledgements to robots
+are produced only once the store has committed what they acknowledge.
+
+Phases: in EXPLORATION the configured exploration scheduler (Algorithm 4 or the random baseline)
+plays, in PRODUCTION the production scheduler; outside those, and while the game is not running,
+no task goes out (reports still do while paused, as the referee box accepts them then).
+"""
+
+from __future__ import annotations
+
+import random
+from collections import defaultdict
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import structlog
+from google.protobuf.message import Message
+
+from field_model import Team
+from teamserver import team_link
+from teamserver.dispatch import Dispatcher, DispatchEvents, TaskRecord, TaskStatus, Verdict
+from teamserver.knowledge import KnowledgeBase
+from teamserver.referee_view import Phase, RefereeView
+from teamserver.reporting import PrepareBook, ReportBook
+from teamserver.schedulers.base import Decision, Scheduler
+from teamserver.schedulers.exploration import ExplorationScheduler
+from teamserver.schedulers.production import ProductionScheduler
+from teamserver.schedulers.random_baseline import RandomBaselineScheduler
+from teamserver.tasks import MachinePoint, TaskKind, TaskSpec
+from wireformat.msgs.llsf_msgs import (
+    BeaconSignal_pb2,
+    ExplorationInfo_pb2,
+    GameState_pb2,
+    MachineInfo_pb2,
+    MachineReport_pb2,
+    OrderInfo_pb2,
+    RingInfo_pb2,
+)
+from wireformat.msgs.rcll_team import PrsTask_pb2, TeamObservations_pb2
+
+if TYPE_CHECKING:
+    from teamserver.store.store import Snapshot, Store
+
+log = structlog.get_logger("teamserver")
+
+OBSERVATIONS = (
+    TeamObservations_pb2.MachineObservation,
+    TeamObservations_pb2.LightObservation,
+    TeamObservations_pb2.ZoneObservation,
+)
+
+
+@dataclass(frozen=True)
+class CoreSettings:
+    team: Team
+    team_name: str
+    scheduler: str = "exploration"  # or "random"
+    k: float = 0.5
+    o_min: float = 25.0
+    production: bool = True
+    max_products: int = 2
+    robot_timeout: float = 2.0
+    seed: int = 0
+    report_period: float = 1.0
+    report_repeats: int = 3
+    prepare_period: float = 1.0
+    cap_colors: dict[str, int] = field(default_factory=lambda: {"CS1": 2, "CS2": 1})
+
+
+@dataclass
+class Outbox:
+    to_robots: list[tuple[int, Message]] = field(default_factory=list)
+    to_refbox: list[Message] = field(default_factory=list)
+
+
+class TeamCore:
+    def __init__(self, settings: CoreSettings, recorder: Store | None = None) -> None:
+        self.settings = settings
+        self.team = settings.team
+        self.recorder = recorder
+        self.view = RefereeView(settings.team, settings.team_name)
+        self.kb = KnowledgeBase(
+            settings.team, decay=settings.k if settings.scheduler != "random" else 0.0
+        )
+        rng = random.Random(settings.seed)
+        self.exploration: ExplorationScheduler | RandomBaselineScheduler
+        if settings.scheduler == "random":
+            self.exploration = RandomBaselineScheduler(self.kb, rng)
+        elif settings.scheduler == "exploration":
+            self.exploration = ExplorationScheduler(self.kb, settings.o_min, rng)
+        else:
+            raise ValueError(f"unknown scheduler {settings.scheduler!r}")
+        self.production = ProductionScheduler(
+            self.view, dict(settings.cap_colors), max_products=settings.max_products
+        )
+        self.dispatcher = Dispatcher(self.exploration, settings.robot_timeout)
+        self.dispatcher.paused = True
+        self.reports = ReportBook(settings.team, settings.report_period, settings.report_repeats)
+        self.prepares = PrepareBook(settings.team, settings.prepare_period)
+        self.seen: set[tuple[int, int]] = set()  # (robot, observation id) taken in
+        self.arrival = 0
+        self._acks: dict[int, tuple[list[int], list[int]]] = defaultdict(lambda: ([], []))
+        self._phase: int | None = None
+        self._acked_machines: set[str] = set()
+
+    @property
+    def scheduler(self) -> Scheduler:
+        return self.dispatcher.scheduler
+
+    # -- recording helpers -----------------------------------------------------------------
+    def _decide(self, now: float, kind: str, reason: str, **kw: Any) -> None:
+        if self.recorder is not None:
+            self.recorder.record_decision(now, self.scheduler.name, kind, reason, **kw)
+
+    # -- referee box -----------------------------------------------------------------------
+    def on_refbox(self, msg: Message, now: float) -> None:
+        """A message from the public or the team channel."""
+        rec = self.recorder
+        if isinstance(msg, GameState_pb2.GameState):
+            self.view.on_game_state(msg)
+            if rec is not None:
+                rec.record_game_state(
+                    (msg.team_cyan, msg.team_magenta), (msg.points_cyan, msg.points_magenta),
+                    self.view.game_time, msg.phase, msg.state,
+                )  # fmt: skip
+            self._on_phase(now)
+        elif isinstance(msg, ExplorationInfo_pb2.ExplorationInfo):
+            before = (self.view.exploration_zones, self.view.signals)
+            self.view.on_exploration_info(msg)
+            if (self.view.exploration_zones, self.view.signals) != before:
+                zones = {t: zs for t, zs in self.view.exploration_zones.items()}
+                self.kb.set_exploration_info(zones, self.view.signals)
+                if rec is not None:
+                    rec.record_signals(self.view.signals)
+        elif isinstance(msg, MachineReport_pb2.MachineReportInfo):
+            self.view.on_machine_report_info(msg)
+            for machine in sorted(self.view.reported - self._acked_machines):
+                self._acked_machines.add(machine)
+                if rec is not None:
+                    rec.record_report_ack(machine, now)
+        elif isinstance(msg, MachineInfo_pb2.MachineInfo):
+            changed = self.view.on_machine_info(msg, now)
+            if self.view.phase == Phase.PRODUCTION:
+                for view in self.view.machines.values():
+                    if view.zone is not None and view.name not in self.kb.certain:
+                        self.kb.set_certain(view.name, view.zone)
+            if changed and rec is not None:
+                rec.record_machines(changed, int(self.team))
+        elif isinstance(msg, RingInfo_pb2.RingInfo):
+            before_costs = dict(self.view.ring_costs)
+            self.view.on_ring_info(msg)
+            if self.view.ring_costs != before_costs and rec is not None:
+                rec.record_rings(self.view.ring_costs)
+        elif isinstance(msg, OrderInfo_pb2.OrderInfo):
+            before_orders = dict(self.view.orders)
+            self.view.on_order_info(msg)
+            changed_orders = [o for i, o in self.view.orders.items() if before_orders.get(i) != o]
+            if changed_orders and rec is not None:
+                rec.record_orders(changed_orders, int(self.team))
+        elif isinstance(msg, BeaconSignal_pb2.BeaconSignal) and rec is not None:
+            time_ns = msg.time.sec * 1_000_000_000 + msg.time.nsec
+            rec.record_refbox_beacon(msg.seq, time_ns, msg.peer_name, msg.team_name)
+
+    def _on_phase(self, now: float) -> None:
+        phase = self.view.phase
+        if phase != self._phase:
+            self._phase = phase
+            if self.recorder is not None:
+                self.recorder.record_phase(phase, finished=phase == Phase.POST_GAME)
+            if phase == Phase.PRODUCTION and self.settings.production:
+                self.dispatcher.replace_scheduler(self.production, now, "production phase")
+                self._decide(now, "phase", "production: production scheduler")
+            elif phase == Phase.EXPLORATION and self.scheduler is not self.exploration:
+                self.dispatcher.replace_scheduler(self.exploration, now, "exploration phase")
+            log.info("phase", phase=Phase.Name(phase), game_time=now)  # type: ignore[arg-type]
+        playing = phase == Phase.EXPLORATION or (
+            phase == Phase.PRODUCTION and self.settings.production
+        )
+        self.dispatcher.paused = not (playing and self.view.running)
+
+    # -- robots ----------------------------------------------------------------------------
+    def robot_connected(self, robot: int, now: float) -> None:
+        self.dispatcher.link_up(robot, now)
+
+    def robot_disconnected(self, robot: int, now: float) -> None:
+        self.dispatcher.link_down(robot, now)
+        log.info("robot link down", robot=robot, game_time=now)
+
+    def on_robot(self, robot: int, msg: Message, now: float) -> None:
+        """A message on robot ``robot``'s link (the link was attached by its beacon)."""
+        if isinstance(msg, BeaconSignal_pb2.BeaconSignal):
+            pose = (msg.pose.x, msg.pose.y, msg.pose.ori) if msg.HasField("pose") else None
+            self.dispatcher.beacon(robot, now, msg.peer_name, pose)
+            if self.recorder is not None:
+                time_ns = msg.time.sec * 1_000_000_000 + msg.time.nsec
+                color = msg.team_color if msg.HasField("team_color") else None
+                self.recorder.record_robot_beacon(
+                    robot, msg.seq, time_ns, color, msg.peer_name, msg.team_name, pose
+                )
+        elif isinstance(msg, PrsTask_pb2.PrsTask):
+            self._on_result(robot, msg, now)
+        elif isinstance(msg, OBSERVATIONS):
+            self._on_observation(robot, msg, now)
+
+    def _on_result(self, robot: int, msg: PrsTask_pb2.PrsTask, now: float) -> None:
+        result = team_link.result_of(msg)
+        if result.robot != robot:
+            raise team_link.TeamLinkError(f"robot {robot} sent a result as robot {result.robot}")
+        verdict = self.dispatcher.result(result, now)
+        if verdict is not Verdict.ACCEPTED:
+            self._decide(
+                now, "stale", f"{verdict.value} result ignored", robot=robot, task_id=result.task_id
+            )
+            self._acks[robot][1].append(result.task_id)
+            return
+        task = self.dispatcher.tasks[result.task_id]
+        log.info(
+            "task result", robot=robot, task=task.task_id, success=result.success,
+            reason=result.reason.name, game_time=now,
+        )  # fmt: skip
+        ack = self._ack_later(robot, task=result.task_id)
+        if self.recorder is not None:
+            self.recorder.record_task_status(task, now, on_commit=ack)
+        else:
+            ack()
+
+    def _on_observation(self, robot: int, msg: Message, now: float) -> None:
+        sender, oid, sighting = team_link.sighting_of(msg)
+        if sender != robot:
+            raise team_link.TeamLinkError(f"robot {robot} sent an observation as robot {sender}")
+        ack = self._ack_later(robot, observation=oid)
+        if (robot, oid) in self.seen:
+            ack()  # a re-send of something taken in already
+            return
+        self.seen.add((robot, oid))
+        self.kb.add(sighting)
+        self.arrival += 1
+        if self.recorder is not None:
+            extra: dict[str, Any] = {}
+            pose = getattr(msg, "pose", None)
+            if pose is not None and msg.HasField("pose"):
+                extra = {"pose_x": pose.x, "pose_y": pose.y, "pose_theta": pose.ori}
+            if isinstance(msg, TeamObservations_pb2.LightObservation):
+                extra["machine_type"] = msg.machineType or None
+                extra["intern_id"] = msg.internId if msg.HasField("internId") else None
+            self.recorder.record_sighting(self.arrival, oid, sighting, extra, on_commit=ack)
+        else:
+            ack()
+
+    def _ack_later(
+        self, robot: int, observation: int | None = None, task: int | None = None
+    ) -> Any:
+        def ack() -> None:
+            if observation is not None:
+                self._acks[robot][0].append(observation)
+            if task is not None:
+                self._acks[robot][1].append(task)
+
+        return ack
+
+    # -- the tick --------------------------------------------------------------------------
+    def tick(self, now: float) -> Outbox:
+        out = Outbox()
+        events = self.dispatcher.tick(now)
+        self._dispatched(events, now, out)
+        if self.view.phase == Phase.EXPLORATION:
+            entries = self.scheduler.reports(now) if self.scheduler is self.exploration else []
+            for entry in entries:
+                log.info(
+                    "report",
+                    machine=entry.machine,
+                    zone=entry.zone,
+                    type=entry.type,
+                    reason=entry.reason,
+                )
+                self._decide(
+                    now,
+                    "report",
+                    entry.reason,
+                    detail={"machine": entry.machine, "zone": entry.zone, "type": entry.type},
+                )
+                if self.recorder is not None:
+                    self.recorder.record_report(entry, now)
+            self.reports.add(entries)
+            report = self.reports.due(now, self.view.reported)
+            if report is not None:
+                out.to_refbox.append(report)
+        live = {t.task_id for t in self.dispatcher.running()}
+        prepares, outcomes = self.prepares.due(now, self.view, live)
+        out.to_refbox.extend(prepares)
+        for outcome in outcomes:
+            p = outcome.pending
+            if self.recorder is not None:
+                state = None if outcome.state is None else outcome.state.value
+                self.recorder.record_prepare_outcome(p.prepare, p.first_sent, p.sends, state, now)
+        for robot in sorted(self._acks):
+            observations, tasks = self._acks[robot]
+            if observations or tasks:
+                out.to_robots.append((robot, team_link.ack_message(robot, observations, tasks)))
+        self._acks.clear()
+        return out
+
+    def _dispatched(self, events: DispatchEvents, now: float, out: Outbox) -> None:
+        rec = self.recorder
+        for robot in events.lost:
+            log.warning("robot lost", robot=robot, game_time=now)
+            self._decide(now, "lost", "robot silent or link down", robot=robot)
+        for robot in events.attached:
+            log.info("robot attached", robot=robot, game_time=now)
+        assigned = {a.task.task_id for a in events.assignments}
+        for task in events.changed:
+            if rec is None:
+                continue
+            if task.task_id in assigned:
+                rec.record_task(task, self.scheduler.name)
+            else:
+                rec.record_task_status(task, now)
+            if task.status is TaskStatus.REQUEUED:
+                self._decide(now, "requeue", "robot lost", robot=task.robot, task_id=task.task_id)
+        for cancel in events.cancels:
+            out.to_robots.append(
+                (cancel.robot, team_link.cancel_message(self.team, cancel.task_id, cancel.robot))
+            )
+            self._decide(now, "cancel", cancel.reason, robot=cancel.robot, task_id=cancel.task_id)
+        for a in events.assignments:
+            task = a.task
+            d = task.decision
+            log.info(
+                "task", robot=task.robot, task=task.task_id, what=d.spec.describe(),
+                reason=d.reason, game_time=now,
+            )  # fmt: skip
+            self._decide(
+                now,
+                "task",
+                d.reason,
+                robot=task.robot,
+                task_id=task.task_id,
+                detail={"task": d.spec.describe()},
+            )
+            out.to_robots.append(
+                (task.robot, team_link.task_message(self.team, task.task_id, task.robot, d.spec))
+            )
+            for prepare in d.prepares:
+                self.prepares.add(prepare, task.task_id, now)
+                if rec is not None:
+                    rec.record_prepare(prepare, task.task_id, now)
+
+    # -- restart ---------------------------------------------------------------------------
+    def restore(self, snapshot: Snapshot, now: float) -> None:
+        """Resume a match from the store (:class:`teamserver.store.store.Snapshot`): the
+        knowledge base from the committed observations, the reports sent (never sent again),
+        the task ids used, and the tasks in flight: exploration tasks wait ``robot_timeout``
+        for their robot to come back with the result, production tasks are withdrawn (their
+        plans are not persisted; the robot is told to cancel when it comes back)."""
+        for robot, oid, sighting in snapshot.sightings:
+            self.seen.add((robot, oid))
+            self.kb.add(sighting)
+        self.arrival = snapshot.max_arrival
+        for machine, zone, type_string in snapshot.reports:
+            self.exploration.book.restore(machine, zone, type_string)
+        self.dispatcher.reserve_ids(snapshot.max_task_id)
+        for stored in snapshot.tasks:
+            if stored.status != TaskStatus.RUNNING.value:
+                continue
+            spec = spec_from_row(stored.spec)
+            decision = Decision(spec, stored.reason, stored.key, robot=stored.pinned_robot)
+            record = TaskRecord(stored.task_id, stored.robot, decision, now)
+            if stored.scheduler in ("exploration", "random") and spec.kind is TaskKind.EXPLORE:
+                if spec.zone is not None:
+                    self.kb.schedule(spec.zone)
+                self.dispatcher.restore_task(record, now)
+                self.dispatcher.robot(stored.robot).connected = True  # until it is seen again
+            else:
+                record.status = TaskStatus.REQUEUED
+                self.dispatcher.restore_task(record, now)
+        log.info(
+            "resumed match", observations=len(snapshot.sightings), reports=len(snapshot.reports),
+            tasks=len(snapshot.tasks),
+        )  # fmt: skip
+
+
+def spec_from_row(row: dict[str, Any]) -> TaskSpec:
+    values = dict(row)
+    kind = TaskKind(values.pop("kind"))
+    if "point" in values:
+        values["point"] = MachinePoint(values["point"])
+    return TaskSpec(kind, **values)

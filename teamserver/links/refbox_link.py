@@ -1,0 +1,71 @@
+"""The referee-box link as a real team has it: the public peer and the team peer.
+
+The team peer switches to AES-128-CBC with the team's key once the public GameState names the
+team, and back to plaintext when the name disappears (as robots do, examples/robot_client.py).
+Until then the referee box may already encrypt: those datagrams are dropped quietly. Nothing here
+talks to the referee box's TCP port.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import structlog
+from google.protobuf.message import Message
+
+from wireformat.codec import CryptoSettings
+from wireformat.errors import ProtocolError
+from wireformat.msgs.llsf_msgs import GameState_pb2
+from wireformat.transport import Address, BroadcastPeer, Received
+
+log = structlog.get_logger("teamserver.refbox")
+
+
+class RefboxLink:
+    def __init__(
+        self,
+        host: str,
+        public: tuple[int, int],
+        team: tuple[int, int],
+        team_name: str,
+        team_color: int,
+        key: str | None,
+        on_message: Callable[[Message], None],
+    ) -> None:
+        self.team_name = team_name
+        self.team_color = team_color
+        self.key = key
+        self._on_message = on_message
+        self.dropped = 0
+        self.public = BroadcastPeer(host, public[0], public[1], on_message=self._on_public)
+        self.team = BroadcastPeer(
+            host, team[0], team[1], on_message=self._on_team, on_error=self._on_team_error
+        )
+
+    async def start(self) -> None:
+        await self.public.start()
+        await self.team.start()
+
+    def close(self) -> None:
+        self.public.close()
+        self.team.close()
+
+    def send(self, message: Message) -> None:
+        """Send on the team channel (MachineReport, PrepareMachine)."""
+        self.team.send(message)
+
+    def _on_public(self, received: Received) -> None:
+        msg = received.message
+        if isinstance(msg, GameState_pb2.GameState):
+            named = msg.team_cyan if self.team_color == 0 else msg.team_magenta
+            want = bool(self.key) and named == self.team_name
+            if want != self.team.crypto.enabled:
+                self.team.set_crypto(CryptoSettings(self.key) if want else None)
+                log.info("team channel", encrypted=want)
+        self._on_message(msg)
+
+    def _on_team(self, received: Received) -> None:
+        self._on_message(received.message)
+
+    def _on_team_error(self, error: ProtocolError, source: Address) -> None:
+        self.dropped += 1  # e.g. encrypted before our name was in GameState

@@ -1,0 +1,103 @@
+"""The robot server: TCP, any number of robots, each attached by the number in its beacon.
+
+A connection is anonymous until its first BeaconSignal of our team; from then on it is robot
+``number``'s link. A robot that connects again under its number takes over (the older connection
+is closed). Anything a robot sends that the teamserver cannot use is logged and counted; the
+connection stays up.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import structlog
+from google.protobuf.message import Message
+
+from teamserver.team_link import TeamLinkError
+from wireformat.msgs.llsf_msgs import BeaconSignal_pb2
+from wireformat.transport import NotConnected, Received, StreamConnection, StreamServer
+
+log = structlog.get_logger("teamserver.robots")
+
+
+class RobotServer:
+    def __init__(
+        self,
+        host: str,
+        port: int,
+        team_color: int,
+        on_attach: Callable[[int], None],
+        on_detach: Callable[[int], None],
+        on_message: Callable[[int, Message], None],
+    ) -> None:
+        self.team_color = team_color
+        self._on_attach = on_attach
+        self._on_detach = on_detach
+        self._on_message = on_message
+        self.by_robot: dict[int, StreamConnection] = {}
+        self.robot_of: dict[StreamConnection, int] = {}
+        self.errors = 0
+        self.server = StreamServer(
+            port, host, on_message=self._received, on_disconnect=self._closed
+        )
+
+    @property
+    def port(self) -> int:
+        return self.server.port
+
+    async def start(self) -> None:
+        await self.server.start()
+
+    async def close(self) -> None:
+        await self.server.close()
+
+    def send(self, robot: int, message: Message) -> bool:
+        conn = self.by_robot.get(robot)
+        if conn is None or not conn.is_open:
+            return False
+        try:
+            conn.send(message)
+        except NotConnected:
+            return False
+        return True
+
+    def broadcast(self, message: Message) -> None:
+        for robot in list(self.by_robot):
+            self.send(robot, message)
+
+    def _received(self, conn: StreamConnection, received: Received) -> None:
+        msg = received.message
+        robot = self.robot_of.get(conn)
+        if robot is None:
+            if not isinstance(msg, BeaconSignal_pb2.BeaconSignal):
+                self.errors += 1
+                log.warning("message before beacon", peer=str(conn.peer), type=msg.DESCRIPTOR.name)
+                return
+            if (
+                not msg.HasField("team_color")
+                or msg.team_color != self.team_color
+                or msg.number < 1
+            ):
+                self.errors += 1
+                log.warning("beacon refused", peer=str(conn.peer), number=msg.number)
+                return
+            robot = msg.number
+            old = self.by_robot.get(robot)
+            if old is not None and old is not conn:
+                self.robot_of.pop(old, None)
+                old.close()
+            self.by_robot[robot] = conn
+            self.robot_of[conn] = robot
+            log.info("robot link up", robot=robot, peer=str(conn.peer))
+            self._on_attach(robot)
+        try:
+            self._on_message(robot, msg)
+        except (TeamLinkError, ValueError) as error:
+            self.errors += 1
+            log.warning("bad message from robot", robot=robot, error=str(error))
+
+    def _closed(self, conn: StreamConnection, reason: str) -> None:
+        robot = self.robot_of.pop(conn, None)
+        if robot is not None and self.by_robot.get(robot) is conn:
+            del self.by_robot[robot]
+            self._on_detach(robot)
