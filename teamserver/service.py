@@ -43,7 +43,9 @@ def core_settings(s: TeamserverSettings) -> CoreSettings:
 class TeamserverService:
     def __init__(self, settings: TeamserverSettings) -> None:
         self.settings = settings
-        self.clock = MatchClock(rate=settings.game_speed)
+        self.clock = MatchClock(
+            rate=settings.game_speed, max_extrapolation=settings.clock_extrapolation
+        )
         self.store = Store(settings.store)
         self.core = TeamCore(core_settings(settings), self.store)
         self.refbox = RefboxLink(

@@ -79,6 +79,9 @@ class TeamserverSettings(BaseSettings):
     """Wall seconds between decision rounds."""
     game_speed: float = Field(default=1.0, gt=0)
     """First guess of game seconds per wall second (learned from GameState afterwards)."""
+    clock_extrapolation: float = Field(default=2.0, ge=0)
+    """At most this many game seconds are extrapolated beyond the latest GameState (0: the
+    clock moves only with GameState, for tests that drive game time exactly)."""
 
     @classmethod
     def settings_customise_sources(

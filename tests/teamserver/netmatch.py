@@ -264,7 +264,7 @@ class ScriptedRobot:
                         machineZone=zone,
                         machineZoneConfidence=0.95,
                         **common,
-                    )  # fmt: skip
+                    )
                 )
             red, yellow, green = self.truth.lights[machine[2:]]
             self._observe(
@@ -277,7 +277,7 @@ class ScriptedRobot:
                     green=green,
                     confidence=0.99,
                     **common,
-                )  # fmt: skip
+                )
             )
             result = prs.PrsTask(
                 teamColor=Team_pb2.CYAN, taskId=task.taskId, robotId=self.number,

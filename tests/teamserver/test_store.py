@@ -141,3 +141,51 @@ async def test_a_stale_or_finished_match_is_not_resumed(store_url: str) -> None:
         assert not third.resumed
     finally:
         await store.close()
+
+
+async def test_a_refused_row_is_dropped_without_its_ack_and_blocks_nothing(store_url: str) -> None:
+    from teamserver.store.writer import Write, WriteKind
+
+    store = await opened(store_url)
+    try:
+        await store.begin_match("t", 0, "A", "exploration", {})
+        acked: list[str] = []
+        table = m.RobotObservation.__table__
+        good = {
+            "match_id": store.match_id, "robot_id": 1, "machine_name": "C-BS", "machine_zone": 9,
+            "machine_zone_confidence": 1.0, "observation_time_game": 0.0, "arrival": 1,
+        }  # fmt: skip
+        store.writer.put(
+            Write(
+                table,
+                {**good, "robot_observation_id": 1},
+                WriteKind.INSERT_NEW,
+                on_commit=lambda: acked.append("a"),
+            )
+        )  # type: ignore[arg-type]
+        bad = {k: v for k, v in good.items() if k != "machine_name"}
+        store.writer.put(
+            Write(
+                table,
+                {**bad, "robot_observation_id": 2},
+                WriteKind.INSERT_NEW,
+                on_commit=lambda: acked.append("bad"),
+            )
+        )  # type: ignore[arg-type]
+        store.writer.put(
+            Write(
+                table,
+                {**good, "robot_observation_id": 3},
+                WriteKind.INSERT_NEW,
+                on_commit=lambda: acked.append("c"),
+            )
+        )  # type: ignore[arg-type]
+        await store.flush()
+        assert acked == ["a", "c"]
+        store.record_sighting(
+            4, 4, MachineSighting(1, 9, "C-BS"), on_commit=lambda: acked.append("d")
+        )
+        await store.flush()
+        assert acked == ["a", "c", "d"]
+    finally:
+        await store.close()

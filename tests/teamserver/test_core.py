@@ -1,0 +1,260 @@
+"""The I/O-free core: messages in, messages out, on an injected time."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from field_model import Team
+from teamserver.clock import MatchClock
+from teamserver.core import CoreSettings, TeamCore
+from teamserver.store.store import Snapshot, StoredTask
+from wireformat.msgs.llsf_msgs import (
+    BeaconSignal_pb2,
+    ExplorationInfo_pb2,
+    GameState_pb2,
+    MachineInfo_pb2,
+    MachineInstructions_pb2,
+    MachineReport_pb2,
+    OrderInfo_pb2,
+    RingInfo_pb2,
+)
+from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
+from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
+
+GS = GameState_pb2.GameState
+CYAN_ZONES = [1, 2, 3, 4, 5, 6, 7, 8, 9, 22, 11, 24]
+
+
+class FakeStore:
+    """Records every call; ``commit()`` runs the pending on_commit callbacks."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, tuple[Any, ...], dict[str, Any]]] = []
+        self.pending: list[Callable[[], None]] = []
+
+    def __getattr__(self, name: str) -> Callable[..., None]:
+        def record(*args: Any, **kwargs: Any) -> None:
+            self.calls.append((name, args, kwargs))
+            if kwargs.get("on_commit") is not None:
+                self.pending.append(kwargs["on_commit"])
+
+        return record
+
+    def commit(self) -> None:
+        pending, self.pending = self.pending, []
+        for callback in pending:
+            callback()
+
+    def names(self) -> list[str]:
+        return [c[0] for c in self.calls]
+
+
+def game_state(phase: int, t: float, state: int = GS.RUNNING) -> GameState_pb2.GameState:
+    gs = GS(state=state, phase=phase, team_cyan="Carologistics")  # type: ignore[arg-type]
+    gs.game_time.sec, gs.game_time.nsec = int(t), round((t % 1) * 1e9)
+    return gs
+
+
+def exploration_info() -> ExplorationInfo_pb2.ExplorationInfo:
+    info = ExplorationInfo_pb2.ExplorationInfo()
+    for z in CYAN_ZONES:
+        info.zones.add(zone=z, team_color=0)  # type: ignore[arg-type]
+    signal = info.signals.add(type="BStype01")
+    for color, state in ((0, 0), (1, 1), (2, 0)):  # yellow only
+        signal.lights.add(color=color, state=state)  # type: ignore[arg-type]
+    return info
+
+
+def beacon(number: int) -> BeaconSignal_pb2.BeaconSignal:
+    b = BeaconSignal_pb2.BeaconSignal(
+        seq=1,
+        team_name="Carologistics",
+        peer_name=f"R-{number}",
+        number=number,
+        team_color=0,  # type: ignore[arg-type]
+    )
+    b.time.sec, b.time.nsec = 0, 0
+    return b
+
+
+def core(store: FakeStore | None = None, **kw: Any) -> TeamCore:
+    settings = CoreSettings(Team.CYAN, "Carologistics", o_min=3, **kw)
+    c = TeamCore(settings, store)  # type: ignore[arg-type]
+    c.on_refbox(game_state(GS.EXPLORATION, 0.0), 0.0)
+    c.on_refbox(exploration_info(), 0.0)
+    return c
+
+
+def tasks(out: Any) -> dict[int, prs.PrsTask]:
+    return {r: m for r, m in out.to_robots if isinstance(m, prs.PrsTask) and not m.cancel}
+
+
+def test_exploration_tasks_go_to_beaconing_robots_swapped_zones_first() -> None:
+    c = core()
+    for r in (1, 2):
+        c.robot_connected(r, 0.0)
+        c.on_robot(r, beacon(r), 0.0)
+    sent = tasks(c.tick(0.0))
+    assert {r: m.exploreTask.zoneId for r, m in sent.items()} == {1: "Z22", 2: "Z24"}
+    assert sent[1].teamColor == 0 and sent[1].robotId == 1
+
+
+def test_no_task_outside_a_running_phase() -> None:
+    c = core()
+    c.on_refbox(game_state(GS.EXPLORATION, 1.0, GS.PAUSED), 1.0)
+    c.robot_connected(1, 1.0)
+    c.on_robot(1, beacon(1), 1.0)
+    assert tasks(c.tick(1.0)) == {}
+    c.on_refbox(game_state(GS.EXPLORATION, 1.0), 1.0)
+    assert tasks(c.tick(1.0))
+
+
+def test_observations_are_acknowledged_only_after_the_commit_and_reports_repeat() -> None:
+    store = FakeStore()
+    c = core(store)
+    c.robot_connected(1, 0.0)
+    c.on_robot(1, beacon(1), 0.0)
+    c.tick(0.0)
+    for oid in range(1, 4):
+        c.on_robot(1, obs.MachineObservation(
+            teamColor=0, observationId=oid, robotId=1, machineName="C-BS", machineZone=9,  # type: ignore[arg-type]
+            machineZoneConfidence=0.9,
+        ), 0.5)  # fmt: skip
+    c.on_robot(1, obs.LightObservation(
+        teamColor=0, observationId=4, robotId=1, machineName="M-BS", machineZone=21, red=0,  # type: ignore[arg-type]
+        yellow=1, green=0, confidence=0.9,
+    ), 0.5)  # fmt: skip
+    out = c.tick(0.5)
+    assert not [m for _r, m in out.to_robots if isinstance(m, obs.TeamLinkAck)]
+    [report] = [m for m in out.to_refbox if isinstance(m, MachineReport_pb2.MachineReport)]
+    assert [(e.name, e.zone, e.type) for e in report.machines] == [("C-BS", 9, "BStype01")]
+    store.commit()
+    acks = [m for _r, m in c.tick(0.6).to_robots if isinstance(m, obs.TeamLinkAck)]
+    assert [list(a.observationIds) for a in acks] == [[1, 2, 3, 4]]
+    # re-sent every second until MachineReportInfo lists it and it went out three times
+    assert not [m for m in c.tick(1.0).to_refbox if isinstance(m, MachineReport_pb2.MachineReport)]
+    assert [m for m in c.tick(1.5).to_refbox if isinstance(m, MachineReport_pb2.MachineReport)]
+    c.on_refbox(MachineReport_pb2.MachineReportInfo(reported_machines=["C-BS"], team_color=0), 1.6)  # type: ignore[arg-type]
+    assert [m for m in c.tick(2.5).to_refbox if isinstance(m, MachineReport_pb2.MachineReport)]
+    assert not [m for m in c.tick(3.5).to_refbox if isinstance(m, MachineReport_pb2.MachineReport)]
+    # a re-sent observation is acknowledged again but not counted twice
+    c.on_robot(1, obs.MachineObservation(
+        teamColor=0, observationId=1, robotId=1, machineName="C-BS", machineZone=9,  # type: ignore[arg-type]
+        machineZoneConfidence=0.9,
+    ), 4.0)  # fmt: skip
+    assert c.kb.zones[9].counts["C-BS"] == 3
+    assert store.names().count("record_report") == 1 and "record_report_ack" in store.names()
+
+
+def production_messages(c: TeamCore, t: float) -> None:
+    c.on_refbox(game_state(GS.PRODUCTION, t), t)
+    info = MachineInfo_pb2.MachineInfo(team_color=0)  # type: ignore[arg-type]
+    for name, zone in (
+        ("C-BS", 9),
+        ("C-DS", 4),
+        ("C-CS1", 24),
+        ("C-CS2", 2),
+        ("C-RS1", 3),
+        ("C-RS2", 22),
+    ):
+        m = info.machines.add(name=name, type=name[2:4], state="IDLE", zone=zone, team_color=0)  # type: ignore[arg-type]
+        if name == "C-RS1":
+            m.ring_colors.extend([1, 3])  # type: ignore[list-item]
+    c.on_refbox(info, t)
+    rings = RingInfo_pb2.RingInfo()
+    for color, cost in ((1, 2), (2, 1), (3, 0), (4, 0)):
+        rings.rings.add(ring_color=color, raw_material=cost)  # type: ignore[arg-type]
+    c.on_refbox(rings, t)
+    orders = OrderInfo_pb2.OrderInfo()
+    orders.orders.add(
+        id=1, complexity=0, base_color=2, cap_color=2, quantity_requested=1,  # type: ignore[arg-type]
+        quantity_delivered_cyan=0, quantity_delivered_magenta=0, delivery_period_begin=0,
+        delivery_period_end=900, delivery_gate=2,
+    )  # fmt: skip
+    c.on_refbox(orders, t)
+
+
+def test_production_cancels_exploration_work_and_prepares_until_the_machine_shows_it_took() -> None:
+    c = core()
+    c.robot_connected(1, 0.0)
+    c.on_robot(1, beacon(1), 0.0)
+    [explore] = tasks(c.tick(0.0)).values()
+    production_messages(c, 10.0)
+    assert c.kb.certain["C-RS2"] == 22 and c.kb.certain["M-RS2"] == 10
+    c.on_robot(1, beacon(1), 10.0)
+    out = c.tick(10.0)
+    assert [m.taskId for _r, m in out.to_robots if isinstance(m, prs.PrsTask) and m.cancel] == [
+        explore.taskId
+    ]
+    [task] = tasks(out).values()
+    assert task.HasField("prepareCapTask") and task.prepareCapTask.cap_station == "C-CS1"
+    [prepare] = [m for m in out.to_refbox if isinstance(m, MachineInstructions_pb2.PrepareMachine)]
+    assert prepare.machine == "C-CS1" and prepare.instruction_cs.operation == 1
+    assert not [
+        m for m in c.tick(10.5).to_refbox if isinstance(m, MachineInstructions_pb2.PrepareMachine)
+    ]
+    assert [
+        m for m in c.tick(11.0).to_refbox if isinstance(m, MachineInstructions_pb2.PrepareMachine)
+    ]
+    took = MachineInfo_pb2.MachineInfo(team_color=0)  # type: ignore[arg-type]
+    took.machines.add(name="C-CS1", type="CS", state="PREPARED", zone=24, team_color=0)  # type: ignore[arg-type]
+    c.on_refbox(took, 11.2)
+    assert not [
+        m for m in c.tick(12.5).to_refbox if isinstance(m, MachineInstructions_pb2.PrepareMachine)
+    ]
+
+
+def test_restore_replays_observations_and_never_reports_twice() -> None:
+    from teamserver.knowledge import MachineSighting
+
+    snap = Snapshot(
+        sightings=[(1, i, MachineSighting(1, 9, "C-BS")) for i in range(1, 5)],
+        max_arrival=4,
+        reports=[("C-BS", 9, None)],
+        tasks=[
+            StoredTask(
+                7,
+                2,
+                "exploration",
+                {"kind": "explore", "zone": 22},
+                "Z22",
+                "swapped",
+                None,
+                [],
+                3.0,
+                "running",
+            )
+        ],
+        max_task_id=7,
+    )
+    c = core()
+    c.restore(snap, 0.0)
+    assert c.kb.zones[9].counts["C-BS"] == 4 and (1, 3) in c.seen
+    assert c.exploration.reports(0.0) == []  # the zone went out before the restart
+    assert c.kb.zones[22].state.value == "SCHEDULED"
+    c.robot_connected(1, 0.0)
+    c.on_robot(1, beacon(1), 0.0)
+    [(_robot, task)] = tasks(c.tick(0.0)).items()
+    assert task.taskId == 8 and task.exploreTask.zoneId == "Z24"  # Z22 is still robot 2's
+    c.on_robot(2, beacon(2), 0.5)
+    c.robot_connected(2, 0.5)
+    c.on_robot(2, prs.PrsTask(teamColor=0, taskId=7, robotId=2, executionResult=1), 0.5)  # type: ignore[arg-type]
+    assert c.dispatcher.tasks[7].status.value == "succeeded"  # the task in flight is resolved
+
+
+def test_match_clock_is_continuous_across_phases_and_extrapolates_boundedly() -> None:
+    wall = [100.0]
+    clock = MatchClock(wall=lambda: wall[0], rate=1.0, max_extrapolation=2.0)
+    assert clock.update(GS.SETUP, 250.0, True) == 0.0  # starts at the first GameState
+    wall[0] = 101.0
+    assert clock.update(GS.SETUP, 251.0, True) == 1.0
+    wall[0] = 101.5
+    assert clock.now() == 1.5
+    wall[0] = 110.0
+    assert clock.now() == 3.0  # at most 2 s beyond the latest GameState
+    assert clock.update(GS.EXPLORATION, 0.5, True) == 3.0  # never backwards
+    wall[0] = 111.0
+    assert clock.update(GS.EXPLORATION, 1.5, False) == 3.0
+    wall[0] = 120.0
+    assert clock.now() == 3.0  # paused: no extrapolation
