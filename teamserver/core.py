@@ -40,6 +40,7 @@ from wireformat.msgs.llsf_msgs import (
     MachineReport_pb2,
     OrderInfo_pb2,
     RingInfo_pb2,
+    RobotInfo_pb2,
 )
 from wireformat.msgs.rcll_team import PrsTask_pb2, TeamObservations_pb2
 
@@ -162,6 +163,11 @@ class TeamCore:
             changed_orders = [o for i, o in self.view.orders.items() if before_orders.get(i) != o]
             if changed_orders and rec is not None:
                 rec.record_orders(changed_orders, int(self.team))
+        elif isinstance(msg, RobotInfo_pb2.RobotInfo):
+            before_robots = set(self.view.robots)
+            self.view.on_robot_info(msg)
+            if set(self.view.robots) != before_robots:
+                log.info("referee box sees robots", robots=sorted(self.view.robots))
         elif isinstance(msg, BeaconSignal_pb2.BeaconSignal) and rec is not None:
             time_ns = msg.time.sec * 1_000_000_000 + msg.time.nsec
             rec.record_refbox_beacon(msg.seq, time_ns, msg.peer_name, msg.team_name)

@@ -19,6 +19,7 @@ from wireformat.msgs.llsf_msgs import (
     MachineReport_pb2,
     OrderInfo_pb2,
     RingInfo_pb2,
+    RobotInfo_pb2,
 )
 
 Phase = GameState_pb2.GameState.Phase
@@ -72,6 +73,16 @@ class RefereeView:
     machines: dict[str, MachineView] = field(default_factory=dict)
     ring_costs: dict[int, int] = field(default_factory=dict)
     orders: dict[int, Order] = field(default_factory=dict)
+    robots: dict[int, float] = field(default_factory=dict)  # RobotInfo: our number -> last seen
+
+    def on_robot_info(self, msg: RobotInfo_pb2.RobotInfo) -> None:
+        """Which of our robots the referee box sees (the 2016-1 RobotInfo has no maintenance
+        state, so this is for the record and the log only)."""
+        self.robots = {
+            r.number: r.last_seen.sec + r.last_seen.nsec * 1e-9
+            for r in msg.robots
+            if Team(r.team_color) is self.team
+        }
 
     @property
     def named(self) -> bool:

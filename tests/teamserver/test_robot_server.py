@@ -30,8 +30,8 @@ CYAN_ZONES = [1, 2, 3, 4, 5, 6, 7, 8, 9, 22, 11, 24]
 class FakeRefbox:
     """Sends GameState and ExplorationInfo on the public channel, with the game time we say."""
 
-    def __init__(self, send: int, recv: int) -> None:
-        self.peer = BroadcastPeer("127.0.0.1", send, recv, on_message=lambda r: None)
+    def __init__(self, send: int, recv: int, host: str = "127.0.0.1") -> None:
+        self.peer = BroadcastPeer(host, send, recv, on_message=lambda r: None)
         self.time = 0.0
 
     def state(self, t: float) -> None:
@@ -233,5 +233,34 @@ async def test_a_robot_that_reconnects_is_attached_again_and_garbage_costs_nothi
         await again.client.close()
     finally:
         await r1.client.close()
+        refbox.peer.close()
+        await service.close()
+
+
+async def test_the_teamserver_and_a_robot_on_one_host_both_hear_the_referee_box(
+    tmp_path: Path,
+) -> None:
+    send, recv = free_udp_port(), free_udp_port()  # the refbox's public pair
+    settings = load_settings(
+        key=None, store_url=f"sqlite+aiosqlite:///{tmp_path / 'store.sqlite'}",
+        refbox_host="127.255.255.255", public_send=recv, public_recv=send,
+        team_send=free_udp_port(), team_recv=free_udp_port(), robot_host="127.0.0.1",
+        robot_port=free_tcp_port(),
+    )  # fmt: skip
+    service = TeamserverService(settings)
+    await service.start()
+    heard: list[Message] = []
+    robot_peer = BroadcastPeer(
+        "127.255.255.255", recv, send, on_message=lambda r: heard.append(r.message)
+    )
+    refbox = FakeRefbox(send, recv, host="127.255.255.255")
+    try:
+        await robot_peer.start()
+        await refbox.peer.start()
+        refbox.state(3.0)
+        await until(lambda: service.core.view.phase == GameState_pb2.GameState.EXPLORATION)
+        await until(lambda: any(isinstance(m, GameState_pb2.GameState) for m in heard))
+    finally:
+        robot_peer.close()
         refbox.peer.close()
         await service.close()
