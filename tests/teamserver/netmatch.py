@@ -24,7 +24,14 @@ from google.protobuf.message import Message
 from tests.conftest import UNIT
 from tests.wireformat.netutil import free_tcp_port, free_udp_port
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2 as beacon_pb2
-from wireformat.msgs.llsf_msgs import GameInfo_pb2, GameState_pb2, Team_pb2
+from wireformat.msgs.llsf_msgs import (
+    GameInfo_pb2,
+    GameState_pb2,
+    MachineCommands_pb2,
+    MachineInfo_pb2,
+    OrderInfo_pb2,
+    Team_pb2,
+)
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
 from wireformat.transport import Backoff, Received, StreamClient
@@ -108,12 +115,12 @@ class Process:
         return self.log.read_text(errors="replace")[-4000:]
 
 
-def refbox_process(ports: Ports, tmp: Path, speed: float) -> Process:
+def refbox_process(ports: Ports, tmp: Path, speed: float, machines: str = "internal") -> Process:
     args = [
         sys.executable, "-m", "refbox_emulator", "--fixture", str(FIXTURE),
         "--tcp-port", str(ports.tcp), "--public", _pair(ports.public), "--cyan", _pair(ports.cyan),
         "--magenta", _pair(ports.magenta), "--team-key", f"{TEAM}={KEY}", "--speed", str(speed),
-        "--machines", "internal", "--report", str(tmp / "report.json"),
+        "--machines", machines, "--report", str(tmp / "report.json"),
     ]  # fmt: skip
     return Process("refbox", args, tmp / "refbox.log")
 
@@ -141,11 +148,14 @@ class Referee:
             self.states.append(received.message)
 
     async def start_exploration(self) -> None:
+        await self.start(GameState_pb2.GameState.EXPLORATION)
+
+    async def start(self, phase: int) -> None:
         await self.client.start()
         await self.client.wait_connected(20 * UNIT)
         self.client.send(GameInfo_pb2.SetTeamName(team_name=TEAM, team_color=Team_pb2.CYAN))
         self.client.send(GameState_pb2.SetGameState(state=GameState_pb2.GameState.RUNNING))
-        self.client.send(GameState_pb2.SetGamePhase(phase=GameState_pb2.GameState.EXPLORATION))
+        self.client.send(GameState_pb2.SetGamePhase(phase=phase))  # type: ignore[arg-type]
 
     @property
     def points(self) -> int:
@@ -295,3 +305,149 @@ async def wait_for(condition: Callable[[], bool], timeout: float, what: str) -> 
         if asyncio.get_running_loop().time() > deadline:
             raise AssertionError(f"timed out waiting for {what}")
         await asyncio.sleep(0.05)
+
+
+class MachineHall:
+    """The simulator's part for production without a simulator: it tells the referee box over TCP
+    what robots do at machines (SetMachineState, MachineAddBase, SetOrderDeliveredByColor, as the
+    2016 Gazebo plugins did) and watches the machine states the referee box reports there."""
+
+    def __init__(self, port: int) -> None:
+        self.states: dict[str, str] = {}
+        self.client = StreamClient("127.0.0.1", port, on_message=self._on)
+
+    def _on(self, received: Received) -> None:
+        msg = received.message
+        if isinstance(msg, MachineInfo_pb2.MachineInfo):
+            for m in msg.machines:
+                self.states[m.name] = m.state
+
+    async def start(self) -> None:
+        await self.client.start()
+        await self.client.wait_connected(20 * UNIT)
+
+    async def close(self) -> None:
+        await self.client.close()
+
+    async def wait_state(self, machine: str, *states: str) -> bool:
+        deadline = asyncio.get_running_loop().time() + 20 * UNIT
+        while self.states.get(machine) not in states:
+            if asyncio.get_running_loop().time() > deadline:
+                return False
+            await asyncio.sleep(0.02)
+        return True
+
+    def event(self, machine: str, state: int) -> None:
+        self.client.send(MachineCommands_pb2.SetMachineState(machine_name=machine, state=state))  # type: ignore[arg-type]
+
+    def add_base(self, ring_station: str) -> None:
+        self.client.send(MachineCommands_pb2.MachineAddBase(machine_name=ring_station))
+
+    def delivered(self, base: int, rings: list[int], cap: int) -> None:
+        self.client.send(
+            OrderInfo_pb2.SetOrderDeliveredByColor(
+                team_color=Team_pb2.CYAN,
+                base_color=base,
+                ring_colors=rings,
+                cap_color=cap,  # type: ignore[arg-type]
+            )
+        )
+
+
+AVAILABLE, PROCESSED_EV, DELIVERED, RETRIEVED = 2, 3, 4, 5
+
+
+class ProductionRobot(ScriptedRobot):
+    """A scripted robot that does production tasks: it acts on machines through the hall, waits
+    for the states a real robot would see at the machine, and keeps track of what it holds."""
+
+    def __init__(self, number: int, port: int, hall: MachineHall) -> None:
+        super().__init__(number, port, FieldTruth({}, {}), work=0.1)
+        self.hall = hall
+        self.holding: tuple[int, list[int], int | None] | None = None  # base, rings, cap
+        self.done: list[str] = []
+
+    def _on(self, received: Received) -> None:
+        msg = received.message
+        if isinstance(msg, prs.PrsTask) and not msg.cancel and not msg.HasField("exploreTask"):
+            self.tasks.append(msg)
+            job = asyncio.get_running_loop().create_task(self._produce(msg))
+            self._jobs.add(job)
+            job.add_done_callback(self._jobs.discard)
+            return
+        super()._on(received)
+
+    async def _take_output(self, machine: str) -> bool:
+        self.hall.event(machine, DELIVERED)  # the machine put the workpiece at its output
+        if not await self.hall.wait_state(machine, "READY-AT-OUTPUT"):
+            return False
+        self.hall.event(machine, RETRIEVED)
+        return True
+
+    async def _run_machine(self, machine: str) -> bool:
+        """Put the held workpiece into a prepared machine and take the result."""
+        if not await self.hall.wait_state(machine, "PREPARED"):
+            return False
+        self.hall.event(machine, AVAILABLE)
+        if not await self.hall.wait_state(machine, "PROCESSED", "READY-AT-OUTPUT"):
+            return False
+        return await self._take_output(machine)
+
+    async def _produce(self, task: prs.PrsTask) -> None:
+        await asyncio.sleep(self.work)
+        h = self.hall
+        ok = False
+        if task.HasField("prepareCapTask"):
+            cs = task.prepareCapTask.cap_station
+            ok = await h.wait_state(cs, "PREPARED")
+            if ok:
+                h.event(cs, AVAILABLE)  # the capped carrier from the shelf goes in
+                ok = await h.wait_state(cs, "PROCESSED", "READY-AT-OUTPUT")
+                if ok:
+                    h.event(cs, DELIVERED)
+                    ok = await h.wait_state(cs, "READY-AT-OUTPUT")
+        elif task.HasField("disposeWorkPieceTask"):
+            d = task.disposeWorkPieceTask
+            ok = await h.wait_state(d.station, "READY-AT-OUTPUT")
+            if ok:
+                h.event(d.station, RETRIEVED)
+                if d.feed_ring_station:
+                    h.add_base(d.feed_ring_station)
+        elif task.HasField("getWorkPieceTask"):
+            g = task.getWorkPieceTask
+            ok = await h.wait_state(g.providing_station, "PROCESSING", "PROCESSED")
+            ok = ok and await self._take_output(g.providing_station)
+            if ok:
+                self.holding = (g.base_color, [], None)
+        elif task.HasField("feedSlideTask"):
+            f = task.feedSlideTask
+            ok = await h.wait_state(f.source_station, "PROCESSING", "PROCESSED")
+            ok = ok and await self._take_output(f.source_station)
+            if ok:
+                h.add_base(f.ring_station)
+        elif task.HasField("mountRingTask") and self.holding is not None:
+            ok = await self._run_machine(task.mountRingTask.ring_station)
+            if ok:
+                self.holding[1].append(task.mountRingTask.ring_color)
+        elif task.HasField("mountCapTask") and self.holding is not None:
+            ok = await self._run_machine(task.mountCapTask.cap_station)
+            if ok:
+                self.holding = (self.holding[0], self.holding[1], task.mountCapTask.cap_color)
+        elif task.HasField("deliverWorkPieceTask") and self.holding is not None:
+            ds = task.deliverWorkPieceTask.delivered_station
+            ok = await h.wait_state(ds, "PREPARED")
+            if ok:
+                h.event(ds, AVAILABLE)
+                base, rings, cap = self.holding
+                assert cap is not None
+                h.delivered(base, rings, cap)
+                self.holding = None
+        self.done.append(f"{task.taskId}:{'ok' if ok else 'fail'}")
+        result = prs.PrsTask(
+            teamColor=Team_pb2.CYAN, taskId=task.taskId, robotId=self.number,
+            executionResult=prs.PrsTask.SUCCESS if ok else prs.PrsTask.FAIL,
+        )  # fmt: skip
+        if not ok:
+            result.failureReason = prs.MACHINE_NOT_READY
+        self.unacked_results[task.taskId] = result
+        self._send(result)
