@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from field_model import MachineState, Team
+from field_model import MACHINE_NAMES, MachineState, Team, machine_team
 from teamserver.lights import LampPattern, pattern_of_lights
 from teamserver.machines import parse_state
 from wireformat.msgs.llsf_msgs import (
@@ -118,8 +118,8 @@ class RefereeView:
         changed."""
         changed: list[MachineView] = []
         for m in msg.machines:
-            if m.HasField("team_color") and Team(m.team_color) is not self.team:
-                continue
+            if m.name not in MACHINE_NAMES or machine_team(m.name) is not self.team:
+                continue  # not one of ours (team MachineInfo lists only the team's machines)
             view = self.machines.setdefault(m.name, MachineView(m.name))
             state = parse_state(m.state) if m.HasField("state") else view.state
             zone = m.zone if m.HasField("zone") else view.zone

@@ -95,6 +95,9 @@ class RobotServer:
         except (TeamLinkError, ValueError) as error:
             self.errors += 1
             log.warning("bad message from robot", robot=robot, error=str(error))
+        except Exception:  # a robot's message must never take the server down
+            self.errors += 1
+            log.exception("message from robot failed", robot=robot, type=msg.DESCRIPTOR.name)
 
     def _closed(self, conn: StreamConnection, reason: str) -> None:
         robot = self.robot_of.pop(conn, None)

@@ -261,7 +261,17 @@ class ProductionScheduler:
         return product
 
     # -- the scheduler interface -----------------------------------------------------------
-    def ready(self, product: Product, step: Step, now: float) -> bool:
+    def busy_machines(self) -> set[str]:
+        """Machines a running step uses or prepares."""
+        return {
+            m
+            for p in self.products
+            for s in p.steps.values()
+            if s.state is StepState.RUNNING
+            for m in (s.spec.machine, *(q.machine for q in s.prepares))
+        }
+
+    def ready(self, product: Product, step: Step, now: float, busy: set[str] | None = None) -> bool:
         if step.state is not StepState.PENDING or now < step.not_before:
             return False
         if any(product.steps[k].state is not StepState.DONE for k in step.after):
@@ -273,25 +283,20 @@ class ProductionScheduler:
         # prepare only an IDLE machine, so that any later busy state shows the prepare took
         if any(self.state_of(p.machine) not in (MachineState.IDLE, None) for p in step.prepares):
             return False
-        running = {
-            m
-            for p in self.products
-            for s in p.steps.values()
-            if s.state is StepState.RUNNING
-            for m in (s.spec.machine, *(q.machine for q in s.prepares))
-        }
+        running = self.busy_machines() if busy is None else busy
         return not any(p.machine in running for p in step.prepares)
 
     def next_task(self, robot: int, now: float) -> Decision | None:
         holding = [p for p in self.products if p.holder == robot]
         candidates = holding or sorted(self.products, key=lambda p: (p.order.end, p.number))
+        busy = self.busy_machines()
         for product in candidates:
             for step in product.steps.values():
                 if step.held and product.holder not in (None, robot):
                     continue
                 if not step.held and holding:
                     continue  # a robot holding a product does only that product's steps
-                if self.ready(product, step, now):
+                if self.ready(product, step, now, busy):
                     return self._start(product, step, robot, f"order {product.order.id} (EDF)")
         if holding or len(self.products) >= self.max_products:
             return None
