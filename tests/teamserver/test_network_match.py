@@ -32,10 +32,13 @@ def reports(store: Path) -> list[tuple[str, int | None, str | None]]:
         return list(db.execute("select machine, zone, type from machine_reports order by id"))
 
 
-async def test_three_robots_let_the_team_score_48_in_exploration(tmp_path: Path) -> None:
+@pytest.mark.parametrize("scheduler", ["exploration", "random"])
+async def test_three_robots_let_the_team_score_48_in_exploration(
+    tmp_path: Path, scheduler: str
+) -> None:
     ports = Ports()
     refbox = refbox_process(ports, tmp_path, SPEED)
-    team = teamserver_process(ports, tmp_path, SPEED)
+    team = teamserver_process(ports, tmp_path, SPEED, "--scheduler", scheduler)
     referee = Referee(ports.tcp)
     truth = FieldTruth.load()
     robots = [ScriptedRobot(n, ports.robots, truth) for n in (1, 2, 3)]
@@ -67,6 +70,7 @@ async def test_a_teamserver_killed_mid_match_resumes_from_its_store(tmp_path: Pa
     referee = Referee(ports.tcp)
     truth = FieldTruth.load()
     robots = [ScriptedRobot(n, ports.robots, truth, work=0.6) for n in (1, 2, 3)]
+    again = teamserver_process(ports, tmp_path, SPEED)  # the same store
     try:
         await refbox.start()
         await team.start()
@@ -78,7 +82,6 @@ async def test_a_teamserver_killed_mid_match_resumes_from_its_store(tmp_path: Pa
         assert team.proc is not None
         await team.proc.wait()
         acked_before = set().union(*(r.acked for r in robots))
-        again = teamserver_process(ports, tmp_path, SPEED)
         await again.start()
         await wait_for(lambda: referee.points >= 48, 120 * UNIT, "48 points after the restart")
         assert referee.points == 48
@@ -87,8 +90,7 @@ async def test_a_teamserver_killed_mid_match_resumes_from_its_store(tmp_path: Pa
             await robot.close()
         await referee.close()
         await team.stop()
-        if "again" in locals():
-            await again.stop()
+        await again.stop()
         await refbox.stop()
     store = tmp_path / "cyan.sqlite"
     with sqlite3.connect(store) as db:
@@ -107,4 +109,3 @@ async def test_a_teamserver_killed_mid_match_resumes_from_its_store(tmp_path: Pa
     sent = reports(store)
     assert len([1 for _m, z, _t in sent if z is not None]) == 6  # no machine reported twice
     assert len([1 for _m, _z, t in sent if t is not None]) == 6
-    assert all(r.client.connected for r in robots) or True
