@@ -70,9 +70,11 @@ def teamserver(config_file: Path | None, public_ports: str | None, team_ports: s
     except (ValidationError, ValueError, OSError) as error:
         click.echo(f"error: {error}", err=True)
         sys.exit(2)
+    from sqlalchemy.exc import SQLAlchemyError
+
     try:
         asyncio.run(_run(settings))
-    except OSError as error:
+    except (OSError, SQLAlchemyError) as error:  # a port in use, a store that cannot open
         click.echo(f"error: {error}", err=True)
         sys.exit(1)
 

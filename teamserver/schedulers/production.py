@@ -30,7 +30,7 @@ import enum
 from dataclasses import dataclass, field
 from itertools import count
 
-from field_model import MachineState, Team
+from field_model import MachineState
 from teamserver.machines import CsOperation, Prepare
 from teamserver.referee_view import Order, RefereeView
 from teamserver.schedulers.base import Decision, ReportEntry
@@ -94,7 +94,7 @@ class ProductionScheduler:
         retries: int = 2,
     ) -> None:
         self.view = view
-        self.prefix = view.team.prefix if isinstance(view.team, Team) else "C"
+        self.prefix = view.team.prefix
         # which cap colour each cap station's shelf holds (2016 simulation: CS1 GREY, CS2 BLACK)
         self.cap_colors = cap_colors or {"CS1": 2, "CS2": 1}
         self.step_duration = step_duration
