@@ -45,7 +45,8 @@ from wireformat.msgs.llsf_msgs import (
 from wireformat.msgs.rcll_team import PrsTask_pb2, TeamObservations_pb2
 
 if TYPE_CHECKING:
-    from teamserver.store.store import Snapshot, Store
+    from teamserver.store.resume import Snapshot
+    from teamserver.store.store import Store
 
 log = structlog.get_logger("teamserver")
 

@@ -9,20 +9,21 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
-from sqlalchemy import Row, func, insert, select
-from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine
+from sqlalchemy import func, insert, select
+from sqlalchemy.ext.asyncio import AsyncEngine
 
 from teamserver.dispatch import TaskRecord
-from teamserver.knowledge import EmptyZoneSighting, LightSighting, MachineSighting, Sighting
+from teamserver.knowledge import LightSighting, MachineSighting, Sighting
 from teamserver.lights import LampPattern
 from teamserver.machines import Prepare
 from teamserver.referee_view import MachineView, Order
 from teamserver.schedulers.base import ReportEntry
 from teamserver.store import models as m
 from teamserver.store.engine import make_engine
+from teamserver.store.resume import Snapshot, load_snapshot
 from teamserver.store.schema import upgrade
 from teamserver.store.writer import StoreWriter, Write, WriteKind
 from teamserver.tasks import TaskSpec
@@ -35,32 +36,6 @@ class MatchInfo:
     id: int
     name: str
     resumed: bool
-
-
-@dataclass(frozen=True, slots=True)
-class StoredTask:
-    task_id: int
-    robot: int
-    scheduler: str
-    spec: dict[str, Any]
-    key: str
-    reason: str
-    pinned_robot: int | None
-    prepares: list[dict[str, Any]]
-    sent_at: float
-    status: str
-
-
-@dataclass
-class Snapshot:
-    """What a match left in the store."""
-
-    sightings: list[tuple[int, int, Sighting]] = field(default_factory=list)
-    max_arrival: int = 0
-    reports: list[tuple[str, int | None, str | None]] = field(default_factory=list)
-    tasks: list[StoredTask] = field(default_factory=list)
-    max_task_id: int = 0
-    last_phase: int = 0
 
 
 def spec_row(spec: TaskSpec) -> dict[str, Any]:
@@ -458,65 +433,6 @@ class Store:
             },
         )
 
-    # -- resuming --------------------------------------------------------------------------
     async def load(self, match_id: int | None = None) -> Snapshot:
         """Everything a restarted teamserver needs of a match (committed rows only)."""
-        match_id = self.match_id if match_id is None else match_id
-        snap = Snapshot()
-        rows: list[tuple[int, int, int, Sighting]] = []
-        async with self.engine.connect() as conn:
-            for r in await _rows(conn, m.RobotObservation, match_id):
-                s: Sighting = MachineSighting(
-                    r.robot_id, r.machine_zone, r.machine_name, r.machine_zone_confidence,
-                    r.observation_time_game,
-                )  # fmt: skip
-                rows.append((r.arrival, r.robot_id, r.robot_observation_id, s))
-            for r in await _rows(conn, m.LightObservation, match_id):
-                pattern = LampPattern.of(r.red, r.yellow, r.green)
-                s = LightSighting(
-                    r.robot_id, r.machine_zone, r.machine_name, pattern, r.confidence,
-                    r.observation_time_game,
-                )  # fmt: skip
-                rows.append((r.arrival, r.robot_id, r.robot_observation_id, s))
-            for r in await _rows(conn, m.ZoneObservation, match_id):
-                s = EmptyZoneSighting(r.robot_id, r.zone, r.observation_time_game)
-                rows.append((r.arrival, r.robot_id, r.robot_observation_id, s))
-            rows.sort(key=lambda row: row[0])
-            snap.sightings = [(robot, oid, s) for _a, robot, oid, s in rows]
-            snap.max_arrival = rows[-1][0] if rows else 0
-            for r in await _rows(conn, m.MachineReportSent, match_id, "id"):
-                snap.reports.append((r.machine, r.zone, r.type))
-            t = m.Task
-            for r in await conn.execute(
-                select(t).where(t.match_id == match_id).order_by(t.task_id)
-            ):
-                snap.tasks.append(
-                    StoredTask(
-                        r.task_id,
-                        r.robot_id,
-                        r.scheduler,
-                        dict(r.spec),
-                        r.decision_key,
-                        r.reason,
-                        r.pinned_robot,
-                        list(r.prepares.get("prepares", [])),
-                        r.sent_at_game,
-                        r.status,
-                    )
-                )
-            snap.max_task_id = max((task.task_id for task in snap.tasks), default=0)
-            phase = (
-                await conn.execute(select(m.Match.last_phase).where(m.Match.id == match_id))
-            ).scalar()
-            snap.last_phase = int(phase or 0)
-        return snap
-
-
-async def _rows(
-    conn: AsyncConnection, model: type[m.Base], match_id: int, order: str | None = None
-) -> list[Row[Any]]:
-    table = model.__table__
-    query = select(table).where(table.c.match_id == match_id)
-    if order is not None:
-        query = query.order_by(table.c[order])
-    return list(await conn.execute(query))
+        return await load_snapshot(self.engine, self.match_id if match_id is None else match_id)

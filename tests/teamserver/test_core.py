@@ -8,7 +8,7 @@ from typing import Any
 from field_model import Team
 from teamserver.clock import MatchClock
 from teamserver.core import CoreSettings, TeamCore
-from teamserver.store.store import Snapshot, StoredTask
+from teamserver.store.resume import Snapshot, StoredTask
 from wireformat.msgs.llsf_msgs import (
     BeaconSignal_pb2,
     ExplorationInfo_pb2,
