@@ -50,6 +50,10 @@ if TYPE_CHECKING:
 
 log = structlog.get_logger("teamserver")
 
+BELIEF_PERIOD = 1.0
+"""Game seconds between TeamFieldBelief messages to the robots (sooner after a change, but not
+more often than BELIEF_MIN_PERIOD)."""
+BELIEF_MIN_PERIOD = 0.25
 OBSERVATIONS = (
     TeamObservations_pb2.MachineObservation,
     TeamObservations_pb2.LightObservation,
@@ -77,6 +81,7 @@ class CoreSettings:
 @dataclass
 class Outbox:
     to_robots: list[tuple[int, Message]] = field(default_factory=list)
+    to_all_robots: list[Message] = field(default_factory=list)
     to_refbox: list[Message] = field(default_factory=list)
 
 
@@ -109,6 +114,7 @@ class TeamCore:
         self._acks: dict[int, tuple[list[int], list[int]]] = defaultdict(lambda: ([], []))
         self._phase: int | None = None
         self._acked_machines: set[str] = set()
+        self._belief_sent: tuple[float, int] = (float("-inf"), -1)  # (time, kb version)
 
     @property
     def scheduler(self) -> Scheduler:
@@ -305,6 +311,11 @@ class TeamCore:
             if self.recorder is not None:
                 state = None if outcome.state is None else outcome.state.value
                 self.recorder.record_prepare_outcome(p.prepare, p.first_sent, p.sends, state, now)
+        sent_at, version = self._belief_sent
+        changed = self.kb.version != version
+        if (changed and now - sent_at >= BELIEF_MIN_PERIOD) or now - sent_at >= BELIEF_PERIOD:
+            self._belief_sent = (now, self.kb.version)
+            out.to_all_robots.append(team_link.field_belief_message(self.kb, now))
         for robot in sorted(self._acks):
             observations, tasks = self._acks[robot]
             if observations or tasks:

@@ -55,6 +55,7 @@ class MachineSighting:
     machine: str
     confidence: float = 1.0
     game_time: float = 0.0
+    pose: tuple[float, float, float] | None = None  # measured machine pose (x, y, yaw)
 
 
 @dataclass(frozen=True, slots=True)
@@ -140,6 +141,8 @@ class KnowledgeBase:
         self._mirror = {z: layout.mirror(z) for z in layout.zones}
         self._mate = {m: counterpart(m) for m in self.machines}
         self._merged: dict[str, dict[int, float]] = {m: {} for m in self.machines}
+        # (machine, zone) -> sums of x, y, cos(yaw), sin(yaw) and their count
+        self._poses: dict[tuple[str, int], list[float]] = {}
         self._version = 0
         self._cache: tuple[int, dict[str, Placement], dict[int, str]] | None = None
 
@@ -178,6 +181,8 @@ class KnowledgeBase:
                 return
             cell.counts[sighting.machine] = cell.counts.get(sighting.machine, 0.0) + 1.0
             self._merge(sighting.machine, sighting.zone, 1.0)
+            if sighting.pose is not None:
+                self._add_pose(sighting.machine, sighting.zone, sighting.pose)
             p = min(max(sighting.confidence, 0.5), 0.999)
             n = len(self.layout.zones)
             weight = math.log(p * (n - 1) / (1 - p))
@@ -200,6 +205,36 @@ class KnowledgeBase:
                 self._evidence(machine, sighting.zone, math.log(self.miss_rate))
         cell.observations.append(sighting)
         self._version += 1
+
+    def _add_pose(self, machine: str, zone: int, pose: tuple[float, float, float]) -> None:
+        x, y, yaw = pose
+        mirrored = (-x, y, math.pi - yaw)  # the counterpart stands mirrored (field_model)
+        for m, z, (px, py, pyaw) in (
+            (machine, zone, pose),
+            (self._mate[machine], self._mirror[zone], mirrored),
+        ):
+            sums = self._poses.setdefault((m, z), [0.0, 0.0, 0.0, 0.0, 0.0])
+            sums[0] += px
+            sums[1] += py
+            sums[2] += math.cos(pyaw)
+            sums[3] += math.sin(pyaw)
+            sums[4] += 1.0
+
+    def pose_of(self, machine: str) -> tuple[float, float, float] | None:
+        """The mean measured pose of the machine in the zone the conflict-free field puts it."""
+        placed = self.conflict_free().get(machine)
+        if placed is None:
+            return None
+        sums = self._poses.get((machine, placed.zone))
+        if sums is None:
+            return None
+        n = sums[4]
+        return sums[0] / n, sums[1] / n, math.atan2(sums[3], sums[2])
+
+    @property
+    def version(self) -> int:
+        """Changes with every observation and referee-box fact."""
+        return self._version
 
     def _evidence(self, machine: str, zone: int, weight: float) -> None:
         self._log_odds[machine][zone] = self._log_odds[machine].get(zone, 0.0) + weight

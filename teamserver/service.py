@@ -139,5 +139,7 @@ class TeamserverService:
         for robot, message in out.to_robots:
             if not self.robots.send(robot, message):
                 log.debug("robot not connected; dropped", robot=robot, type=message.DESCRIPTOR.name)
+        for message in out.to_all_robots:
+            self.robots.broadcast(message)
         for message in out.to_refbox:
             self.refbox.send(message)

@@ -10,7 +10,13 @@ from __future__ import annotations
 from google.protobuf.message import Message
 
 from field_model import Team
-from teamserver.knowledge import EmptyZoneSighting, LightSighting, MachineSighting, Sighting
+from teamserver.knowledge import (
+    EmptyZoneSighting,
+    KnowledgeBase,
+    LightSighting,
+    MachineSighting,
+    Sighting,
+)
 from teamserver.lights import LampPattern
 from teamserver.tasks import FailureReason, MachinePoint, TaskKind, TaskResult, TaskSpec
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2, Time_pb2
@@ -201,9 +207,11 @@ def sighting_of(msg: Message) -> tuple[int, int, Sighting]:
     """(robot, observation id, sighting) of an observation message."""
     if isinstance(msg, obs.MachineObservation):
         t = game_seconds(msg.observationTimeGame) if msg.HasField("observationTimeGame") else 0.0
+        pose = (msg.pose.x, msg.pose.y, msg.pose.ori) if msg.HasField("pose") else None
         s: Sighting = MachineSighting(
-            msg.robotId, _check_zone(msg.machineZone), msg.machineName, msg.machineZoneConfidence, t
-        )
+            msg.robotId, _check_zone(msg.machineZone), msg.machineName, msg.machineZoneConfidence,
+            t, pose,
+        )  # fmt: skip
     elif isinstance(msg, obs.LightObservation):
         t = game_seconds(msg.observationTimeGame) if msg.HasField("observationTimeGame") else 0.0
         pattern = LampPattern.of(msg.red, msg.yellow, msg.green)
@@ -237,3 +245,18 @@ def server_beacon(
     )
     set_time(b.time, game_time)
     return b
+
+
+def field_belief_message(kb: KnowledgeBase, game_time: float) -> obs.TeamFieldBelief:
+    """The team's conflict-free field for the robots (TeamFieldBelief)."""
+    msg = obs.TeamFieldBelief()
+    for name, placed in sorted(kb.conflict_free().items()):
+        entry = msg.machines.add(name=name, zone=placed.zone)
+        entry.probability = kb.belief(name).get(placed.zone, 0.0)
+        if placed.certain:
+            entry.certain = True
+        pose = kb.pose_of(name)
+        if pose is not None:
+            entry.pose.x, entry.pose.y, entry.pose.ori = pose
+            set_time(entry.pose.timestamp, game_time)
+    return msg

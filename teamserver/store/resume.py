@@ -46,9 +46,10 @@ async def load_snapshot(engine: AsyncEngine, match_id: int) -> Snapshot:
     rows: list[tuple[int, int, int, Sighting]] = []
     async with engine.connect() as conn:
         for r in await _rows(conn, m.RobotObservation, match_id):
+            pose = None if r.pose_x is None else (r.pose_x, r.pose_y, r.pose_theta)
             s: Sighting = MachineSighting(
                 r.robot_id, r.machine_zone, r.machine_name, r.machine_zone_confidence,
-                r.observation_time_game,
+                r.observation_time_game, pose,
             )  # fmt: skip
             rows.append((r.arrival, r.robot_id, r.robot_observation_id, s))
         for r in await _rows(conn, m.LightObservation, match_id):

@@ -100,6 +100,20 @@ def test_exploration_tasks_go_to_beaconing_robots_swapped_zones_first() -> None:
     assert sent[1].teamColor == 0 and sent[1].robotId == 1
 
 
+def test_the_field_belief_goes_to_all_robots_on_change_and_every_second() -> None:
+    c = core()
+    assert [type(m).__name__ for m in c.tick(0.0).to_all_robots] == ["TeamFieldBelief"]
+    assert c.tick(0.5).to_all_robots == []  # nothing changed
+    c.on_robot(1, obs.MachineObservation(
+        teamColor=0, observationId=1, robotId=1, machineName="C-BS", machineZone=9,  # type: ignore[arg-type]
+        machineZoneConfidence=0.9,
+    ), 0.6)  # fmt: skip
+    [belief] = c.tick(0.6).to_all_robots
+    assert [m.name for m in belief.machines] == ["C-BS", "M-BS"]  # type: ignore[attr-defined]
+    assert c.tick(1.0).to_all_robots == []
+    assert c.tick(1.6).to_all_robots  # once a second anyway
+
+
 def test_no_task_outside_a_running_phase() -> None:
     c = core()
     c.on_refbox(game_state(GS.EXPLORATION, 1.0, GS.PAUSED), 1.0)

@@ -153,3 +153,15 @@ def test_the_conflict_free_field_always_satisfies_3_24_and_3_25(
     for machine, zone, empty in obs:
         kb.add(EmptyZoneSighting(1, zone) if empty else MachineSighting(1, zone, machine))
     assert integrity_violations(kb.conflict_free()) == []
+
+
+def test_measured_poses_are_averaged_in_the_believed_zone_and_mirrored() -> None:
+    kb = KnowledgeBase(Team.CYAN)
+    kb.add(MachineSighting(1, 3, "C-RS1", pose=(1.0, 3.5, 0.1)))
+    kb.add(MachineSighting(2, 3, "C-RS1", pose=(1.2, 3.7, -0.1)))
+    kb.add(MachineSighting(2, 7, "C-RS1"))  # no pose, other zone
+    x, y, yaw = kb.pose_of("C-RS1") or (0.0, 0.0, 9.0)
+    assert math.isclose(x, 1.1) and math.isclose(y, 3.6) and abs(yaw) < 1e-9
+    mx, my, myaw = kb.pose_of("M-RS1") or (0.0, 0.0, 9.0)
+    assert math.isclose(mx, -1.1) and math.isclose(my, 3.6) and math.isclose(myaw, math.pi)
+    assert kb.pose_of("C-BS") is None

@@ -125,3 +125,24 @@ def test_observations_become_sightings() -> None:
         sighting_of(
             obs.ZoneObservation(teamColor=0, observationId=7, robotId=2, zone=4, empty=False)
         )
+
+
+def test_the_field_belief_lists_both_teams_machines_with_zone_pose_and_probability() -> None:
+    from teamserver.knowledge import KnowledgeBase
+    from teamserver.team_link import field_belief_message
+
+    kb = KnowledgeBase(Team.CYAN)
+    for _ in range(3):
+        kb.add(MachineSighting(1, 3, "C-RS1", 0.9, pose=(1.0, 3.5, 0.0)))
+    kb.set_certain("C-BS", 9)
+    msg = field_belief_message(kb, 12.0)
+    rows = {m.name: m for m in msg.machines}
+    assert set(rows) == {"C-RS1", "M-RS1", "C-BS", "M-BS"}
+    assert rows["C-RS1"].zone == 3 and rows["C-RS1"].probability > 0.9
+    assert rows["C-RS1"].pose.x == 1.0 and rows["M-RS1"].pose.x == -1.0
+    assert (
+        rows["C-BS"].certain
+        and rows["C-BS"].probability == 1.0
+        and not rows["C-BS"].HasField("pose")
+    )
+    assert default_registry().message_class((5006, 706)) is obs.TeamFieldBelief

@@ -273,3 +273,78 @@ class TeamLinkAck(_message.Message):
     def WhichOneof(self, oneof_group: _Never) -> None: ...
 
 Global___TeamLinkAck: _TypeAlias = TeamLinkAck  # noqa: Y015
+
+@_typing.final
+class MachineBelief(_message.Message):
+    """teamserver -> robot: where the team believes the machines are (its conflict-free field,
+    Algorithm 3), both teams' machines, so that a robot can plan a way to a machine it has never
+    seen itself and around machines it has not met yet. Sent once a second and when it changes.
+    """
+
+    DESCRIPTOR: _descriptor.Descriptor
+
+    NAME_FIELD_NUMBER: _builtins.int
+    ZONE_FIELD_NUMBER: _builtins.int
+    POSE_FIELD_NUMBER: _builtins.int
+    PROBABILITY_FIELD_NUMBER: _builtins.int
+    CERTAIN_FIELD_NUMBER: _builtins.int
+    name: _builtins.str
+    """"C-CS1" """
+    zone: _Zone_pb2.Zone.ValueType
+    probability: _builtins.float
+    """the belief that the machine is in this zone"""
+    certain: _builtins.bool
+    """the referee box said so (team MachineInfo)"""
+    @_builtins.property
+    def pose(self) -> _Pose2D_pb2.Pose2D:
+        """mean of the measured poses in that zone, if any"""
+
+    def __init__(
+        self,
+        *,
+        name: _builtins.str | None = ...,
+        zone: _Zone_pb2.Zone.ValueType | None = ...,
+        pose: _Pose2D_pb2.Pose2D | None = ...,
+        probability: _builtins.float | None = ...,
+        certain: _builtins.bool | None = ...,
+    ) -> None: ...
+    _HasFieldArgType: _TypeAlias = _typing.Literal["certain", b"certain", "name", b"name", "pose", b"pose", "probability", b"probability", "zone", b"zone"]  # noqa: Y015
+    def HasField(self, field_name: _HasFieldArgType) -> _builtins.bool: ...
+    _ClearFieldArgType: _TypeAlias = _typing.Literal["certain", b"certain", "name", b"name", "pose", b"pose", "probability", b"probability", "zone", b"zone"]  # noqa: Y015
+    def ClearField(self, field_name: _ClearFieldArgType) -> None: ...
+    def WhichOneof(self, oneof_group: _Never) -> None: ...
+
+Global___MachineBelief: _TypeAlias = MachineBelief  # noqa: Y015
+
+@_typing.final
+class TeamFieldBelief(_message.Message):
+    DESCRIPTOR: _descriptor.Descriptor
+
+    class _CompType:
+        ValueType = _typing.NewType("ValueType", _builtins.int)
+        V: _TypeAlias = ValueType  # noqa: Y015
+
+    class _CompTypeEnumTypeWrapper(_enum_type_wrapper._EnumTypeWrapper[TeamFieldBelief._CompType.ValueType], _builtins.type):
+        DESCRIPTOR: _descriptor.EnumDescriptor
+        COMP_ID: TeamFieldBelief._CompType.ValueType  # 5006
+        MSG_TYPE: TeamFieldBelief._CompType.ValueType  # 706
+
+    class CompType(_CompType, metaclass=_CompTypeEnumTypeWrapper): ...
+    COMP_ID: TeamFieldBelief.CompType.ValueType  # 5006
+    MSG_TYPE: TeamFieldBelief.CompType.ValueType  # 706
+
+    MACHINES_FIELD_NUMBER: _builtins.int
+    @_builtins.property
+    def machines(self) -> _containers.RepeatedCompositeFieldContainer[Global___MachineBelief]: ...
+    def __init__(
+        self,
+        *,
+        machines: _abc.Iterable[Global___MachineBelief] | None = ...,
+    ) -> None: ...
+    _HasFieldArgType: _TypeAlias = _Never  # noqa: Y015
+    def HasField(self, field_name: _HasFieldArgType) -> _builtins.bool: ...
+    _ClearFieldArgType: _TypeAlias = _typing.Literal["machines", b"machines"]  # noqa: Y015
+    def ClearField(self, field_name: _ClearFieldArgType) -> None: ...
+    def WhichOneof(self, oneof_group: _Never) -> None: ...
+
+Global___TeamFieldBelief: _TypeAlias = TeamFieldBelief  # noqa: Y015
