@@ -9,7 +9,8 @@ the team's, so they hold a machine of the team). An empty queue falls back to a 
 Decisions of this implementation where the thesis is silent (docs/teamserver.md):
 
 * Only zones the ExplorationInfo lists for the team are explored (they hold all its machines);
-  before ExplorationInfo arrived, every zone is a candidate.
+  tasks wait up to 3 s of game time for the first ExplorationInfo, then, without one, every zone
+  is a candidate.
 * Scheduled and reported zones are never handed out again; the random fallback draws among the
   unexplored zones, then among the explored ones; when nothing is left, or every machine of the
   team has both fields reported, the robot gets no task.
@@ -84,6 +85,22 @@ def candidate_zones(kb: KnowledgeBase) -> list[int]:
     return sorted(own) if own else list(kb.layout.zones)
 
 
+class InfoGrace:
+    """Hold exploration tasks back until ExplorationInfo named the team's zones, for at most
+    ``grace`` game seconds after the first request (the referee box sends it once a second)."""
+
+    def __init__(self, grace: float = 3.0) -> None:
+        self.grace = grace
+        self._first: float | None = None
+
+    def waiting(self, kb: KnowledgeBase, now: float) -> bool:
+        if kb.own_zones is not None:
+            return False
+        if self._first is None:
+            self._first = now
+        return now - self._first < self.grace
+
+
 class ExplorationScheduler:
     """Algorithm 4 over the knowledge base; k lives in the knowledge base (its decay)."""
 
@@ -96,6 +113,7 @@ class ExplorationScheduler:
         self.o_min = o_min
         self.rng = rng or random.Random(0)
         self.book = ExplorationReports(kb)
+        self.info_grace = InfoGrace()
 
     def queue(self) -> list[int]:
         """Algorithm 4's zone queue, before the random fallback."""
@@ -122,8 +140,8 @@ class ExplorationScheduler:
         return all(m in self.book.zone_sent and m in self.book.type_sent for m in own)
 
     def next_task(self, robot: int, now: float) -> Decision | None:
-        if self.done():
-            return None  # nothing left that could score
+        if self.done() or self.info_grace.waiting(self.kb, now):
+            return None  # nothing left that could score, or the team's zones not known yet
         queue = self.queue()
         if queue:
             zone, reason = queue[0], f"Algorithm 4 queue head (count {self.kb.count_in(queue[0])})"

@@ -21,6 +21,7 @@ from teamserver.schedulers.base import Decision, ReportEntry
 from teamserver.schedulers.exploration import (
     SEARCHED,
     ExplorationReports,
+    InfoGrace,
     candidate_zones,
     explore_decision,
 )
@@ -35,8 +36,11 @@ class RandomBaselineScheduler:
         self.rng = rng or random.Random(0)
         self.book = ExplorationReports(kb)
         self._found: set[str] = set()  # machine pairs seen during a finished task
+        self.info_grace = InfoGrace()
 
     def next_task(self, robot: int, now: float) -> Decision | None:
+        if self.info_grace.waiting(self.kb, now):
+            return None
         zones = candidate_zones(self.kb)
         for wanted in ((ZoneState.UNEXPLORED,), (ZoneState.EXPLORED, ZoneState.LIGHT_FOUND)):
             free = [z for z in zones if self.kb.zones[z].state in wanted]

@@ -11,7 +11,9 @@ from teamserver.tasks import TaskKind, TaskResult, TaskSpec
 
 
 def fleet(n: int = 2, timeout: float = 2.0) -> Dispatcher:
-    d = Dispatcher(ExplorationScheduler(KnowledgeBase(Team.CYAN), o_min=1), robot_timeout=timeout)
+    kb = KnowledgeBase(Team.CYAN)
+    kb.set_exploration_info({Team.CYAN: range(1, 13)}, {})
+    d = Dispatcher(ExplorationScheduler(kb, o_min=1), robot_timeout=timeout)
     for robot in range(1, n + 1):
         d.link_up(robot, 0.0)
         d.beacon(robot, 0.0)

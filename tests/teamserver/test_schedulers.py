@@ -122,3 +122,13 @@ def test_random_baseline_runs_out_of_zones() -> None:
         assert d.spec.zone is not None
         zones.add(d.spec.zone)
     assert zones == set(CYAN_ZONES)
+
+
+def test_tasks_wait_a_little_for_the_first_exploration_info() -> None:
+    kb = KnowledgeBase(Team.CYAN)
+    s = ExplorationScheduler(kb)
+    assert s.next_task(1, 10.0) is None and s.next_task(1, 12.9) is None
+    d = s.next_task(1, 13.0)  # no ExplorationInfo after 3 s: every zone is a candidate
+    assert d is not None
+    kb2 = f16_kb()
+    assert ExplorationScheduler(kb2).next_task(1, 0.0) is not None
