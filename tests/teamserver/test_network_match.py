@@ -24,7 +24,7 @@ from tests.teamserver.netmatch import (
 )
 
 pytestmark = [pytest.mark.network, pytest.mark.timeout(240 * UNIT)]
-SPEED = 8.0
+SPEED = 4.0  # 240 s of exploration take 60 s of wall time: a wide margin on a loaded machine
 
 
 def reports(store: Path) -> list[tuple[str, int | None, str | None]]:
