@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import random
 from collections import defaultdict
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -115,6 +116,8 @@ class TeamCore:
         self._phase: int | None = None
         self._acked_machines: set[str] = set()
         self._belief_sent: tuple[float, int] = (float("-inf"), -1)  # (time, kb version)
+        # what was taken in but is not committed yet: acks of its re-sends wait for the commit
+        self._uncommitted: dict[tuple[str, int, int], list[Callable[[], None]]] = {}
 
     @property
     def scheduler(self) -> Scheduler:
@@ -175,7 +178,9 @@ class TeamCore:
             self.view.on_robot_info(msg)
             if set(self.view.robots) != before_robots:
                 log.info("referee box sees robots", robots=sorted(self.view.robots))
-        elif isinstance(msg, BeaconSignal_pb2.BeaconSignal) and rec is not None:
+        elif isinstance(msg, BeaconSignal_pb2.BeaconSignal) and rec is not None and msg.number == 0:
+            # the referee box's own beacon (robots' beacons on the team channel are not ours to
+            # keep: the robots beacon to us over the team link)
             time_ns = msg.time.sec * 1_000_000_000 + msg.time.nsec
             rec.record_refbox_beacon(msg.seq, time_ns, msg.peer_name, msg.team_name)
 
@@ -226,17 +231,22 @@ class TeamCore:
             raise team_link.TeamLinkError(f"robot {robot} sent a result as robot {result.robot}")
         verdict = self.dispatcher.result(result, now)
         if verdict is not Verdict.ACCEPTED:
+            ack = self._ack_later(robot, task=result.task_id)
+            waiting = self._uncommitted.get(("result", robot, result.task_id))
+            if waiting is not None:
+                waiting.append(ack)  # a re-send of a result whose commit is under way
+                return
             self._decide(
                 now, "stale", f"{verdict.value} result ignored", robot=robot, task_id=result.task_id
             )
-            self._acks[robot][1].append(result.task_id)
+            ack()
             return
         task = self.dispatcher.tasks[result.task_id]
         log.info(
             "task result", robot=robot, task=task.task_id, success=result.success,
             reason=result.reason.name, game_time=now,
         )  # fmt: skip
-        ack = self._ack_later(robot, task=result.task_id)
+        ack = self._committed(("result", robot, result.task_id), robot, task=result.task_id)
         if self.recorder is not None:
             self.recorder.record_task_status(task, now, on_commit=ack)
         else:
@@ -246,10 +256,15 @@ class TeamCore:
         sender, oid, sighting = team_link.sighting_of(msg)
         if sender != robot:
             raise team_link.TeamLinkError(f"robot {robot} sent an observation as robot {sender}")
-        ack = self._ack_later(robot, observation=oid)
-        if (robot, oid) in self.seen:
-            ack()  # a re-send of something taken in already
+        if (robot, oid) in self.seen:  # a re-send of something taken in already
+            ack = self._ack_later(robot, observation=oid)
+            waiting = self._uncommitted.get(("observation", robot, oid))
+            if waiting is not None:
+                waiting.append(ack)  # acknowledged with the first copy's commit
+            else:
+                ack()
             return
+        ack = self._committed(("observation", robot, oid), robot, observation=oid)
         self.seen.add((robot, oid))
         self.kb.add(sighting)
         self.arrival += 1
@@ -267,7 +282,9 @@ class TeamCore:
 
     def _ack_later(
         self, robot: int, observation: int | None = None, task: int | None = None
-    ) -> Any:
+    ) -> Callable[[], None]:
+        """A callback that queues the acknowledgement for the next tick."""
+
         def ack() -> None:
             if observation is not None:
                 self._acks[robot][0].append(observation)
@@ -275,6 +292,21 @@ class TeamCore:
                 self._acks[robot][1].append(task)
 
         return ack
+
+    def _committed(
+        self, key: tuple[str, int, int], robot: int, observation: int | None = None,
+        task: int | None = None,
+    ) -> Callable[[], None]:  # fmt: skip
+        """The on-commit callback of something taken in: acknowledges it and its re-sends."""
+        self._uncommitted[key] = []
+        ack = self._ack_later(robot, observation, task)
+
+        def on_commit() -> None:
+            ack()
+            for waiting in self._uncommitted.pop(key, []):
+                waiting()
+
+        return on_commit
 
     # -- the tick --------------------------------------------------------------------------
     def tick(self, now: float) -> Outbox:

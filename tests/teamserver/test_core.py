@@ -272,3 +272,27 @@ def test_match_clock_is_continuous_across_phases_and_extrapolates_boundedly() ->
     assert clock.update(GS.EXPLORATION, 1.5, False) == 3.0
     wall[0] = 120.0
     assert clock.now() == 3.0  # paused: no extrapolation
+
+
+def test_a_resend_before_the_commit_is_acknowledged_only_with_the_commit() -> None:
+    store = FakeStore()
+    c = core(store)
+    c.robot_connected(1, 0.0)
+    c.on_robot(1, beacon(1), 0.0)
+    [task] = tasks(c.tick(0.0)).values()
+    seen = obs.MachineObservation(
+        teamColor=0, observationId=9, robotId=1, machineName="C-BS", machineZone=9,  # type: ignore[arg-type]
+        machineZoneConfidence=0.9,
+    )  # fmt: skip
+    result = prs.PrsTask(teamColor=0, taskId=task.taskId, robotId=1, executionResult=1)  # type: ignore[arg-type]
+    for _ in range(2):  # the robot reconnected and sent both again before the commit
+        c.on_robot(1, seen, 0.1)
+        c.on_robot(1, result, 0.1)
+
+    def acks() -> tuple[list[int], list[int]]:
+        out = [m for _r, m in c.tick(0.2).to_robots if isinstance(m, obs.TeamLinkAck)]
+        return [o for a in out for o in a.observationIds], [t for a in out for t in a.resultTaskIds]
+
+    assert acks() == ([], [])
+    store.commit()
+    assert acks() == ([9, 9], [task.taskId, task.taskId])
