@@ -7,9 +7,12 @@ UDP loses datagrams, so both books re-send (I/O-free: they return the messages d
   scores the first value of each field, so repeating an entry cannot change the score). Entries
   due together for one machine travel as one entry (a MachineReport naming a machine twice counts
   only the first).
-* :class:`PrepareBook`: a PrepareMachine is re-sent every ``period`` seconds until a team
-  MachineInfo received after the first send shows the machine busy with it (PREPARED or later, or
-  BROKEN), or the task it was for is over.
+* :class:`PrepareBook`: a PrepareMachine is re-sent until a team MachineInfo received after the
+  first send shows the machine busy with it (PREPARED or later, or BROKEN), or the task it was for
+  is over. It is re-sent only on evidence that it did not take: a MachineInfo received after the
+  latest send still shows the machine IDLE (and ``period`` has passed). A blind re-send could
+  prepare a machine again that took the first one and is back to IDLE before any MachineInfo
+  showed it busy (a delivery station cycles at once in simulation).
 """
 
 from __future__ import annotations
@@ -110,7 +113,13 @@ class PrepareBook:
                 done.append(PrepareOutcome(p, None))
                 continue
             keep.append(p)
-            if now - p.last_sent >= self.period:
+            never_sent = p.sends == 0
+            idle_since_sent = (
+                machine is not None
+                and machine.seen_at > p.last_sent
+                and machine.state is MachineState.IDLE
+            )
+            if never_sent or (idle_since_sent and now - p.last_sent >= self.period):
                 p.sends += 1
                 p.last_sent = now
                 send.append(prepare_message(self.team, p.prepare))

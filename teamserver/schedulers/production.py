@@ -280,11 +280,19 @@ class ProductionScheduler:
             step.spec.machine
         ):
             return False
-        # prepare only an IDLE machine, so that any later busy state shows the prepare took
-        if any(self.state_of(p.machine) not in (MachineState.IDLE, None) for p in step.prepares):
-            return False
         running = self.busy_machines() if busy is None else busy
-        return not any(p.machine in running for p in step.prepares)
+        if any(p.machine in running for p in step.prepares):
+            return False
+        # prepare only an IDLE machine, so that any later busy state shows the prepare took; a
+        # delivery station left PREPARED by a prepare no step uses any more is taken as it is
+        # (the 2016 referee box has no cancel; the delivery then uses that gate)
+        ok = (MachineState.IDLE, None)
+        for p in step.prepares:
+            state = self.state_of(p.machine)
+            stale_ds = p.ds_gate is not None and state is MachineState.PREPARED
+            if state not in ok and not stale_ds:
+                return False
+        return True
 
     def next_task(self, robot: int, now: float) -> Decision | None:
         holding = [p for p in self.products if p.holder == robot]

@@ -205,18 +205,23 @@ def test_production_cancels_exploration_work_and_prepares_until_the_machine_show
     assert task.HasField("prepareCapTask") and task.prepareCapTask.cap_station == "C-CS1"
     [prepare] = [m for m in out.to_refbox if isinstance(m, MachineInstructions_pb2.PrepareMachine)]
     assert prepare.machine == "C-CS1" and prepare.instruction_cs.operation == 1
-    assert not [
-        m for m in c.tick(10.5).to_refbox if isinstance(m, MachineInstructions_pb2.PrepareMachine)
-    ]
-    assert [
-        m for m in c.tick(11.0).to_refbox if isinstance(m, MachineInstructions_pb2.PrepareMachine)
-    ]
-    took = MachineInfo_pb2.MachineInfo(team_color=0)  # type: ignore[arg-type]
-    took.machines.add(name="C-CS1", type="CS", state="PREPARED", zone=24, team_color=0)  # type: ignore[arg-type]
-    c.on_refbox(took, 11.2)
-    assert not [
-        m for m in c.tick(12.5).to_refbox if isinstance(m, MachineInstructions_pb2.PrepareMachine)
-    ]
+
+    def prepares(t: float) -> list[MachineInstructions_pb2.PrepareMachine]:
+        out = c.tick(t).to_refbox
+        return [m for m in out if isinstance(m, MachineInstructions_pb2.PrepareMachine)]
+
+    def cs1(state: str, t: float) -> None:
+        info = MachineInfo_pb2.MachineInfo(team_color=0)  # type: ignore[arg-type]
+        info.machines.add(name="C-CS1", type="CS", state=state, zone=24, team_color=0)  # type: ignore[arg-type]
+        c.on_refbox(info, t)
+
+    assert prepares(11.5) == []  # no evidence that it did not take: no blind re-send
+    cs1("IDLE", 11.6)  # a MachineInfo after the send still shows it IDLE: it was lost
+    assert [p.machine for p in prepares(11.7)] == ["C-CS1"]
+    assert prepares(12.8) == []  # the same evidence does not count twice
+    cs1("PREPARED", 12.9)
+    cs1("IDLE", 14.0)  # took (and the machine cycled): never again
+    assert prepares(15.5) == []
 
 
 def test_restore_replays_observations_and_never_reports_twice() -> None:

@@ -59,13 +59,9 @@ async def test_the_team_builds_and_delivers_a_product_it_chose(tmp_path: Path) -
                 "select kind from tasks where status = 'succeeded' order by task_id"
             )
         ]
-        took = {
-            m for (m,) in db.execute("select machine from prepares where took_state is not null")
-        }
         prepared = {m for (m,) in db.execute("select machine from prepares")}
     for step in ("prepare_cap", "dispose", "get_workpiece", "mount_cap", "deliver"):
         assert step in kinds
+    # (whether a team MachineInfo showed each prepare taking before the robot was done depends
+    # on timing: the re-send rule itself is unit-tested in test_core.py)
     assert {"C-BS", "C-CS1", "C-DS"} <= prepared
-    # seen to take in a team MachineInfo (the delivery station can be back to IDLE before the
-    # next MachineInfo shows it busy; its prepare is then given up when the delivery is done)
-    assert {"C-BS", "C-CS1"} <= took

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from field_model import MachineState, Team
 from teamserver.referee_view import MachineView, Order, RefereeView
-from teamserver.schedulers.production import ProductionScheduler, order_points
+from teamserver.schedulers.production import ProductionScheduler, StepState, order_points
 from teamserver.tasks import TaskKind, TaskResult
 
 BLUE, GREEN, ORANGE, YELLOW = 1, 2, 3, 4
@@ -100,3 +100,19 @@ def test_a_failure_with_the_workpiece_in_hand_abandons_the_product() -> None:
     d = s.next_task(base.robot, 1.0)
     assert d is None  # the holder waits for the cap station's carrier
     assert s.task_returned(base, 2.0) is None
+
+
+def test_a_delivery_station_left_prepared_does_not_block_the_next_delivery() -> None:
+    view = f16_view(ORDER1)
+    s = ProductionScheduler(view)
+    product = s.plan(ORDER1, "C-CS1")
+    for step in product.steps.values():
+        if not step.key.endswith("-deliver"):
+            step.state = StepState.DONE
+    deliver = product.steps[f"p{product.number}-o1-deliver"]
+    view.machines["C-DS"].state = MachineState.PREPARED  # by a prepare nobody needs now
+    assert s.ready(product, deliver, 100.0)
+    view.machines["C-BS"].state = MachineState.PREPARED  # other machines must be IDLE
+    base = product.steps[f"p{product.number}-o1-base"]
+    base.state = StepState.PENDING
+    assert not s.ready(product, base, 100.0)
