@@ -28,7 +28,7 @@ from teamserver.dispatch import Dispatcher, DispatchEvents, TaskRecord, TaskStat
 from teamserver.knowledge import KnowledgeBase
 from teamserver.referee_view import Phase, RefereeView
 from teamserver.reporting import PrepareBook, ReportBook
-from teamserver.schedulers.base import Decision, Scheduler
+from teamserver.schedulers.base import Decision, ReportEntry, Scheduler
 from teamserver.schedulers.exploration import ExplorationScheduler
 from teamserver.schedulers.production import ProductionScheduler
 from teamserver.schedulers.random_baseline import RandomBaselineScheduler
@@ -403,7 +403,8 @@ class TeamCore:
     # -- restart ---------------------------------------------------------------------------
     def restore(self, snapshot: Snapshot, now: float) -> None:
         """Resume a match from the store (:class:`teamserver.store.store.Snapshot`): the
-        knowledge base from the committed observations, the reports sent (never sent again),
+        knowledge base from the committed observations, the reports sent (never proposed again;
+        those MachineReportInfo had not listed yet go out again unchanged),
         the task ids used, and the tasks in flight: exploration tasks wait ``robot_timeout``
         for their robot to come back with the result, production tasks are withdrawn (their
         plans are not persisted; the robot is told to cancel when it comes back)."""
@@ -413,6 +414,11 @@ class TeamCore:
         self.arrival = snapshot.max_arrival
         for machine, zone, type_string in snapshot.reports:
             self.exploration.book.restore(machine, zone, type_string)
+        # the same entries again until MachineReportInfo lists them (identical content: the
+        # referee box scores each field once, so this cannot report a machine differently)
+        self.reports.add(
+            [ReportEntry(m, z, t, "re-sent after restart") for m, z, t in snapshot.unlisted_reports]
+        )
         self.dispatcher.reserve_ids(snapshot.max_task_id)
         for stored in snapshot.tasks:
             if stored.status != TaskStatus.RUNNING.value:

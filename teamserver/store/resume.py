@@ -35,6 +35,8 @@ class Snapshot:
     sightings: list[tuple[int, int, Sighting]] = field(default_factory=list)
     max_arrival: int = 0
     reports: list[tuple[str, int | None, str | None]] = field(default_factory=list)
+    unlisted_reports: list[tuple[str, int | None, str | None]] = field(default_factory=list)
+    """Reports sent before MachineReportInfo listed their machine (maybe lost on the way)."""
     tasks: list[StoredTask] = field(default_factory=list)
     max_task_id: int = 0
     last_phase: int = 0
@@ -67,6 +69,8 @@ async def load_snapshot(engine: AsyncEngine, match_id: int) -> Snapshot:
         snap.max_arrival = rows[-1][0] if rows else 0
         for r in await _rows(conn, m.MachineReportSent, match_id, "id"):
             snap.reports.append((r.machine, r.zone, r.type))
+            if r.acknowledged_at_game is None:
+                snap.unlisted_reports.append((r.machine, r.zone, r.type))
         t = m.Task
         for r in await conn.execute(select(t).where(t.match_id == match_id).order_by(t.task_id)):
             snap.tasks.append(

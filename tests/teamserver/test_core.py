@@ -231,6 +231,7 @@ def test_restore_replays_observations_and_never_reports_twice() -> None:
         sightings=[(1, i, MachineSighting(1, 9, "C-BS")) for i in range(1, 5)],
         max_arrival=4,
         reports=[("C-BS", 9, None)],
+        unlisted_reports=[("C-BS", 9, None)],
         tasks=[
             StoredTask(
                 7,
@@ -251,6 +252,8 @@ def test_restore_replays_observations_and_never_reports_twice() -> None:
     c.restore(snap, 0.0)
     assert c.kb.zones[9].counts["C-BS"] == 4 and (1, 3) in c.seen
     assert c.exploration.reports(0.0) == []  # the zone went out before the restart
+    [again] = [m for m in c.tick(0.0).to_refbox if isinstance(m, MachineReport_pb2.MachineReport)]
+    assert [(e.name, e.zone, e.HasField("type")) for e in again.machines] == [("C-BS", 9, False)]
     assert c.kb.zones[22].state.value == "SCHEDULED"
     c.robot_connected(1, 0.0)
     c.on_robot(1, beacon(1), 0.0)

@@ -109,6 +109,7 @@ async def test_a_match_is_resumed_with_its_observations_reports_and_tasks(store_
         ]
         assert [(r, o) for r, o, _s in snap.sightings] == [(2, 10), (2, 11), (2, 12)]
         assert snap.max_arrival == 3 and snap.reports == [("M-CS1", 24, None)]
+        assert snap.unlisted_reports == []  # MachineReportInfo listed it
         assert [(t.task_id, t.status, t.spec) for t in snap.tasks] == [
             (7, "running", {"kind": "explore", "machine": "M-CS1", "zone": 24}),
             (8, "succeeded", {"kind": "explore", "zone": 17}),
