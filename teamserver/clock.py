@@ -14,6 +14,9 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
+RATE_WINDOW = 2.0
+"""Wall seconds over which the speed of game time is measured."""
+
 
 class MatchClock:
     def __init__(
@@ -31,6 +34,7 @@ class MatchClock:
         self._running = False
         self._at_wall = wall()
         self._last = 0.0
+        self._ref: tuple[float, float] | None = None  # (wall, base) where the rate is measured from
 
     def update(self, phase: int, phase_time: float, running: bool) -> float:
         """A GameState arrived; returns the clock's time."""
@@ -38,11 +42,15 @@ class MatchClock:
         if self._phase is not None:
             advance = phase_time - self._phase_time if phase == self._phase else phase_time
             if advance > 0:
-                elapsed = wall - self._at_wall
-                if self._running and elapsed > 0.2:  # learn the speed (ignore bursts)
-                    observed = advance / elapsed
-                    self.rate = min(100.0, max(0.05, 0.5 * self.rate + 0.5 * observed))
                 self._base += advance
+        if running and self._running and self._ref is not None:
+            ref_wall, ref_base = self._ref
+            if wall - ref_wall >= RATE_WINDOW:  # learn the speed over a window of wall time
+                observed = (self._base - ref_base) / (wall - ref_wall)
+                self.rate = min(100.0, max(0.05, observed))
+                self._ref = (wall, self._base)
+        else:
+            self._ref = (wall, self._base) if running else None
         self._phase, self._phase_time, self._running = phase, phase_time, running
         self._at_wall = wall
         return self.now()

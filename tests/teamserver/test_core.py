@@ -304,3 +304,14 @@ def test_a_resend_before_the_commit_is_acknowledged_only_with_the_commit() -> No
     assert acks() == ([], [])
     store.commit()
     assert acks() == ([9, 9], [task.taskId, task.taskId])
+
+
+def test_match_clock_learns_the_speed_of_game_time() -> None:
+    wall = [0.0]
+    clock = MatchClock(wall=lambda: wall[0], rate=1.0, max_extrapolation=2.0)
+    for i in range(0, 25):  # GameState every 0.125 wall s, 1 game s apart: 8x
+        wall[0] = i * 0.125
+        clock.update(GS.EXPLORATION, float(i), True)
+    assert abs(clock.rate - 8.0) < 1e-9
+    wall[0] += 0.1
+    assert abs(clock.now() - (24.0 + 0.8)) < 1e-9
