@@ -187,6 +187,11 @@ class TeamCore:
     def _on_phase(self, now: float) -> None:
         phase = self.view.phase
         if phase != self._phase:
+            if phase in (Phase.PRE_GAME, Phase.SETUP) and self._phase in (
+                Phase.EXPLORATION, Phase.PRODUCTION, Phase.POST_GAME,
+            ):  # fmt: skip
+                # one teamserver process (and store match) per game: the runner starts a new one
+                log.warning("the referee box started a new game; restart the teamserver for it")
             self._phase = phase
             if self.recorder is not None:
                 self.recorder.record_phase(phase, finished=phase == Phase.POST_GAME)
