@@ -150,7 +150,13 @@ def test_lockstep_is_reproducible(games: dict[str, tuple[dict[str, Any], Outcome
     a, b = games["lockstep"][0], games["lockstep-again"][0]
     assert transitions(a) == transitions(b)
     assert a["point_events"] == b["point_events"]
-    assert a["order_history"] == b["order_history"]
+    # The script ends 1 s after the last points; after that the referee box runs on until the
+    # runner stops it (on the wall clock once the simulator is gone), so orders activated then
+    # are no part of the scripted game.
+    end = a["point_events"][-1]["game_time"] + 1.0
+    assert [o for o in a["order_history"] if o["game_time"] <= end] == [
+        o for o in b["order_history"] if o["game_time"] <= end
+    ]
 
 
 @pytest.mark.timeout(1500)
