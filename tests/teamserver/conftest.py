@@ -24,6 +24,8 @@ async def store_url(request: pytest.FixtureRequest, tmp_path: Path) -> AsyncIter
         yield f"sqlite+aiosqlite:///{tmp_path / 'store.sqlite'}"
         return
     if not POSTGRES_URL:
+        if os.environ.get("CI"):  # CI installs and starts a server: its absence is a failure
+            pytest.fail("no PostgreSQL server in CI: RCLL_TEST_POSTGRES_URL is not set")
         pytest.skip("no PostgreSQL server: set RCLL_TEST_POSTGRES_URL (see .ci/postgres.sh)")
     engine = make_engine(POSTGRES_URL)
     try:
