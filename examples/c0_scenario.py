@@ -125,6 +125,7 @@ class Outcome:
     timing: ReactionTiming = field(default_factory=ReactionTiming)  # the robot's latencies
 
 
+ROBOT_LEAD_STEPS = 6  # paced: the simulator's lead over the robot, 6 physics steps = 0.1 s
 BACK_OFF = 0.15  # metres before the final pose where the face's tag is well in view
 
 
@@ -309,6 +310,9 @@ async def run_demo(
         / "f16.yaml",
         speed=speed,
         lockstep=lockstep,
+        # paced, the simulator stays within 0.1 s of game time of the robot: on a loaded
+        # machine it runs slower than asked instead of leaving the robot's script behind
+        robot_lead_steps=ROBOT_LEAD_STEPS,
         expected_robots=1,
         ports=ports,
         cyan="Carologistics",

@@ -5,7 +5,8 @@ One robot, two links, using only ``wireformat``:
 * the simulator's robot link (TCP, package ``rcll_sim``, see docs/robot-link.md): a hello that
   names team and robot, then sensor frames (odometry, localisation, lidar, tags, gripper) and
   camera images up, drive / gripper / camera commands down; in lockstep mode every ``SimTick``
-  is answered with ``SimTickAck`` once this tick's commands are out;
+  is answered with ``SimTickAck`` once this tick's commands are out, and paced with a lead bound
+  (``welcome.paced_acks``) once the scripts the data before it woke have acted;
 * the referee box's channels (UDP, ``llsf_msgs``): the public channel for GameState,
   ExplorationInfo and OrderInfo, and the team channel for beacons (1 Hz), PrepareMachine and
   MachineReport. The team channel is switched to AES-128-CBC once the public GameState names
@@ -144,6 +145,7 @@ class ExampleRobot:
         self._script_active = False
         self._outbox: list[Any] = []
         self._frame_arrival = 0.0  # wall time the latest sensor frame arrived
+        self._woken: list[asyncio.Task[Any]] = []  # scripts woken since the last paced ack
 
     # -- lifecycle -------------------------------------------------------------------------
     async def start(self, timeout: float = 10.0) -> None:
@@ -360,7 +362,7 @@ class ExampleRobot:
                 self.scan = msg.ranges_f32le
             self._beacon()
             if not (self.welcome is not None and self.welcome.lockstep):
-                self._control()
+                self._woken += self._control()
         elif isinstance(msg, sensors.SimCameraImage) and msg.HasField("request_seq"):
             self.images[msg.request_seq] = msg
         elif isinstance(msg, link.SimGripperResult):
@@ -368,16 +370,28 @@ class ExampleRobot:
         elif isinstance(msg, sensors.SimWorldSnapshot):
             self.snapshots.append(msg)
         elif isinstance(msg, link.SimTick):
-            asyncio.get_running_loop().create_task(self._lockstep_tick(msg.tick))
+            if self.welcome is not None and self.welcome.lockstep:
+                asyncio.get_running_loop().create_task(self._lockstep_tick(msg.tick))
+            else:  # paced with a lead bound: acknowledge once the data before it is handled
+                asyncio.get_running_loop().create_task(self._paced_ack(msg.tick))
 
-    async def _lockstep_tick(self, tick: int) -> None:
-        woken = self._control()
-        # Let the scripts this tick woke run on to their next wait (or to their end), so that
-        # what they decide goes out with this tick.
+    async def _paced_ack(self, tick: int) -> None:
+        woken, self._woken = self._woken, []
+        await self._settle(woken)
+        if self._link.connected:
+            self._link.send(link.SimTickAck(tick=tick))
+
+    async def _settle(self, woken: list[asyncio.Task[Any]]) -> None:
+        """Let the scripts the last data woke run on to their next wait (or their end)."""
         for _ in range(MAX_SCRIPT_ROUNDS):
             if all(task.done() or self._waiting(task) for task in woken):
-                break
+                return
             await asyncio.sleep(0)
+
+    async def _lockstep_tick(self, tick: int) -> None:
+        # Let the scripts this tick woke run on to their next wait (or to their end), so that
+        # what they decide goes out with this tick.
+        await self._settle(self._control())
         self._control_drive()
         if not self._link.connected:
             return  # the simulator went away (or we are closing): nobody to answer

@@ -41,6 +41,14 @@ from wireformat.cli_params import TEAM_KEY
     "--lockstep", is_flag=True, help="Advance only when every robot acknowledged the tick."
 )
 @click.option(
+    "--robot-lead-steps",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    help="Paced: the simulator runs at most this many physics steps ahead of the slowest "
+    "robot, which then answers a SimTick per step (as in lockstep); 0: off.",
+)
+@click.option(
     "--expected-robots",
     type=int,
     default=0,
@@ -86,6 +94,7 @@ def sim(
     fixture: Path | None,
     speed: float,
     lockstep: bool,
+    robot_lead_steps: int,
     expected_robots: int,
     cyan: str | None,
     magenta: str | None,
@@ -104,6 +113,7 @@ def sim(
         fixture=fixture,
         speed=speed,
         lockstep=lockstep,
+        robot_lead_steps=robot_lead_steps,
         expected_robots=expected_robots,
         ports=Ports.offset(port_base),
         cyan=cyan,

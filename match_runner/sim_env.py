@@ -62,6 +62,9 @@ class SimEnvSettings:
     fixture: Path | None = None
     speed: float = 1.0  # 0: as fast as possible
     lockstep: bool = False
+    # paced: the simulator runs at most this many steps ahead of the slowest robot (robots
+    # answer a SimTick per step); 0: robots keep up on their own or fall behind
+    robot_lead_steps: int = 0
     expected_robots: int = 0
     ports: Ports = field(default_factory=Ports)
     cyan: str | None = None
@@ -161,6 +164,8 @@ class SimEnvironment:
             # one physics step per tick: robots react one step after what they saw, as when
             # paced, so a lockstep run plays the same game as a paced one
             args += ["--lockstep", "--steps-per-tick", "1"]
+        elif s.robot_lead_steps:
+            args += ["--robot-lead-steps", str(s.robot_lead_steps)]
         return python_module("physics_sim", *args)
 
     # -- lifecycle -------------------------------------------------------------------------

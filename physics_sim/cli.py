@@ -112,6 +112,15 @@ from wireformat.cli_params import EndpointParam
     "simulator left behind makes the simulator refuse to start).",
 )
 @click.option(
+    "--robot-lead-steps",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    help="Paced: run at most this many physics steps ahead of the slowest robot's SimTickAck "
+    "(robots then get a SimTick per step and must answer it, as in lockstep); a machine too "
+    "slow for --speed then runs slower instead of leaving its robots behind. 0: off.",
+)
+@click.option(
     "--refbox-echoes/--refbox-does-not-echo",
     "refbox_echoes",
     default=None,
@@ -137,6 +146,7 @@ def simulator(
     time_sync_wall_hz: float,
     fresh_refbox: bool,
     refbox_echoes: bool | None,
+    robot_lead_steps: int,
     log_level: str,
     log_file: Path | None,
 ) -> None:
@@ -171,6 +181,7 @@ def simulator(
             time_sync_hz=time_sync_hz,
             time_sync_wall_hz=time_sync_wall_hz,
             gate=GateConfig(check_game_clock=not fresh_refbox, echoes=refbox_echoes),
+            robot_max_lead=0 if lockstep else robot_lead_steps,
         ),
     )
     settings = SimServiceSettings(

@@ -76,6 +76,11 @@ class HubConfig:
     # paced: how far (simulated seconds) the world may run ahead of what the referee box has
     # acknowledged; keeps an accelerated run in step with a referee box that lags in wall time
     refbox_max_lead: float = 0.02
+    # paced: 0, or how many physics steps the world may run ahead of the slowest robot's
+    # SimTickAck. Robots then get a SimTick per step (the welcome says ``lockstep``: answer each
+    # one) and a machine too slow for ``speed`` runs slower instead of leaving its robots
+    # behind, so a robot's reaction costs at most this many steps of game time at any load.
+    robot_max_lead: int = 0
 
 
 @dataclass(slots=True)
@@ -129,12 +134,19 @@ class SimulationHub:
     def lockstep(self) -> bool:
         return self.config.mode is ClockMode.LOCKSTEP
 
+    @property
+    def paced_acks(self) -> bool:
+        """Paced with a robot lead bound: robots answer a SimTick after every step."""
+        return not self.lockstep and self.config.robot_max_lead > 0
+
     # -- links ---------------------------------------------------------------------------------
     def connect(self) -> int:
         """A robot connected; returns the session id the shell uses from now on."""
         sid = self._next_sid
         self._next_sid += 1
-        self._sessions[sid] = RobotSession(self.world, lockstep=self.lockstep)
+        self._sessions[sid] = RobotSession(
+            self.world, lockstep=self.lockstep, paced_acks=self.paced_acks
+        )
         return sid
 
     def receive(self, sid: int, msg: Message) -> None:
@@ -158,6 +170,8 @@ class SimulationHub:
             self.stats.errors.append(f"session {sid}: {exc}")
             return
         if session.robot is not None:
+            if session.robot not in self._by_robot:
+                session.welcomed_tick = self.tick  # a paced lead bound counts from here
             self._by_robot[session.robot] = sid
         self._out += [(sid, r) for r in replies]
 
@@ -288,13 +302,48 @@ class SimulationHub:
             self.stats.slips += 1
             p.anchor_wall, p.anchor_steps = now, clock.steps
             due = 1
-        due = self._refbox_allowance(due)
+        due = self._robot_allowance(self._refbox_allowance(due))
         if due > 0:
             self._apply_inputs()
             for i in range(due):
                 self._step(now, last=i == due - 1)
+                if self.paced_acks:  # each step's data, then its tick
+                    self._flush(now)
+                    self._paced_tick()
             self._flush(now)
         return p.anchor_wall + (clock.steps - p.anchor_steps + 1) / rate
+
+    def _robot_allowance(self, wanted: int) -> int:
+        """How many of ``wanted`` steps may run before the world leads the slowest robot's
+        acknowledged tick by more than ``robot_max_lead`` steps (paced; all without a bound).
+        A robot that has not acknowledged a tick yet counts from the tick it was welcomed at."""
+        lead = self.config.robot_max_lead
+        if lead <= 0:
+            return wanted
+        acked = [
+            s.acked_tick if s.acked_tick is not None else s.welcomed_tick
+            for s in self._sessions.values()
+            if s.state is SessionState.ACTIVE
+        ]
+        if not acked:
+            return wanted
+        return max(0, min(wanted, min(acked) + lead - self.tick))
+
+    @property
+    def blocked_on_robots(self) -> bool:
+        """Paced with a robot lead bound: the world waits for a robot's SimTickAck."""
+        return self._robot_allowance(1) == 0
+
+    def _paced_tick(self) -> None:
+        """Paced with a robot lead bound: a tick per step, after the step's data, for the
+        robots to answer."""
+        self.tick += 1
+        tick_msg = SimRobotLink_pb2.SimTick(tick=self.tick)
+        t = self.world.time_ns
+        tick_msg.sim_time.sec, tick_msg.sim_time.nsec = t // NS_PER_S, t % NS_PER_S
+        for sid, s in sorted(self._sessions.items()):
+            if s.state is SessionState.ACTIVE:
+                self._out.append((sid, tick_msg))
 
     def _poll_lockstep(self, now: float) -> None:
         active = [s for s in self._sessions.values() if s.state is SessionState.ACTIVE]

@@ -186,9 +186,13 @@ def snapshot_message(
     return msg
 
 
-def welcome_message(world: World, rid: RobotId, lockstep: bool) -> SimRobotLink_pb2.SimRobotWelcome:
+def welcome_message(
+    world: World, rid: RobotId, lockstep: bool, paced_acks: bool = False
+) -> SimRobotLink_pb2.SimRobotWelcome:
     lid = world.config.lidar
     msg = SimRobotLink_pb2.SimRobotWelcome(accepted=True, lockstep=lockstep)
+    if paced_acks:
+        msg.paced_acks = True
     _pose(msg.start_pose, world.robot(rid).pose)
     msg.lidar_angle_min = lid.angle_min
     msg.lidar_angle_increment = lid.angle_increment
@@ -202,13 +206,15 @@ def welcome_message(world: World, rid: RobotId, lockstep: bool) -> SimRobotLink_
 class RobotSession:
     """One robot link: hello first, then commands; lockstep acks go to ``acked_tick``."""
 
-    def __init__(self, world: World, lockstep: bool = False) -> None:
+    def __init__(self, world: World, lockstep: bool = False, paced_acks: bool = False) -> None:
         self.world = world
         self.lockstep = lockstep
+        self.paced_acks = paced_acks  # paced with a lead bound: SimTicks to answer
         self.state = SessionState.AWAIT_HELLO
         self.robot: RobotId | None = None
         self.team_name = ""
         self.acked_tick: int | None = None
+        self.welcomed_tick = 0  # the hub's tick when this robot was welcomed
 
     def receive(self, msg: Message) -> list[Message]:
         """Handle one message from the robot; returns the messages to send back."""
@@ -248,7 +254,7 @@ class RobotSession:
         self.robot = rid
         self.team_name = msg.team_name
         self.state = SessionState.ACTIVE
-        return [welcome_message(self.world, rid, self.lockstep)]
+        return [welcome_message(self.world, rid, self.lockstep, self.paced_acks)]
 
     def _snapshot(self, req: SimRobotLink_pb2.SimWorldSnapshotRequest) -> Message:
         snap = self.world.snapshot()

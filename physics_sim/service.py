@@ -146,8 +146,8 @@ class SimService:
                 await self._wake.wait()
                 continue
             delay = deadline - loop.time()
-            if self.hub.blocked_on_refbox:
-                delay = 0.005  # the referee box's acknowledgement wakes us first
+            if self.hub.blocked_on_refbox or self.hub.blocked_on_robots:
+                delay = 0.005  # the referee box's or a robot's acknowledgement wakes us first
             elif delay <= 0 or math.isinf(self.hub.config.speed):
                 await asyncio.sleep(0)  # flat out, but let the sockets in
                 continue

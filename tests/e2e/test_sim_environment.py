@@ -8,8 +8,8 @@ the decapped base away) delivered in its window scores as spec section 5.8 says.
 The same game at 10x, in lockstep and in real time gives the same points and the same machine
 state history; two lockstep games are identical to the last game time, and a paced game's
 times differ from lockstep's only as its clock mode allows (tests/e2e/timing.py: robot-caused
-transitions by the robot's latency measured in that run times the speed, every other one by
-the same duration after its cause). And the simulator does not need the
+transitions by the simulator's lead over the robot, every other one by the same duration after
+its cause), however loaded the machine. And the simulator does not need the
 emulator's extensions of its link: with them off (as against a real 2016 refbox) the 10x game
 still makes the same points.
 """
@@ -24,8 +24,8 @@ from typing import Any
 
 import pytest
 
-from examples.c0_scenario import Outcome, run_demo
-from tests.e2e.timing import compare_times, latency_bound, transitions
+from examples.c0_scenario import ROBOT_LEAD_STEPS, Outcome, run_demo
+from tests.e2e.timing import allowed_lateness, compare_times, latency_bound, transitions
 
 # F16 light codes (rules-2016.md 8.0): BS Y, DS R+Y+G, RS1 G+Y, RS2 R, CS1 R+G, CS2 R+Y
 F16_LAMPS = {
@@ -109,14 +109,17 @@ def assert_same_game(a: dict[str, Any], b: dict[str, Any]) -> None:
 def assert_times_allowed(
     lockstep: dict[str, Any], paced: tuple[dict[str, Any], Outcome], speed: float
 ) -> None:
-    """Robot-caused transitions within what the robot's measured latency allows at this
-    speed; every other one after the same duration as in lockstep (see tests/e2e/timing.py)."""
+    """Robot-caused transitions within what the robot lead bound allows; every other one
+    after the same duration as in lockstep (tests/e2e/timing.py)."""
     report, outcome = paced
-    bound = latency_bound(outcome.timing, speed)
     a, b = transitions(lockstep), transitions(report)
     worst = max((abs(x[3] - y[3]) for x, y in zip(a, b, strict=True)), default=0.0)
-    print(f"{bound}; largest difference to lockstep {worst:.3f} s")
-    assert compare_times(a, b, bound) == []
+    print(
+        f"{latency_bound(outcome.timing, speed)}; robot-caused times may be "
+        f"{allowed_lateness(ROBOT_LEAD_STEPS):.3f} s later than in lockstep with a lead of "
+        f"{ROBOT_LEAD_STEPS} steps; largest difference to lockstep {worst:.3f} s"
+    )
+    assert compare_times(a, b, ROBOT_LEAD_STEPS) == []
 
 
 @pytest.fixture(scope="module")

@@ -1,13 +1,17 @@
-"""How far a paced run's machine state times may lie from a lockstep run's, derived from the
-clock mode and from the robot's latencies measured in the same run (never a fixed bound).
+"""How far a paced run's machine state times may lie from a lockstep run's: bounds derived from
+the clock mode, never a fixed tick.
 
 A transition is *robot-caused* when a robot's message starts it (a prepare, a workpiece put
-on an input, one taken from an output): in lockstep the robot acts within the tick it decided
-in; paced at ``speed``, its action lands later by ``speed`` times the wall time from the
-simulator producing the frame the robot reacted to until the action arrived. Every other
-transition follows from an earlier one of the same machine after a duration of the
-simulator's or referee box's own (processing, the output cleared, a delivery): those *gaps*
-are equal in every clock mode up to one referee-box tick, whatever the machine's load.
+on an input, one taken from an output): in lockstep the robot acts one physics step after the
+frame it reacted to; paced with a robot lead bound of L steps (``--robot-lead-steps``), the
+world runs at most L steps past a frame before the robot has acted on it, so the action lands
+at most L + 2 steps (and one referee-box tick, the refbox's own lead) later than in lockstep,
+however loaded the machine. Every other transition follows from an earlier one of the same
+machine after a duration of the simulator's or referee box's own (processing, the output
+cleared, a delivery): those *gaps* are equal in every clock mode up to one referee-box tick.
+
+The robot's measured reaction (frame age plus frame-to-action time, wall seconds) is printed
+beside: ``speed`` times it is what a run without the lead bound would lose.
 """
 
 from __future__ import annotations
@@ -55,7 +59,7 @@ def frame_ages(timing: ReactionTiming, speed: float) -> list[float]:
 
 @dataclass(frozen=True)
 class LatencyBound:
-    """The robot's measured worst reaction, and what it allows in game time."""
+    """The robot's measured worst reaction, and what it would cost in game time."""
 
     speed: float
     reaction: float  # wall s: the worst action's frame age + frame-to-action time + transport
@@ -63,14 +67,14 @@ class LatencyBound:
 
     @property
     def game_time(self) -> float:
-        """How much later than in lockstep a robot-caused transition may come."""
-        return self.speed * self.reaction + TICK + STEP
+        """What the worst reaction would cost in game time without a robot lead bound."""
+        return self.speed * self.reaction
 
     def __str__(self) -> str:
         return (
             f"{self.actions} robot actions at {self.speed:g}x, worst reaction "
-            f"{self.reaction * 1000:.1f} ms wall -> robot-caused times may be up to "
-            f"{self.game_time:.3f} s later than in lockstep"
+            f"{self.reaction * 1000:.1f} ms wall ({self.game_time:.3f} s of game time "
+            f"without a lead bound)"
         )
 
 
@@ -101,16 +105,23 @@ def gaps(history: list[Transition]) -> list[float]:
     return out
 
 
+def allowed_lateness(lead_steps: int) -> float:
+    """Game seconds a robot-caused transition may come later than in lockstep, paced with a
+    robot lead bound of ``lead_steps`` (see the module docstring)."""
+    return (lead_steps + 2) * STEP + TICK
+
+
 def compare_times(
-    lockstep: list[Transition], paced: list[Transition], bound: LatencyBound
+    lockstep: list[Transition], paced: list[Transition], lead_steps: int
 ) -> list[str]:
     """The violations (empty: the paced run's times are what its clock mode allows)."""
     problems = []
+    latest = allowed_lateness(lead_steps)
     for a, b, gap_a, gap_b in zip(lockstep, paced, gaps(lockstep), gaps(paced), strict=True):
         if a[4] in ROBOT_CAUSED:
             late = b[3] - a[3]
-            if not -(TICK + STEP) <= late <= bound.game_time:
-                problems.append(f"{b[:3]} robot-caused {late:+.3f} s vs lockstep ({bound})")
+            if not -(TICK + STEP) <= late <= latest:
+                problems.append(f"{b[:3]} robot-caused {late:+.3f} s vs lockstep (<= {latest:.3f})")
         elif abs(gap_b - gap_a) > TICK + 1e-6:
             problems.append(f"{b[:3]} {gap_b:.3f} s after the previous, lockstep {gap_a:.3f} s")
     return problems

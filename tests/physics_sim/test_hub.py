@@ -164,3 +164,44 @@ def test_refbox_reports_follow_the_sync_of_their_own_step() -> None:
     sync = out[i - 1]
     assert isinstance(sync, SimTimeSync_pb2.SimTimeSync)
     assert sync.sim_time.sec * 1_000_000_000 + sync.sim_time.nsec == 1_000_000_000  # step 60
+
+
+def test_paced_with_a_robot_lead_bound_waits_for_the_slowest_robot() -> None:
+    """Paced at 10x with a lead of 3 steps: however late a robot answers in wall time, the
+    world is never more than 3 steps ahead of it; the welcome asks it to answer SimTicks."""
+    hub = _hub(ClockMode.PACED, speed=10.0, robot_max_lead=3, refbox_barrier=False)
+    a, b = hub.connect(), hub.connect()
+    hub.receive(a, L.SimRobotHello(team_color=0, robot_number=1))
+    hub.receive(b, L.SimRobotHello(team_color=0, robot_number=2))
+    welcomes = [m for _, m in hub.drain_robot_messages() if isinstance(m, L.SimRobotWelcome)]
+    assert [(w.lockstep, w.paced_acks) for w in welcomes] == [(False, True), (False, True)]
+    hub.poll(0.0)
+    hub.poll(0.1)  # a tenth of a wall second later: 60 steps due, 3 allowed
+    assert hub.world.clock.steps == 3 and hub.tick == 3 and hub.blocked_on_robots
+    out = hub.drain_robot_messages()
+    ticks = [m.tick for sid, m in out if isinstance(m, L.SimTick) and sid == a]
+    assert ticks == [1, 2, 3]  # one per step, after that step's data
+    kinds = [type(m).__name__ for sid, m in out if sid == a]
+    assert kinds[-1] == "SimTick" and "SimSensorFrame" in kinds
+    hub.receive(a, L.SimTickAck(tick=3))
+    hub.poll(0.101)
+    assert hub.world.clock.steps == 3  # b has not answered
+    hub.receive(b, L.SimTickAck(tick=2))
+    hub.poll(0.102)
+    assert hub.world.clock.steps == 5 and hub.tick == 5  # b acknowledged 2: up to 2 + 3
+    hub.disconnect(b)
+    hub.receive(a, L.SimTickAck(tick=5))
+    hub.poll(0.103)
+    assert hub.tick == 8
+
+
+def test_paced_without_a_robot_lead_bound_leaves_robots_behind() -> None:
+    hub = _hub(ClockMode.PACED, speed=10.0, refbox_barrier=False)
+    a = hub.connect()
+    hub.receive(a, L.SimRobotHello(team_color=0, robot_number=1))
+    (welcome,) = [m for _, m in hub.drain_robot_messages() if isinstance(m, L.SimRobotWelcome)]
+    assert not welcome.lockstep and not welcome.paced_acks
+    hub.poll(0.0)
+    hub.poll(0.5)
+    assert hub.world.clock.steps >= 290 and not hub.blocked_on_robots
+    assert not any(isinstance(m, L.SimTick) for _, m in hub.drain_robot_messages())

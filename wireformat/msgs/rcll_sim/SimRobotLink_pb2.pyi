@@ -89,6 +89,7 @@ class SimRobotWelcome(_message.Message):
     LIDAR_RANGE_MIN_FIELD_NUMBER: _builtins.int
     LIDAR_RANGE_MAX_FIELD_NUMBER: _builtins.int
     GRIPPER_REACH_FIELD_NUMBER: _builtins.int
+    PACED_ACKS_FIELD_NUMBER: _builtins.int
     accepted: _builtins.bool
     reason: _builtins.str
     """why a hello was refused"""
@@ -102,6 +103,11 @@ class SimRobotWelcome(_message.Message):
     lidar_range_max: _builtins.float
     gripper_reach: _builtins.float
     """gripper point ahead of the robot centre, metres"""
+    paced_acks: _builtins.bool
+    """Paced with a lead bound (not lockstep): a SimTick follows each step's data; answer it with
+    SimTickAck once the data before it is handled. Commands go out at once, as in paced mode;
+    the world runs at most a few steps ahead of the slowest robot's acknowledgement.
+    """
     @_builtins.property
     def start_pose(self) -> _SimCommon_pb2.SimPose:
         """where the robot was put (field frame)"""
@@ -119,10 +125,11 @@ class SimRobotWelcome(_message.Message):
         lidar_range_min: _builtins.float | None = ...,
         lidar_range_max: _builtins.float | None = ...,
         gripper_reach: _builtins.float | None = ...,
+        paced_acks: _builtins.bool | None = ...,
     ) -> None: ...
-    _HasFieldArgType: _TypeAlias = _typing.Literal["accepted", b"accepted", "gripper_reach", b"gripper_reach", "lidar_angle_increment", b"lidar_angle_increment", "lidar_angle_min", b"lidar_angle_min", "lidar_beams", b"lidar_beams", "lidar_range_max", b"lidar_range_max", "lidar_range_min", b"lidar_range_min", "lockstep", b"lockstep", "reason", b"reason", "start_pose", b"start_pose"]  # noqa: Y015
+    _HasFieldArgType: _TypeAlias = _typing.Literal["accepted", b"accepted", "gripper_reach", b"gripper_reach", "lidar_angle_increment", b"lidar_angle_increment", "lidar_angle_min", b"lidar_angle_min", "lidar_beams", b"lidar_beams", "lidar_range_max", b"lidar_range_max", "lidar_range_min", b"lidar_range_min", "lockstep", b"lockstep", "paced_acks", b"paced_acks", "reason", b"reason", "start_pose", b"start_pose"]  # noqa: Y015
     def HasField(self, field_name: _HasFieldArgType) -> _builtins.bool: ...
-    _ClearFieldArgType: _TypeAlias = _typing.Literal["accepted", b"accepted", "gripper_reach", b"gripper_reach", "lidar_angle_increment", b"lidar_angle_increment", "lidar_angle_min", b"lidar_angle_min", "lidar_beams", b"lidar_beams", "lidar_range_max", b"lidar_range_max", "lidar_range_min", b"lidar_range_min", "lockstep", b"lockstep", "reason", b"reason", "start_pose", b"start_pose"]  # noqa: Y015
+    _ClearFieldArgType: _TypeAlias = _typing.Literal["accepted", b"accepted", "gripper_reach", b"gripper_reach", "lidar_angle_increment", b"lidar_angle_increment", "lidar_angle_min", b"lidar_angle_min", "lidar_beams", b"lidar_beams", "lidar_range_max", b"lidar_range_max", "lidar_range_min", b"lidar_range_min", "lockstep", b"lockstep", "paced_acks", b"paced_acks", "reason", b"reason", "start_pose", b"start_pose"]  # noqa: Y015
     def ClearField(self, field_name: _ClearFieldArgType) -> None: ...
     def WhichOneof(self, oneof_group: _Never) -> None: ...
 
