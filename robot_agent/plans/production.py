@@ -190,10 +190,22 @@ def feed_slide(b: Bindings) -> Body:
 
 @plan(achieve("perform", TaskKind.DISPOSE_WORKPIECE, TASK))
 def dispose_workpiece(b: Bindings) -> Body:
-    """Task: get rid of the held workpiece on the named ring station's slide (a conveyor of an
-    unprepared machine would break it; on a slide the workpiece still pays for rings)."""
+    """Task: clear the named station's output (the carrier a cap station leaves after
+    RETRIEVE_CAP) and get rid of the workpiece on a ring station's slide: the task's ring
+    station, the named station itself if it is one, else the team's RS1 (a conveyor of an
+    unprepared machine would break it; on a slide the workpiece still pays for rings). A robot
+    that already holds a workpiece puts that one on the slide."""
     task = b[TASK]
-    return _ended((yield achieve("put_on_slide", task.station, task.retries)))
+    holding = yield test(HOLDING, WORKPIECE)
+    if not holding:
+        fetched = yield achieve("fetch", task.station, None, task.retries)
+        if not fetched:
+            return failure(fetched.reason)
+    slide = task.ring_station
+    if slide is None:
+        rs = machine_type(task.station) is MachineType.RS
+        slide = task.station if rs else f"{task.station[:2]}RS1"
+    return _ended((yield achieve("put_on_slide", slide, task.retries)))
 
 
 @plan(achieve("perform", TaskKind.DELIVER_WORKPIECE, TASK))

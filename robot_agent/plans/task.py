@@ -4,7 +4,8 @@ The team link's PrsTask (COMP_ID 5006, MSG_TYPE 701, Listing 6.28 plus optional 
 carries one sub-task message per task; ``RobotTask`` holds what any of them says, so that
 binding the protobuf later is a thin mapping and the plans never see the wire. ``machine`` is
 the station the sub-task names (ExploreMachineTask.machine, GetWorkPieceTask.providing_station,
-PrepareCapTask.cap_station, DisposeWorkPieceTask.station, DeliverWorkPieceTask.delivered_station).
+PrepareCapTask.cap_station, DisposeWorkPieceTask.station, DeliverWorkPieceTask.delivered_station);
+``ring_station`` is the slide a disposed workpiece goes to (DisposeWorkPieceTask.feed_ring_station).
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ _NEEDS_MACHINE = {
     TaskKind.MOUNT_RING: MachineType.RS,
     TaskKind.MOUNT_CAP: MachineType.CS,
     TaskKind.FEED_SLIDE: MachineType.RS,
-    TaskKind.DISPOSE_WORKPIECE: MachineType.RS,  # its slide; see plans.production
+    TaskKind.DISPOSE_WORKPIECE: None,  # the station whose output is cleared; plans.production
     TaskKind.DELIVER_WORKPIECE: MachineType.DS,
 }
 
@@ -62,6 +63,7 @@ class RobotTask:
     ring_color: RingColor | None = None
     cap_color: CapColor | None = None
     gate: int | None = None  # delivery station gate 1..3; None: any
+    ring_station: str | None = None  # dispose: the slide to put the workpiece on
     retries: int = WAYPOINT_RETRIES
 
     def __post_init__(self) -> None:
@@ -79,6 +81,11 @@ class RobotTask:
             raise TaskError(f"task {self.task_id}: mounting a ring needs its colour")
         if self.gate is not None and self.gate not in (1, 2, 3):
             raise TaskError(f"task {self.task_id}: no delivery gate {self.gate}")
+        if self.ring_station is not None and (
+            self.ring_station not in MACHINE_NAMES
+            or type_of_machine(self.ring_station) is not MachineType.RS
+        ):
+            raise TaskError(f"task {self.task_id}: {self.ring_station!r} is no ring station")
         if self.kind in _NEEDS_MACHINE:
             if self.machine is None:
                 raise TaskError(f"task {self.task_id}: {self.kind} needs a machine")

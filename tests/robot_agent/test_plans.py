@@ -10,7 +10,8 @@ from field_model.products import BaseColor, RingColor
 from robot_agent.executive import PLAN_FAILED, SKILL_FAILED, Intention, SkillState, Status, fact
 from robot_agent.plans import RobotTask, TaskError, TaskKind, plan_library
 from robot_agent.plans.timing import READY_TIMEOUT, WAYPOINT_RETRIES
-from robot_agent.vocabulary import HOLDING, RUNNING, AlignStage, GripAction
+from robot_agent.vocabulary import HOLDING, MACHINE_STATE, RUNNING, AlignStage, GripAction
+from tests.robot_agent.fake_robot import READY
 from tests.robot_agent.fake_robot import FakeRobot
 
 MACHINES = {"C-CS1": 10, "M-RS2": 10, "C-BS": 9, "C-RS1": 3, "C-DS": 4}  # machine -> zone
@@ -274,6 +275,18 @@ def test_dispose_puts_the_held_workpiece_on_a_slide() -> None:
     assert robot.calls("prepare_machine") == []
 
 
+def test_dispose_clears_a_cap_stations_output_onto_the_named_slide() -> None:
+    robot = FakeRobot(machines=MACHINES, seen={"C-CS1", "C-RS2"})
+    robot.executive.database.add(fact(MACHINE_STATE, "C-CS1", READY))
+    task = RobotTask(1, TaskKind.DISPOSE_WORKPIECE, machine="C-CS1", ring_station="C-RS2")
+    done = robot.run(task)
+    assert done.status is Status.SUCCESS, done.outcome
+    assert robot.calls("gripper") == [
+        (GripAction.PICK, "C-CS1", StationPoint.CONVEYOR_OUTPUT),
+        (GripAction.PLACE, "C-RS2", StationPoint.RING_SLIDE),
+    ]
+
+
 def test_deliver_prepares_the_gate_and_puts_the_product_in() -> None:
     robot = FakeRobot(machines=MACHINES, seen={"C-DS"}, holding=True)
     done = robot.run(RobotTask(1, TaskKind.DELIVER_WORKPIECE, machine="C-DS", gate=2))
@@ -300,7 +313,11 @@ def test_deliver_to_a_machine_never_seen_fails_after_the_retries() -> None:
         ({"kind": TaskKind.MOUNT_RING, "machine": "C-RS1"}, "needs its colour"),
         ({"kind": TaskKind.DELIVER_WORKPIECE, "machine": "C-BS"}, "needs a DS"),
         ({"kind": TaskKind.GET_WORKPIECE}, "needs a machine"),
-        ({"kind": TaskKind.DISPOSE_WORKPIECE, "machine": "C-CS1"}, "needs a RS"),
+        ({"kind": TaskKind.DISPOSE_WORKPIECE}, "needs a machine"),
+        (
+            {"kind": TaskKind.DISPOSE_WORKPIECE, "machine": "C-CS1", "ring_station": "C-CS2"},
+            "no ring station",
+        ),
         ({"kind": TaskKind.MOVE, "waypoint": "Z1", "retries": 0}, "at least 1"),
         ({"kind": TaskKind.EXPLORE_MACHINE, "zone": 25}, "no zone Z25"),
         ({"kind": TaskKind.GET_WORKPIECE, "machine": "X-BS"}, "unknown machine"),
