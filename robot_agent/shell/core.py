@@ -1,0 +1,404 @@
+"""The agent's decision side: messages and the simulator's time in, messages out. No I/O.
+
+``AgentCore`` holds the executive, the plan library and the low level of one robot. The shell
+feeds it every message of its links (``on_*``) and calls :meth:`AgentCore.decide` once per
+sensor frame (or lockstep tick); what to send collects in ``to_robot`` (the simulator's robot
+link), ``to_teamserver`` (the team link) and ``to_refbox`` (the referee box's team channel),
+and ``notes`` holds what happened for the structured log. Time is the simulator's time of the
+latest sensor frame; the referee box's game time (public GameState) stamps observations and
+beacons when known. Nothing here reads ground truth.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Hashable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+from google.protobuf.message import Message
+
+from field_model import Team, zone_bounds, zone_of
+from robot_agent.executive import Executive, Intention, SkillTable, Status, Var, fact
+from robot_agent.plans import RobotTask, TaskError, TaskKind, plan_library, task_goal
+from robot_agent.shell.link_skills import light_skill, prepare_skill, report_skill
+from robot_agent.shell.outbox import LightReading, TeamOutbox, set_time
+from robot_agent.shell.robot_link import (
+    LidarGeometry,
+    camera_message,
+    drive_message,
+    grip_message,
+    grip_result_of,
+    perception_of,
+    seconds,
+)
+from robot_agent.shell.tasks import FailureReason, failure_reason_of, result_message, robot_task_of
+from robot_agent.skills.low_level import LowLevel
+from robot_agent.skills.waypoints import NavigationGoal
+from robot_agent.vocabulary import (
+    CLASSIFY_LIGHT,
+    MACHINE_STATE,
+    PREPARE_MACHINE,
+    REPORT_OBSERVATION,
+    RUNNING,
+)
+from wireformat.msgs.llsf_msgs import BeaconSignal_pb2, GameState_pb2, MachineInfo_pb2
+from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as link
+from wireformat.msgs.rcll_sim import SimSensorData_pb2 as sensors
+from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
+from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
+
+if TYPE_CHECKING:
+    from robot_agent.vision import LightClassifier, LightReader
+
+BEACON_PERIOD = 1.0  # s of simulated time, on the team link and the team channel
+MIN_SIGHTINGS = 3  # a machine is reported once its fused pose rests on this many sightings
+CAMERA_RATE_HZ = 5.0  # robot_agent.vision.CAMERA_RATE_HZ, without importing cv2 here
+_ANY = Var[Hashable]("_any")
+
+
+@dataclass(frozen=True)
+class Identity:
+    """Who the robot is."""
+
+    team_name: str
+    team: Team
+    number: int
+
+    @property
+    def peer_name(self) -> str:
+        return f"R-{self.number}"
+
+
+@dataclass
+class CurrentTask:
+    task: RobotTask
+    intention: Intention
+    started: float
+
+
+def zone_confidence(x: float, y: float, zone: int) -> float:
+    """How sure a machine centre at (x, y) is in ``zone``: 0.5 on the zone's border, up to
+    0.95 at 0.3 m or more inside it (a fused pose is good to a few centimetres)."""
+    x0, x1, y0, y1 = zone_bounds(zone)
+    margin = min(x - x0, x1 - x, y - y0, y1 - y)
+    return round(0.5 + 0.45 * max(0.0, min(1.0, margin / 0.3)), 3)
+
+
+@dataclass
+class AgentCore:
+    """One robot's decisions over its links; see the module docstring."""
+
+    identity: Identity
+    wall_clock: Callable[[], float] = field(default=lambda: 0.0)
+    first_observation_id: int = 1
+    classifier_factory: Callable[[], LightClassifier] | None = None
+
+    def __post_init__(self) -> None:
+        self.low = LowLevel(self.identity.team)
+        table = self.low.bind(SkillTable())
+        table.bind(CLASSIFY_LIGHT, light_skill(self))
+        table.bind(REPORT_OBSERVATION, report_skill(self))
+        table.bind(PREPARE_MACHINE, prepare_skill(self))
+        self.executive = Executive(plan_library(), table)
+        self.low.define_knowledge(self.executive.database)
+        self.outbox = TeamOutbox(self.identity.team, self.identity.number, self.first_observation_id)
+        self.to_robot: list[Message] = []
+        self.to_teamserver: list[Message] = []
+        self.to_refbox: list[Message] = []
+        self.notes: list[tuple[str, dict[str, Any]]] = []
+        self.now = 0.0
+        self.lockstep = False
+        self.welcomed = False
+        self.game_time: float | None = None
+        self.game_state: int | None = None
+        self.current: CurrentTask | None = None
+        self.finished: dict[int, prs.PrsTask] = {}  # task id -> its result
+        self.results: list[prs.PrsTask] = []
+        self._lidar: LidarGeometry | None = None
+        self._states: dict[str, str] = {}
+        self._reported: dict[str, int] = {}  # machine -> sightings when last reported
+        self._readers: list[LightReader] = []
+        self._camera_sent: float | None = None
+        self._classifier: LightClassifier | None = None
+        self._beacon_seq = 0
+        self._last_beacon = -math.inf
+        self._last_skill: dict[int, tuple[str, bool]] = {}  # intention -> (skill, failed)
+        self._set_running()
+
+    # -- robot link in -----------------------------------------------------------------------
+    def on_welcome(self, msg: link.SimRobotWelcome) -> None:
+        if not msg.accepted:
+            raise ConnectionRefusedError(f"the simulator refused the robot: {msg.reason}")
+        self.welcomed = True
+        self.lockstep = msg.lockstep
+        self._lidar = LidarGeometry.of(msg)
+        if msg.HasField("gripper_reach"):
+            self.low.reach = msg.gripper_reach
+        self.to_robot.append(camera_message(None))
+        self._note("welcomed", lockstep=msg.lockstep, reach=round(self.low.reach, 3))
+
+    def on_frame(self, msg: sensors.SimSensorFrame) -> None:
+        if self._lidar is None:
+            return  # a frame before the welcome: nothing to read it with
+        p = perception_of(msg, self._lidar)
+        self.now = max(self.now, p.time)
+        self.low.perceive(p.time, p.pose, p.scan, p.tags, p.holding)
+        if p.tags:
+            self._observe_machines()
+
+    def on_grip_result(self, msg: link.SimGripperResult) -> None:
+        result = grip_result_of(msg)
+        s = self.low.senses
+        if s.pose is not None:
+            self.low.perceive(s.time, s.pose, holding=result.holding, grip_results=[result])
+
+    def on_camera_image(self, msg: sensors.SimCameraImage) -> None:
+        t = seconds(msg.sim_time)
+        for reader in list(self._readers):
+            try:
+                reader.feed(t, msg.data)
+            except ValueError as error:
+                self._note("camera image unreadable", error=str(error))
+
+    # -- referee box in ----------------------------------------------------------------------
+    def on_game_state(self, msg: GameState_pb2.GameState) -> None:
+        self.game_time = seconds(msg.game_time)
+        if msg.state != self.game_state:
+            self._note("game state", state=GameState_pb2.GameState.State.Name(msg.state))
+        self.game_state = msg.state
+        self._set_running()
+
+    def on_machine_info(self, msg: MachineInfo_pb2.MachineInfo) -> None:
+        """The team's MachineInfo: keep ``(machine_state M S)`` current."""
+        db = self.executive.database
+        for m in msg.machines:
+            if not m.HasField("state") or self._states.get(m.name) == m.state:
+                continue
+            self._states[m.name] = m.state
+            db.remove(fact(MACHINE_STATE, m.name, _ANY))
+            db.add(fact(MACHINE_STATE, m.name, m.state))
+
+    def team_named(self, msg: GameState_pb2.GameState) -> bool:
+        """Whether the public GameState names our team (the team channel is encrypted then)."""
+        named = msg.team_cyan if self.identity.team is Team.CYAN else msg.team_magenta
+        return named == self.identity.team_name
+
+    # -- team link in ------------------------------------------------------------------------
+    def on_teamserver_connected(self) -> None:
+        """A (re)connected team link: introduce ourselves, send again what is unacknowledged."""
+        self.to_teamserver.append(self.beacon())
+        self.to_teamserver.extend(self.outbox.unacknowledged())
+
+    def on_ack(self, msg: obs.TeamLinkAck) -> None:
+        self.outbox.acknowledged(msg)
+
+    def on_task(self, msg: prs.PrsTask) -> None:
+        tid = msg.taskId
+        if msg.robotId != self.identity.number:
+            self._note("task for another robot ignored", task=tid, robot_id=msg.robotId)
+            return
+        if msg.cancel:
+            self._cancel(tid)
+            return
+        if self.current is not None and self.current.task.task_id == tid:
+            return  # sent again (e.g. after a teamserver restart): already on it
+        if tid in self.finished:
+            self.to_teamserver.append(self.finished[tid])  # it missed our result
+            return
+        if self.current is not None:
+            busy = f"busy with task {self.current.task.task_id}"
+            self._finish_rejected(msg, busy)
+            return
+        try:
+            task, point = robot_task_of(msg, self.identity.team)
+        except TaskError as error:
+            self._finish_rejected(msg, str(error))
+            return
+        if point is not None and task.waypoint is not None:
+            x, y, ori = point
+            self.low.waypoints.define(task.waypoint, NavigationGoal(x, y, ori))
+        intention = self.executive.post(task_goal(task), f"task-{tid}")
+        self.current = CurrentTask(task, intention, self.now)
+        self._note("task started", task=tid, kind=task.kind.value, what=_describe(task))
+
+    # -- deciding ----------------------------------------------------------------------------
+    def decide(self) -> None:
+        """One decision round at the time of the latest sensor frame."""
+        now = self.now
+        self.low.update_facts(self.executive.database)
+        finished = self.executive.tick(now)
+        self._log_events()
+        for intention in finished:
+            self._finished(intention)
+        self.to_robot.append(drive_message(self.low.drive))
+        self.to_robot.extend(grip_message(g) for g in self.low.grip_commands())
+        wanted = CAMERA_RATE_HZ if self._readers else None
+        if wanted != self._camera_sent:
+            self._camera_sent = wanted
+            self.to_robot.append(camera_message(wanted))
+        if now - self._last_beacon >= BEACON_PERIOD - 1e-9 and self.low.senses.pose is not None:
+            self._last_beacon = now
+            beacon = self.beacon()
+            self.to_teamserver.append(beacon)
+            self.to_refbox.append(beacon)
+
+    def beacon(self) -> BeaconSignal_pb2.BeaconSignal:
+        """Name, team, number, pose and (game) time, for the team link and the team channel."""
+        self._beacon_seq += 1
+        me = self.identity
+        b = BeaconSignal_pb2.BeaconSignal(
+            seq=self._beacon_seq, team_name=me.team_name, peer_name=me.peer_name,
+            number=me.number, team_color=int(me.team),  # type: ignore[arg-type]
+        )  # fmt: skip
+        set_time(b.time, self.game_time if self.game_time is not None else self.now)
+        pose = self.low.senses.pose
+        if pose is not None:
+            b.pose.x, b.pose.y, b.pose.ori = pose.x, pose.y, pose.yaw
+            b.pose.timestamp.CopyFrom(b.time)
+        return b
+
+    def drain(self) -> tuple[list[Message], list[Message], list[Message]]:
+        """(to the robot link, to the teamserver, to the referee box), emptied."""
+        out = (self.to_robot, self.to_teamserver, self.to_refbox)
+        self.to_robot, self.to_teamserver, self.to_refbox = [], [], []
+        return out
+
+    # -- the link skills' side (robot_agent.shell.link_skills.ShellSide) ----------------------
+    def start_camera(self, reader: LightReader) -> None:
+        self._readers.append(reader)
+
+    def stop_camera(self, reader: LightReader) -> None:
+        if reader in self._readers:
+            self._readers.remove(reader)
+
+    def classifier(self) -> LightClassifier:
+        if self._classifier is None:
+            if self.classifier_factory is not None:
+                self._classifier = self.classifier_factory()
+            else:
+                from robot_agent.vision import LightClassifier
+
+                self._classifier = LightClassifier()
+        return self._classifier
+
+    def send_light(self, machine: str, zone: int, light: LightReading) -> None:
+        gt, wall = self._game_now(), self.wall_clock()
+        estimate = self.low.machines.get(machine)
+        if estimate is not None:
+            p = estimate.pose
+            conf = zone_confidence(p.x, p.y, zone)
+            self.to_teamserver.append(self.outbox.machine_seen(machine, zone, conf, p, gt, wall))
+        self.to_teamserver.append(self.outbox.light_seen(machine, zone, light, gt, wall))
+        self._note(
+            "light observed", machine=machine, zone=zone, red=light.red, yellow=light.yellow,
+            green=light.green, confidence=light.confidence,
+        )  # fmt: skip
+
+    def machine_state(self, machine: str) -> str | None:
+        return self._states.get(machine)
+
+    # -- internals -----------------------------------------------------------------------------
+    def _game_now(self) -> float:
+        return self.game_time if self.game_time is not None else self.now
+
+    def _set_running(self) -> None:
+        # No GameState heard yet (no referee box, e.g. trying plans by hand): the robot may act.
+        running = self.game_state in (None, GameState_pb2.GameState.RUNNING)
+        db = self.executive.database
+        db.remove(fact(RUNNING))
+        if running:
+            db.add(fact(RUNNING))
+
+    def _observe_machines(self) -> None:
+        """A MachineObservation for every new trusted tag sighting of a settled machine."""
+        gt, wall = self._game_now(), self.wall_clock()
+        for name, est in sorted(self.low.machines.machines.items()):
+            if est.sightings < MIN_SIGHTINGS or est.sightings == self._reported.get(name):
+                continue
+            if est.last_seen < self.now - 1e-9:
+                continue
+            self._reported[name] = est.sightings
+            p = est.pose
+            zone = zone_of(p.x, p.y)
+            if zone is None:
+                continue
+            conf = zone_confidence(p.x, p.y, zone)
+            self.to_teamserver.append(self.outbox.machine_seen(name, zone, conf, p, gt, wall))
+
+    def _log_events(self) -> None:
+        for e in self.executive.drain_events():
+            if e.kind in ("skill_started", "skill_succeeded", "skill_failed"):
+                self._last_skill[e.intention] = (e.what, e.kind == "skill_failed")
+            if e.kind in ("skill_failed", "plan_failed", "interrupted"):
+                self._note(e.kind.replace("_", " "), where=e.where, what=e.what, why=e.detail)
+            elif e.kind in ("plan_started", "skill_started"):
+                self._note(e.kind.replace("_", " "), where=e.where, what=e.what, level="debug")
+
+    def _finished(self, intention: Intention) -> None:
+        current = self.current
+        if current is None or current.intention is not intention:
+            return
+        self.current = None
+        task = current.task
+        outcome = intention.outcome
+        ok = intention.status is Status.SUCCESS
+        text = "" if ok or outcome is None else outcome.reason
+        skill, failed = self._last_skill.pop(intention.id, ("", False))
+        reason = failure_reason_of(text, skill if failed else None)
+        if not ok and reason is FailureReason.MACHINE_NOT_FOUND and task.zone is not None:
+            if task.kind is TaskKind.EXPLORE_MACHINE:
+                msg = self.outbox.zone_empty(task.zone, self._game_now(), self.wall_clock())
+                self.to_teamserver.append(msg)
+        result = result_message(
+            self.identity.team, task.task_id, self.identity.number, ok,
+            self.low.senses.holding is not None, reason, text,
+        )  # fmt: skip
+        self._send_result(result)
+        fields: dict[str, Any] = {"task": task.task_id, "kind": task.kind.value}
+        fields["seconds"] = round(self.now - current.started, 2)
+        if ok:
+            self._note("task succeeded", result=repr(outcome.result if outcome else None), **fields)
+        else:
+            self._note("task failed", reason=reason.name, why=text, level="warning", **fields)
+
+    def _send_result(self, result: prs.PrsTask) -> None:
+        self.finished[result.taskId] = result
+        self.results.append(result)
+        self.to_teamserver.append(self.outbox.result(result))
+
+    def _finish_rejected(self, msg: prs.PrsTask, why: str) -> None:
+        result = result_message(
+            self.identity.team, msg.taskId, self.identity.number, False,
+            self.low.senses.holding is not None, FailureReason.REJECTED, why,
+        )  # fmt: skip
+        self._send_result(result)
+        self._note("task rejected", task=msg.taskId, why=why, level="warning")
+
+    def _cancel(self, task_id: int) -> None:
+        current = self.current
+        if current is None or current.task.task_id != task_id:
+            self._note("cancel of a task not running ignored", task=task_id)
+            return
+        self.executive.drop(current.intention)
+        self._log_events()
+        self.low.drive = self.low.drive.zero()
+        self.current = None
+        result = result_message(
+            self.identity.team, task_id, self.identity.number, False,
+            self.low.senses.holding is not None, FailureReason.CANCELLED, "cancelled by the teamserver",
+        )  # fmt: skip
+        self._send_result(result)
+        self._note("task cancelled", task=task_id)
+
+    def _note(self, event: str, **fields: Any) -> None:
+        self.notes.append((event, fields))
+
+
+def _describe(task: RobotTask) -> str:
+    parts = [task.kind.value]
+    for name in ("machine", "side", "zone", "waypoint", "ring_station", "gate"):
+        value = getattr(task, name)
+        if value is not None:
+            parts.append(f"{name}={value.name if hasattr(value, 'name') else value}")
+    return " ".join(parts)

@@ -1,0 +1,245 @@
+"""The agent as an asyncio process: a thin shell that feeds ``AgentCore`` and sends what it says.
+
+Links (docs/robot-agent.md):
+
+* the simulator's robot link (TCP client, reconnects and says hello again): frames, camera
+  images and gripper results in; drive, gripper and camera commands out. In lockstep the core
+  decides on every ``SimTick`` and the tick is acknowledged (``SimTickAck``) right after this
+  tick's commands, so a seeded lockstep match plays the same each time; otherwise the core
+  decides on every sensor frame;
+* the team link to the teamserver (TCP client, reconnects by itself; on every connect a beacon
+  and everything unacknowledged goes out again);
+* the referee box's public channel (GameState: game time, running, whether our team is named)
+  and the team channel (our beacons; the team's MachineInfo in), AES-128-CBC once the public
+  GameState names the team and plaintext when it stops doing so.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import time
+from typing import Any
+
+import structlog
+from google.protobuf.message import Message
+
+from robot_agent.shell.core import AgentCore, Identity
+from robot_agent.shell.settings import AgentSettings
+from wireformat.codec import CryptoSettings
+from wireformat.msgs.llsf_msgs import GameState_pb2, MachineInfo_pb2
+from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as link
+from wireformat.msgs.rcll_sim import SimSensorData_pb2 as sensors
+from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
+from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
+from wireformat.transport import BroadcastPeer, NotConnected, Received, StreamClient
+from wireformat.transport.common import Address
+
+KEEPALIVE = 1.0  # wall s: beacon the teamserver at least this often, even if sim time stands
+
+
+class AgentService:
+    """One robot agent: ``await start()``, ``await closed()``, ``await close()``."""
+
+    def __init__(self, settings: AgentSettings, core: AgentCore | None = None) -> None:
+        self.settings = s = settings
+        identity = Identity(s.team_name, s.team, s.number)
+        self.core = core or AgentCore(identity, wall_clock=time.time)
+        self.log = structlog.get_logger("robot_agent").bind(
+            robot=s.number, team=s.color, team_name=s.team_name
+        )
+        self.sim = StreamClient(
+            *s.sim, on_message=self._on_sim, on_connect=self._sim_up,
+            on_disconnect=self._sim_down, backoff=s.reconnect,
+        )  # fmt: skip
+        ts_host, ts_port = s.teamserver_address
+        self.teamserver = StreamClient(
+            ts_host, ts_port, on_message=self._on_teamserver, on_connect=self._teamserver_up,
+            on_disconnect=self._teamserver_down, backoff=s.reconnect,
+        )  # fmt: skip
+        self.public = BroadcastPeer(
+            s.refbox_host, s.public[0], s.public[1], on_message=self._on_public
+        )
+        team_send, team_recv = s.team_ports
+        # Before our team is named the referee box may already encrypt: such datagrams are
+        # dropped quietly, as by any robot.
+        self.team_channel = BroadcastPeer(
+            s.refbox_host, team_send, team_recv, on_message=self._on_team_channel,
+            on_error=self._quiet,
+        )  # fmt: skip
+        self.welcomed = asyncio.Event()
+        self._closed = asyncio.Event()
+        self._last_keepalive = 0.0
+        self._jobs: set[asyncio.Task[Any]] = set()
+        self.ticks = 0
+
+    # -- lifecycle ---------------------------------------------------------------------------
+    async def start(self) -> None:
+        """Open every link and wait for the simulator's welcome."""
+        await self.public.start()
+        await self.team_channel.start()
+        await self.teamserver.start()
+        await self.sim.start()
+        self._spawn(self._keepalive())
+        self.log.info(
+            "agent started", sim=_addr(self.settings.sim),
+            teamserver=_addr(self.settings.teamserver_address),
+        )  # fmt: skip
+        await asyncio.wait_for(self.welcomed.wait(), self.settings.welcome_timeout)
+        self._spawn(self._warm_up())
+
+    async def closed(self) -> None:
+        """Returns once the agent stopped (``close``, or the simulator refused the robot)."""
+        await self._closed.wait()
+
+    async def close(self) -> None:
+        for job in list(self._jobs):
+            job.cancel()
+        for job in list(self._jobs):
+            with contextlib.suppress(asyncio.CancelledError):
+                await job
+        await self.sim.close()
+        await self.teamserver.close()
+        self.public.close()
+        self.team_channel.close()
+        self._closed.set()
+        self.log.info("agent stopped", sim_time=round(self.core.now, 3))
+
+    def _spawn(self, coroutine: Any) -> None:
+        job = asyncio.get_running_loop().create_task(coroutine)
+        self._jobs.add(job)
+        job.add_done_callback(self._jobs.discard)
+
+    async def _warm_up(self) -> None:
+        """Load OpenCV and the light model off the event loop before the first reading."""
+        started = time.perf_counter()
+        await asyncio.to_thread(self.core.classifier)
+        self.log.debug("light classifier loaded", seconds=round(time.perf_counter() - started, 3))
+
+    async def _keepalive(self) -> None:
+        while True:
+            await asyncio.sleep(KEEPALIVE / 2)
+            now = asyncio.get_running_loop().time()
+            if now - self._last_keepalive >= KEEPALIVE:
+                self._last_keepalive = now
+                self._to_teamserver([self.core.beacon()])
+
+    # -- the simulator -----------------------------------------------------------------------
+    def _sim_up(self) -> None:
+        me = self.core.identity
+        hello = link.SimRobotHello(
+            team_color=int(me.team), robot_number=me.number, team_name=me.team_name,  # type: ignore[arg-type]
+            robot_name=me.peer_name,
+        )  # fmt: skip
+        self.sim.send(hello)
+        self.log.info("simulator link up")
+
+    def _sim_down(self, reason: str) -> None:
+        self.log.warning("simulator link down", reason=reason)
+
+    def _on_sim(self, received: Received) -> None:
+        msg = received.message
+        core = self.core
+        if isinstance(msg, sensors.SimSensorFrame):
+            core.on_frame(msg)
+            if not core.lockstep:
+                core.decide()
+                self._flush()
+        elif isinstance(msg, link.SimTick):
+            self.ticks += 1
+            core.decide()
+            self._flush()
+            if self.sim.connected:
+                self.sim.send(link.SimTickAck(tick=msg.tick))
+        elif isinstance(msg, sensors.SimCameraImage):
+            if not msg.HasField("request_seq"):
+                core.on_camera_image(msg)
+        elif isinstance(msg, link.SimGripperResult):
+            core.on_grip_result(msg)
+        elif isinstance(msg, link.SimRobotWelcome):
+            try:
+                core.on_welcome(msg)
+            except ConnectionRefusedError as refused:
+                self.log.error("simulator refused the robot", reason=str(refused))
+                self._spawn(self.close())
+                return
+            self._flush()
+            self.welcomed.set()
+        self._log_notes()
+
+    # -- the teamserver ----------------------------------------------------------------------
+    def _teamserver_up(self) -> None:
+        self.log.info(
+            "teamserver link up", unacknowledged_results=self.core.outbox.pending_results,
+            unacknowledged_observations=self.core.outbox.pending_observations,
+        )  # fmt: skip
+        self.core.on_teamserver_connected()
+        self._flush(robot=False)
+
+    def _teamserver_down(self, reason: str) -> None:
+        self.log.warning("teamserver link down", reason=reason)
+
+    def _on_teamserver(self, received: Received) -> None:
+        msg = received.message
+        if isinstance(msg, prs.PrsTask):
+            self.core.on_task(msg)
+        elif isinstance(msg, obs.TeamLinkAck):
+            self.core.on_ack(msg)
+        self._log_notes()
+        self._flush(robot=False)
+
+    # -- the referee box ---------------------------------------------------------------------
+    def _on_public(self, received: Received) -> None:
+        msg = received.message
+        if not isinstance(msg, GameState_pb2.GameState):
+            return
+        self.core.on_game_state(msg)
+        key = self.settings.key
+        want = bool(key) and self.core.team_named(msg)
+        if want != self.team_channel.crypto.enabled:
+            self.team_channel.set_crypto(CryptoSettings(key) if want else None)
+            self.log.info("team channel", encrypted=want)
+        self._log_notes()
+
+    def _on_team_channel(self, received: Received) -> None:
+        msg = received.message
+        if isinstance(msg, MachineInfo_pb2.MachineInfo):
+            self.core.on_machine_info(msg)
+
+    def _quiet(self, error: Exception, source: Address) -> None:
+        return None
+
+    # -- sending -----------------------------------------------------------------------------
+    def _flush(self, robot: bool = True) -> None:
+        """Send what the core queued; ``robot`` false keeps the robot link's share for the
+        next decision (in lockstep, commands go out with a tick only)."""
+        to_robot, to_teamserver, to_refbox = self.core.drain()
+        if not robot:
+            self.core.to_robot[:0] = to_robot
+        elif self.sim.connected:
+            for message in to_robot:
+                self.sim.send(message)
+        self._to_teamserver(to_teamserver)
+        for message in to_refbox:
+            self.team_channel.send(message)
+
+    def _to_teamserver(self, messages: list[Message]) -> None:
+        # what must arrive stays in the core's outbox and goes again after a reconnect
+        if not messages:
+            return
+        self._last_keepalive = asyncio.get_running_loop().time()
+        for message in messages:
+            try:
+                self.teamserver.send(message)
+            except NotConnected:
+                return
+
+    def _log_notes(self) -> None:
+        notes, self.core.notes = self.core.notes, []
+        for event, fields in notes:
+            level = fields.pop("level", "info")
+            getattr(self.log, level)(event, sim_time=round(self.core.now, 3), **fields)
+
+
+def _addr(address: tuple[str, int]) -> str:
+    return f"{address[0]}:{address[1]}"
