@@ -41,7 +41,9 @@ def _parse(parse: object, text: str | None, what: str) -> object:
     "--sim", "sim_address", default="127.0.0.1:4450", show_default=True, help="Simulator HOST:PORT."
 )
 @click.option(
-    "--teamserver", "teamserver_address", help="Teamserver HOST:PORT. [127.0.0.1:4460 cyan, 4461 magenta]"
+    "--teamserver",
+    "teamserver_address",
+    help="Teamserver HOST:PORT. [127.0.0.1:4460 cyan, 4461 magenta]",
 )
 @click.option("--refbox-host", default="127.0.0.1", show_default=True, help="Where UDP goes.")
 @click.option(
@@ -63,10 +65,12 @@ def agent(
     from robot_agent.shell.settings import AgentSettings, host_port, port_pair
 
     try:
+        teamserver = None
+        if teamserver_address is not None:
+            teamserver = host_port(teamserver_address, "--teamserver")
         settings = AgentSettings(
             team_name=team_name, color=color, number=number, key=key,
-            sim=host_port(sim_address, "--sim"),
-            teamserver=None if teamserver_address is None else host_port(teamserver_address, "--teamserver"),
+            sim=host_port(sim_address, "--sim"), teamserver=teamserver,
             refbox_host=refbox_host, public=port_pair(public_ports, "--public"),
             team_channel=None if team_ports is None else port_pair(team_ports, "--team"),
         )  # fmt: skip
@@ -126,7 +130,9 @@ async def _run_agent(settings: object) -> int:
 @click.option("--machine", default="", help="The station (explore: a guess), e.g. C-CS1.")
 @click.option("--zone", type=click.IntRange(1, 24), help="Zone number (explore, move).")
 @click.option("--side", type=click.Choice(["", "input", "output"]), default="", help="Explore.")
-@click.option("--waypoint", default="", help="Move: a named way-point (Z10, C-CS1-input, C-START1).")
+@click.option(
+    "--waypoint", default="", help="Move: a named way-point (Z10, C-CS1-input, C-START1)."
+)
 @click.option("--point", nargs=3, type=float, help="Move: X Y ORI (field frame).")
 @click.option("--base-color", type=click.Choice(["red", "black", "silver"]))
 @click.option("--ring-color", type=click.Choice(["blue", "green", "orange", "yellow"]))
@@ -145,7 +151,9 @@ def task(
 
     team = Team.CYAN if color == "cyan" else Team.MAGENTA
     try:
-        host, port = host_port(listen, "--listen") if listen else ("127.0.0.1", TEAMSERVER_PORTS[color])
+        host, port = (
+            host_port(listen, "--listen") if listen else ("127.0.0.1", TEAMSERVER_PORTS[color])
+        )
         options = TaskOptions(
             kind, machine=machine, zone=zone, side=side, waypoint=waypoint, point=point or None,
             base_color=base_color, ring_color=ring_color, cap_color=cap_color, gate=gate,

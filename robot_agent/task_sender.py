@@ -57,7 +57,9 @@ def build_task(team: Team, task_id: int, robot: int, o: TaskOptions) -> prs.PrsT
         if o.zone is None and not o.machine:
             raise ValueError("explore needs --zone or --machine")
         zone = "" if o.zone is None else f"Z{o.zone}"
-        msg.exploreTask.CopyFrom(prs.ExploreMachineTask(machine=o.machine, side=o.side, zoneId=zone))
+        msg.exploreTask.CopyFrom(
+            prs.ExploreMachineTask(machine=o.machine, side=o.side, zoneId=zone)
+        )
     elif o.kind == "move":
         if o.point is not None:
             msg.moveTask.x, msg.moveTask.y, msg.moveTask.ori = o.point
@@ -114,8 +116,11 @@ def describe(message: Message) -> str:
         )
     if isinstance(message, obs.LightObservation):
         names = ("OFF", "ON", "BLINK")
-        lamps = f"red {names[message.red]} yellow {names[message.yellow]} green {names[message.green]}"
-        return f"light    {message.machineName} in Z{message.machineZone}: {lamps} ({message.confidence:.2f})"
+        lamps = (
+            f"red {names[message.red]} yellow {names[message.yellow]} green {names[message.green]}"
+        )
+        where = f"{message.machineName} in Z{message.machineZone}"
+        return f"light    {where}: {lamps} ({message.confidence:.2f})"
     if isinstance(message, obs.ZoneObservation):
         return f"zone     Z{message.zone} searched: empty"
     if isinstance(message, prs.PrsTask):

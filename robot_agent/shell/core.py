@@ -102,7 +102,9 @@ class AgentCore:
         table.bind(PREPARE_MACHINE, prepare_skill(self))
         self.executive = Executive(plan_library(), table)
         self.low.define_knowledge(self.executive.database)
-        self.outbox = TeamOutbox(self.identity.team, self.identity.number, self.first_observation_id)
+        self.outbox = TeamOutbox(
+            self.identity.team, self.identity.number, self.first_observation_id
+        )
         self.to_robot: list[Message] = []
         self.to_teamserver: list[Message] = []
         self.to_refbox: list[Message] = []
@@ -346,10 +348,11 @@ class AgentCore:
         text = "" if ok or outcome is None else outcome.reason
         skill, failed = self._last_skill.pop(intention.id, ("", False))
         reason = failure_reason_of(text, skill if failed else None)
-        if not ok and reason is FailureReason.MACHINE_NOT_FOUND and task.zone is not None:
-            if task.kind is TaskKind.EXPLORE_MACHINE:
-                msg = self.outbox.zone_empty(task.zone, self._game_now(), self.wall_clock())
-                self.to_teamserver.append(msg)
+        searched = task.kind is TaskKind.EXPLORE_MACHINE and task.zone is not None
+        if not ok and reason is FailureReason.MACHINE_NOT_FOUND and searched:
+            assert task.zone is not None
+            msg = self.outbox.zone_empty(task.zone, self._game_now(), self.wall_clock())
+            self.to_teamserver.append(msg)
         result = result_message(
             self.identity.team, task.task_id, self.identity.number, ok,
             self.low.senses.holding is not None, reason, text,
@@ -384,9 +387,11 @@ class AgentCore:
         self._log_events()
         self.low.drive = self.low.drive.zero()
         self.current = None
+        holding = self.low.senses.holding is not None
+        why = "cancelled by the teamserver"
         result = result_message(
-            self.identity.team, task_id, self.identity.number, False,
-            self.low.senses.holding is not None, FailureReason.CANCELLED, "cancelled by the teamserver",
+            self.identity.team, task_id, self.identity.number, False, holding,
+            FailureReason.CANCELLED, why,
         )  # fmt: skip
         self._send_result(result)
         self._note("task cancelled", task=task_id)

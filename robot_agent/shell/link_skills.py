@@ -102,7 +102,9 @@ class LightSkill:
         self._shell.stop_camera(self.reader)
         reading = reading_of(verdict) if verdict.outcome is ReadOutcome.DECIDED else None
         if reading is None:
-            return SkillState.fail(f"light signal {verdict.outcome.value} ({verdict.images} images)")
+            return SkillState.fail(
+                f"light signal {verdict.outcome.value} ({verdict.images} images)"
+            )
         return SkillState.success(reading)
 
     def cancel(self, now: float) -> None:

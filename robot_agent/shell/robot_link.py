@@ -81,7 +81,9 @@ def drive_message(v: Velocity) -> link.SimDriveCommand:
 
 
 def grip_message(g: GripCommand) -> link.SimGripperCommand:
-    action = link.SimGripperCommand.PICK if g.action is GripAction.PICK else link.SimGripperCommand.PLACE
+    action = (
+        link.SimGripperCommand.PICK if g.action is GripAction.PICK else link.SimGripperCommand.PLACE
+    )
     return link.SimGripperCommand(seq=g.seq, action=action, point=int(g.point), machine=g.machine)  # type: ignore[arg-type]
 
 

@@ -10,6 +10,7 @@ from wireformat.transport import Backoff
 #: team channel (send to, listen on) by colour, local mode: the referee box's pair mirrored
 TEAM_PORTS = {"cyan": (4446, 4441), "magenta": (4447, 4442)}
 TEAMSERVER_PORTS = {"cyan": 4460, "magenta": 4461}
+RECONNECT = Backoff(initial=0.1, maximum=1.0)  # wall s between attempts: back soon after a restart
 
 
 @dataclass(frozen=True)
@@ -25,7 +26,7 @@ class AgentSettings:
     refbox_host: str = "127.0.0.1"
     public: tuple[int, int] = (4445, 4444)  # (send to, listen on)
     team_channel: tuple[int, int] | None = None  # default by colour (TEAM_PORTS)
-    reconnect: Backoff = Backoff(initial=0.1, maximum=1.0)
+    reconnect: Backoff = RECONNECT
     welcome_timeout: float = 30.0  # wall seconds to wait for the simulator's welcome
 
     def __post_init__(self) -> None:

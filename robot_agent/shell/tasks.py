@@ -71,7 +71,9 @@ def _enum(kind: type[enum.IntEnum], value: int, task_id: int) -> enum.IntEnum:
         raise TaskError(f"task {task_id}: no {kind.__name__} {value}") from None
 
 
-def robot_task_of(msg: prs.PrsTask, team: Team) -> tuple[RobotTask, tuple[float, float, float] | None]:
+def robot_task_of(
+    msg: prs.PrsTask, team: Team
+) -> tuple[RobotTask, tuple[float, float, float] | None]:
     """The task of a PrsTask, and the point of a MoveTask to a point (defined by the caller as
     the way-point ``task.waypoint``). Raises ``TaskError`` when the agent cannot run it."""
     tid = msg.taskId
@@ -98,7 +100,9 @@ def robot_task_of(msg: prs.PrsTask, team: Team) -> tuple[RobotTask, tuple[float,
         if p.cap_color not in _CAPS:
             raise TaskError(f"task {tid}: no cap colour {p.cap_color!r}")
         machine = _machine(p.cap_station, tid)
-        return RobotTask(tid, TaskKind.PREPARE_CAP, machine=machine, cap_color=_CAPS[p.cap_color]), None
+        return RobotTask(
+            tid, TaskKind.PREPARE_CAP, machine=machine, cap_color=_CAPS[p.cap_color]
+        ), None
     if msg.HasField("disposeWorkPieceTask"):
         d = msg.disposeWorkPieceTask
         task = RobotTask(

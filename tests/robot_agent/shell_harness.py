@@ -36,9 +36,7 @@ class StubTeamserver:
     connections: int = 0
 
     def __post_init__(self) -> None:
-        self.server = StreamServer(
-            0, "127.0.0.1", on_message=self._on, on_connect=self._connected
-        )
+        self.server = StreamServer(0, "127.0.0.1", on_message=self._on, on_connect=self._connected)
 
     @property
     def port(self) -> int:
@@ -55,9 +53,7 @@ class StubTeamserver:
             self.results.append(msg)
             if self.ack:
                 conn.send(obs.TeamLinkAck(robotId=msg.robotId, resultTaskIds=[msg.taskId]))
-        elif isinstance(
-            msg, obs.MachineObservation | obs.LightObservation | obs.ZoneObservation
-        ):
+        elif isinstance(msg, obs.MachineObservation | obs.LightObservation | obs.ZoneObservation):
             self.observations.append(msg)
             if self.ack:
                 conn.send(obs.TeamLinkAck(robotId=msg.robotId, observationIds=[msg.observationId]))

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+from collections.abc import Callable
 
 import pytest
 
@@ -98,7 +99,7 @@ async def test_beacons_on_the_team_channel_are_encrypted_once_the_team_is_named(
         plain: list[BeaconSignal_pb2.BeaconSignal] = []
         secret: list[BeaconSignal_pb2.BeaconSignal] = []
 
-        def keep(into: list[BeaconSignal_pb2.BeaconSignal]) -> object:
+        def keep(into: list[BeaconSignal_pb2.BeaconSignal]) -> Callable[[Received], None]:
             def on(received: Received) -> None:
                 if isinstance(received.message, BeaconSignal_pb2.BeaconSignal):
                     into.append(received.message)
@@ -106,12 +107,10 @@ async def test_beacons_on_the_team_channel_are_encrypted_once_the_team_is_named(
             return on
 
         refbox = BroadcastPeer(
-            "127.0.0.1", agent.settings.team_ports[1], send_port, on_message=keep(plain),  # type: ignore[arg-type]
+            "127.0.0.1", agent.settings.team_ports[1], send_port, on_message=keep(plain),
             on_error=lambda e, a: None,
         )  # fmt: skip
-        public = BroadcastPeer(
-            "127.0.0.1", agent.settings.public[1], 0, on_message=lambda r: None
-        )
+        public = BroadcastPeer("127.0.0.1", agent.settings.public[1], 0, on_message=lambda r: None)
         await refbox.start()
         await public.start()
         try:
