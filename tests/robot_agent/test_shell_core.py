@@ -17,6 +17,7 @@ from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
 
 CYAN = Team.CYAN
+MOVE, LIGHT, PREPARE = "move_to_waypoint", "classify_light", "prepare_machine"
 
 
 def _task(**options: object) -> prs.PrsTask:
@@ -83,7 +84,7 @@ def test_a_move_to_a_point_defines_its_own_way_point() -> None:
 @pytest.mark.parametrize(
     ("message", "why"),
     [
-        (prs.PrsTask(teamColor=0, taskId=5, robotId=1), "no sub-task"),
+        (prs.PrsTask(teamColor=0, taskId=5, robotId=1), "no sub-task"),  # type: ignore[arg-type]
         (_task(kind="explore", zone=3), None),
     ],
 )
@@ -108,12 +109,12 @@ def test_the_teamservers_report_task_is_refused() -> None:
     [
         ("no machine found in Z3", None, FailureReason.MACHINE_NOT_FOUND),
         ("not holding a workpiece", None, FailureReason.NO_WORKPIECE),
-        ("could not reach Z3 in 10 tries: stuck", "move_to_waypoint", FailureReason.NAVIGATION_FAILED),
+        ("could not reach Z3 in 10 tries: stuck", MOVE, FailureReason.NAVIGATION_FAILED),
         ("align failed: machine lost", "align", FailureReason.ALIGNMENT_FAILED),
-        ("pick at C-BS failed: gripper failed: OUT_OF_TOLERANCE", "gripper", FailureReason.GRIPPER_FAILED),
-        ("pick at C-BS failed: gripper failed: NOTHING_THERE", "gripper", FailureReason.NO_WORKPIECE),
-        ("classify_light failed: light signal no tower", "classify_light", FailureReason.LIGHT_NOT_DETECTED),
-        ("prepare_machine failed: timed out after 5 s", "prepare_machine", FailureReason.MACHINE_NOT_READY),
+        ("pick failed: gripper failed: OUT_OF_TOLERANCE", "gripper", FailureReason.GRIPPER_FAILED),
+        ("pick failed: gripper failed: NOTHING_THERE", "gripper", FailureReason.NO_WORKPIECE),
+        ("classify_light failed: no tower", LIGHT, FailureReason.LIGHT_NOT_DETECTED),
+        ("prepare_machine failed: timed out after 5 s", PREPARE, FailureReason.MACHINE_NOT_READY),
         (
             "timed out after 30 s waiting for (machine_state C-BS READY-AT-OUTPUT)",
             None,
