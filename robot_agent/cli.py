@@ -100,6 +100,8 @@ async def _run_agent(settings: object) -> int:
         await asyncio.wait({closed, stopping}, return_when=asyncio.FIRST_COMPLETED)
         closed.cancel()
         stopping.cancel()
+    except ConnectionRefusedError:
+        code = 3  # logged by the service
     except TimeoutError:
         structlog.get_logger("robot_agent").error(
             "no welcome from the simulator", sim=f"{settings.sim[0]}:{settings.sim[1]}",

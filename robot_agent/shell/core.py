@@ -49,9 +49,10 @@ from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
 
 if TYPE_CHECKING:
-    from robot_agent.vision import LightClassifier, LightReader
+    from robot_agent.vision import LightClassifier, LightFrame, LightReader
 
-BEACON_PERIOD = 1.0  # s of simulated time, on the team link and the team channel
+BEACON_PERIOD = 1.0  # s of simulated time, on the team channel (the referee box's rate)
+LINK_BEACON_PERIOD = 0.5  # s of simulated time on the team link: twice per robot_timeout
 MIN_SIGHTINGS = 3  # a machine is reported once its fused pose rests on this many sightings
 CAMERA_RATE_HZ = 5.0  # robot_agent.vision.CAMERA_RATE_HZ, without importing cv2 here
 _ANY = Var[Hashable]("_any")
@@ -125,6 +126,7 @@ class AgentCore:
         self._classifier: LightClassifier | None = None
         self._beacon_seq = 0
         self._last_beacon = -math.inf
+        self._last_link_beacon = -math.inf
         self._last_skill: dict[int, tuple[str, bool]] = {}  # intention -> (skill, failed)
         self._set_running()
 
@@ -155,13 +157,26 @@ class AgentCore:
         if s.pose is not None:
             self.low.perceive(s.time, s.pose, holding=result.holding, grip_results=[result])
 
+    @property
+    def reading_light(self) -> bool:
+        """Whether a light reading wants camera images now."""
+        return bool(self._readers)
+
     def on_camera_image(self, msg: sensors.SimCameraImage) -> None:
-        t = seconds(msg.sim_time)
+        """Classify an image here and feed it (see ``on_light_frame`` for off-loop work)."""
+        if not self._readers:
+            return
+        try:
+            frame = self.classifier().classify_encoded(msg.data)
+        except ValueError as error:
+            self._note("camera image unreadable", error=str(error))
+            return
+        self.on_light_frame(seconds(msg.sim_time), frame)
+
+    def on_light_frame(self, time: float, frame: LightFrame) -> None:
+        """A classified camera image taken at ``time`` (simulated seconds)."""
         for reader in list(self._readers):
-            try:
-                reader.feed(t, msg.data)
-            except ValueError as error:
-                self._note("camera image unreadable", error=str(error))
+            reader.add_frame(time, frame)
 
     # -- referee box in ----------------------------------------------------------------------
     def on_game_state(self, msg: GameState_pb2.GameState) -> None:
@@ -239,11 +254,15 @@ class AgentCore:
         if wanted != self._camera_sent:
             self._camera_sent = wanted
             self.to_robot.append(camera_message(wanted))
-        if now - self._last_beacon >= BEACON_PERIOD - 1e-9 and self.low.senses.pose is not None:
-            self._last_beacon = now
-            beacon = self.beacon()
-            self.to_teamserver.append(beacon)
-            self.to_refbox.append(beacon)
+        if self.low.senses.pose is not None:
+            refbox = now - self._last_beacon >= BEACON_PERIOD - 1e-9
+            if refbox or now - self._last_link_beacon >= LINK_BEACON_PERIOD - 1e-9:
+                beacon = self.beacon()
+                self._last_link_beacon = now
+                self.to_teamserver.append(beacon)
+                if refbox:
+                    self._last_beacon = now
+                    self.to_refbox.append(beacon)
 
     def beacon(self) -> BeaconSignal_pb2.BeaconSignal:
         """Name, team, number, pose and (game) time, for the team link and the team channel."""

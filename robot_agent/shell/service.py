@@ -6,7 +6,9 @@ Links (docs/robot-agent.md):
   images and gripper results in; drive, gripper and camera commands out. In lockstep the core
   decides on every ``SimTick`` and the tick is acknowledged (``SimTickAck``) right after this
   tick's commands, so a seeded lockstep match plays the same each time; otherwise the core
-  decides on every sensor frame;
+  decides on every sensor frame. Camera images are classified in a worker thread, in order
+  (about 30-60 ms of CPU each), so that beacons keep flowing while a light is read; in
+  lockstep a tick waits for the images that came before it;
 * the team link to the teamserver (TCP client, reconnects by itself; on every connect a beacon
   and everything unacknowledged goes out again);
 * the referee box's public channel (GameState: game time, running, whether our team is named)
@@ -35,7 +37,8 @@ from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
 from wireformat.transport import BroadcastPeer, NotConnected, Received, StreamClient
 from wireformat.transport.common import Address
 
-KEEPALIVE = 1.0  # wall s: beacon the teamserver at least this often, even if sim time stands
+# wall s: beacon the teamserver at least this often, also when sim time stands or runs fast
+KEEPALIVE = 0.25
 
 
 class AgentService:
@@ -71,6 +74,8 @@ class AgentService:
         self._closed = asyncio.Event()
         self._last_keepalive = 0.0
         self._jobs: set[asyncio.Task[Any]] = set()
+        self._classified: asyncio.Task[None] | None = None  # the last image being classified
+        self.refused: str | None = None
         self.ticks = 0
 
     # -- lifecycle ---------------------------------------------------------------------------
@@ -86,6 +91,8 @@ class AgentService:
             teamserver=_addr(self.settings.teamserver_address),
         )  # fmt: skip
         await asyncio.wait_for(self.welcomed.wait(), self.settings.welcome_timeout)
+        if self.refused is not None:
+            raise ConnectionRefusedError(self.refused)
         self._spawn(self._warm_up())
 
     async def closed(self) -> None:
@@ -105,10 +112,11 @@ class AgentService:
         self._closed.set()
         self.log.info("agent stopped", sim_time=round(self.core.now, 3))
 
-    def _spawn(self, coroutine: Any) -> None:
+    def _spawn(self, coroutine: Any) -> asyncio.Task[Any]:
         job = asyncio.get_running_loop().create_task(coroutine)
         self._jobs.add(job)
         job.add_done_callback(self._jobs.discard)
+        return job
 
     async def _warm_up(self) -> None:
         """Load OpenCV and the light model off the event loop before the first reading."""
@@ -147,13 +155,14 @@ class AgentService:
                 self._flush()
         elif isinstance(msg, link.SimTick):
             self.ticks += 1
-            core.decide()
-            self._flush()
-            if self.sim.connected:
-                self.sim.send(link.SimTickAck(tick=msg.tick))
+            if self._classified is None or self._classified.done():
+                self._tick(msg.tick)
+            else:  # this tick's decision waits for the images that came before it
+                self._spawn(self._tick_after(self._classified, msg.tick))
         elif isinstance(msg, sensors.SimCameraImage):
-            if not msg.HasField("request_seq"):
-                core.on_camera_image(msg)
+            if not msg.HasField("request_seq") and core.reading_light:
+                before = self._classified
+                self._classified = self._spawn(self._classify(before, msg))
         elif isinstance(msg, link.SimGripperResult):
             core.on_grip_result(msg)
         elif isinstance(msg, link.SimRobotWelcome):
@@ -161,11 +170,42 @@ class AgentService:
                 core.on_welcome(msg)
             except ConnectionRefusedError as refused:
                 self.log.error("simulator refused the robot", reason=str(refused))
-                self._spawn(self.close())
+                self.refused = str(refused)
+                self.welcomed.set()
+                self._closed.set()
                 return
             self._flush()
             self.welcomed.set()
         self._log_notes()
+
+    def _tick(self, tick: int) -> None:
+        self.core.decide()
+        self._flush()
+        self._log_notes()
+        if self.sim.connected:
+            self.sim.send(link.SimTickAck(tick=tick))
+
+    async def _tick_after(self, classified: asyncio.Task[None], tick: int) -> None:
+        with contextlib.suppress(Exception):
+            await classified
+        self._tick(tick)
+
+    async def _classify(
+        self, before: asyncio.Task[None] | None, msg: sensors.SimCameraImage
+    ) -> None:
+        """Classify one image off the event loop and feed it after the ones before it."""
+        from robot_agent.shell.robot_link import seconds
+
+        if before is not None:  # one at a time: in order, and the classifier is not shared
+            with contextlib.suppress(Exception):
+                await before
+        classifier = await asyncio.to_thread(self.core.classifier)
+        try:
+            frame = await asyncio.to_thread(classifier.classify_encoded, msg.data)
+        except ValueError as error:
+            self.log.warning("camera image unreadable", error=str(error))
+            return
+        self.core.on_light_frame(seconds(msg.sim_time), frame)
 
     # -- the teamserver ----------------------------------------------------------------------
     def _teamserver_up(self) -> None:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from robot_agent.vision.classifier import LightClassifier
+from robot_agent.vision.classifier import LightClassifier, LightFrame
 from robot_agent.vision.temporal import LampStateFilter, LightSignal
 
 __all__ = ["CAMERA_RATE_HZ", "LightReader", "LightVerdict", "ReadOutcome"]
@@ -69,6 +69,10 @@ class LightReader:
             frame = self._classifier.classify_encoded(image)
         else:
             frame = self._classifier.classify(image)
+        self.add_frame(time, frame)
+
+    def add_frame(self, time: float, frame: LightFrame) -> None:
+        """An image classified elsewhere (e.g. in a worker thread, off the event loop)."""
         self._images += 1
         self._filter.add(time, frame)
 
