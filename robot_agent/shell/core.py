@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 from google.protobuf.message import Message
 
-from field_model import Team, zone_bounds, zone_of
+from field_model import MACHINE_NAMES, Pose2D, Team, zone_bounds, zone_of
 from robot_agent.executive import Executive, Intention, SkillTable, Status, Var, fact
 from robot_agent.plans import RobotTask, TaskError, TaskKind, plan_library, task_goal
 from robot_agent.shell.link_skills import light_skill, prepare_skill, report_skill
@@ -206,6 +206,13 @@ class AgentCore:
         """A (re)connected team link: introduce ourselves, send again what is unacknowledged."""
         self.to_teamserver.append(self.beacon())
         self.to_teamserver.extend(self.outbox.unacknowledged())
+
+    def on_field_belief(self, msg: obs.TeamFieldBelief) -> None:
+        """The team's field: machines this robot has not seen get their believed pose, so that
+        it can go to them (way-points) and plan around them."""
+        for m in msg.machines:
+            if m.name in MACHINE_NAMES and m.HasField("pose"):
+                self.low.machines.believe(m.name, Pose2D(m.pose.x, m.pose.y, m.pose.ori))
 
     def on_ack(self, msg: obs.TeamLinkAck) -> None:
         self.outbox.acknowledged(msg)

@@ -225,6 +225,8 @@ class AgentService:
             self.core.on_task(msg)
         elif isinstance(msg, obs.TeamLinkAck):
             self.core.on_ack(msg)
+        elif isinstance(msg, obs.TeamFieldBelief):
+            self.core.on_field_belief(msg)
         self._log_notes()
         self._flush(robot=False)
 

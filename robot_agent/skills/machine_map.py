@@ -97,7 +97,7 @@ class MachineMap:
             name, side = known
             seen = machine_pose_from_tag(robot, tag, side)
             old = self._machines.get(name)
-            if old is None:
+            if old is None or old.sightings == 0:  # first sighting (a belief is replaced)
                 fused = seen
                 count = 1
             else:
@@ -112,6 +112,16 @@ class MachineMap:
             self._machines[name] = MachineEstimate(name, fused, count, now, side)
             updated.append(name)
         return updated
+
+    def believe(self, name: str, pose: Pose2D) -> bool:
+        """Where the team believes a machine is (the teamserver's TeamFieldBelief), for a
+        machine this robot has not seen itself: it gets way-points and is an obstacle, but
+        counts as seen nowhere (no sightings, never in view). True if it was taken."""
+        old = self._machines.get(name)
+        if old is not None and old.sightings > 0:
+            return False
+        self._machines[name] = MachineEstimate(name, pose, 0, -math.inf, Side.INPUT)
+        return True
 
     def get(self, name: str) -> MachineEstimate | None:
         return self._machines.get(name)
@@ -130,8 +140,12 @@ class MachineMap:
         return None if pose is None else zone_of(pose.x, pose.y)
 
     def in_zone(self, zone: int) -> list[str]:
-        """Seen machines whose centre lies in a zone, most sighted first."""
-        found = [e for e in self._machines.values() if zone_of(e.pose.x, e.pose.y) == zone]
+        """Seen machines whose centre lies in a zone, most sighted first (not mere beliefs)."""
+        found = [
+            e
+            for e in self._machines.values()
+            if e.sightings > 0 and zone_of(e.pose.x, e.pose.y) == zone
+        ]
         return [e.name for e in sorted(found, key=lambda e: (-e.sightings, e.name))]
 
     def seen_since(self, name: str, since: float) -> bool:

@@ -199,3 +199,15 @@ def test_machine_states_from_the_team_machine_info_become_facts() -> None:
     core.on_machine_info(info)
     facts = core.executive.database.facts("machine_state")
     assert [f.args for f in facts] == [("C-BS", "READY-AT-OUTPUT")]
+
+
+def test_the_teams_belief_gives_way_points_to_machines_never_seen() -> None:
+    core = _core()
+    belief = obs.TeamFieldBelief()
+    entry = belief.machines.add(name="C-CS1", zone=24, probability=0.9)
+    entry.pose.x, entry.pose.y, entry.pose.ori = -5.0, 5.25, 0.0
+    entry.pose.timestamp.sec, entry.pose.timestamp.nsec = 0, 0
+    core.on_field_belief(belief)
+    assert core.low.waypoints.exists("C-CS1-input")
+    assert core.low.machines.in_zone(24) == []  # a belief is no sighting
+    assert not core.low.in_view("C-CS1")
