@@ -3,6 +3,7 @@ teamserver that speaks the team link (docs/team-link.md), all on loopback."""
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 from collections.abc import AsyncIterator
 from dataclasses import dataclass, field
@@ -14,7 +15,7 @@ from physics_sim import ClockMode, HubConfig, Lamp, LampState, SimConfig, Simula
 from physics_sim.service import SimService, SimServiceSettings
 from robot_agent.shell.service import AgentService
 from robot_agent.shell.settings import AgentSettings
-from tests.wireformat.netutil import free_udp_port
+from tests.wireformat.netutil import free_tcp_port, free_udp_port
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
@@ -30,9 +31,11 @@ class StubTeamserver:
     send, acknowledges observations and results (unless ``ack`` is false) and sends tasks."""
 
     ack: bool = True
+    first_task: prs.PrsTask | None = None  # sent in answer to the first beacon
     beacons: list[BeaconSignal_pb2.BeaconSignal] = field(default_factory=list)
     results: list[prs.PrsTask] = field(default_factory=list)
     observations: list[Message] = field(default_factory=list)
+    received: list[Message] = field(default_factory=list)  # results and observations, in order
     connections: int = 0
 
     def __post_init__(self) -> None:
@@ -49,12 +52,17 @@ class StubTeamserver:
         msg = received.message
         if isinstance(msg, BeaconSignal_pb2.BeaconSignal):
             self.beacons.append(msg)
+            if self.first_task is not None:
+                conn.send(self.first_task)
+                self.first_task = None
         elif isinstance(msg, prs.PrsTask):
             self.results.append(msg)
+            self.received.append(msg)
             if self.ack:
                 conn.send(obs.TeamLinkAck(robotId=msg.robotId, resultTaskIds=[msg.taskId]))
         elif isinstance(msg, obs.MachineObservation | obs.LightObservation | obs.ZoneObservation):
             self.observations.append(msg)
+            self.received.append(msg)
             if self.ack:
                 conn.send(obs.TeamLinkAck(robotId=msg.robotId, observationIds=[msg.observationId]))
 
@@ -75,19 +83,23 @@ def hall(seed: int = 1) -> World:
 
 @contextlib.asynccontextmanager
 async def agent_world(
-    seed: int = 1, ack: bool = True, lockstep: bool = True
+    seed: int = 1, ack: bool = True, first_task: prs.PrsTask | None = None
 ) -> AsyncIterator[tuple[AgentService, SimService, StubTeamserver]]:
-    """A started simulator, stub teamserver and agent; everything is closed afterwards."""
-    mode = ClockMode.LOCKSTEP if lockstep else ClockMode.PACED
-    hub = SimulationHub(hall(seed), HubConfig(mode=mode, expected_robots=1))
+    """A started lockstep simulator, stub teamserver and agent; everything is closed afterwards.
+
+    With ``first_task`` the agent has that task before the simulator starts (it connects to the
+    teamserver first and retries the simulator), so the task starts at simulated time 0."""
+    hub = SimulationHub(hall(seed), HubConfig(mode=ClockMode.LOCKSTEP, expected_robots=1))
+    sim_port = free_tcp_port()
     sim = SimService(
-        hub, SimServiceSettings(robot_host="127.0.0.1", robot_port=0, refbox_host=None)
+        hub, SimServiceSettings(robot_host="127.0.0.1", robot_port=sim_port, refbox_host=None)
     )
-    stub = StubTeamserver(ack=ack)
-    await sim.start()
+    stub = StubTeamserver(ack=ack, first_task=first_task)
     await stub.server.start()
+    if first_task is None:
+        await sim.start()
     settings = AgentSettings(
-        sim=("127.0.0.1", sim.server.port),
+        sim=("127.0.0.1", sim_port),
         teamserver=("127.0.0.1", stub.port),
         public=(free_udp_port(), free_udp_port()),
         team_channel=(free_udp_port(), free_udp_port()),
@@ -96,7 +108,12 @@ async def agent_world(
     )
     agent = AgentService(settings)
     try:
-        await agent.start()
+        started = asyncio.get_running_loop().create_task(agent.start())
+        if first_task is not None:
+            while agent.core.current is None:
+                await asyncio.sleep(0.01)
+            await sim.start()
+        await started
         yield agent, sim, stub
     finally:
         await agent.close()

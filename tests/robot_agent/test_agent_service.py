@@ -9,6 +9,7 @@ import math
 from collections.abc import Callable
 
 import pytest
+from google.protobuf.message import Message
 
 from field_model import zone_center
 from tests.conftest import UNIT
@@ -63,6 +64,29 @@ async def test_exploring_a_zone_finds_its_machine_and_reads_its_light() -> None:
         assert (light.red, light.yellow, light.green) == (0, 1, 2)  # type: ignore[attr-defined]
         ids = [m.observationId for m in stub.observations]  # type: ignore[attr-defined]
         assert len(set(ids)) == len(ids)
+
+
+def _replay(messages: list[Message]) -> list[tuple[object, ...]]:
+    """What a run's observations and results say, without the wall-clock stamps."""
+    out: list[tuple[object, ...]] = []
+    for m in messages:
+        copy = type(m)()
+        copy.CopyFrom(m)
+        if copy.DESCRIPTOR.fields_by_name.get("observationTimeAbsolut") is not None:
+            copy.ClearField("observationTimeAbsolut")
+        out.append((type(m).__name__, copy.SerializeToString(deterministic=True)))
+    return out
+
+
+async def test_a_lockstep_exploration_plays_the_same_twice() -> None:
+    runs = []
+    for _ in range(2):
+        async with agent_world(seed=3, first_task=explore_task(5, ZONE)) as (_agent, _sim, stub):
+            await eventually(lambda: bool(stub.results), RESULT_WAIT)
+            end = next(i for i, m in enumerate(stub.received) if isinstance(m, prs.PrsTask))
+            runs.append(_replay(stub.received[: end + 1]))  # up to and with the result
+    first, second = runs
+    assert len(first) > 10 and first == second  # poses and game times to the bit
 
 
 async def test_exploring_an_empty_zone_fails_and_says_the_zone_is_empty() -> None:
