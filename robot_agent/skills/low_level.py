@@ -50,6 +50,11 @@ from robot_agent.vocabulary import (
 _Law = Callable[[Pose2D, "LaserScan | None", float], tuple[Velocity, SkillState]]
 
 TAG_FRESH = 1.0  # s: a machine counts as in view this long after a trusted sighting
+# s: while aligning, the face in front still counts as the machine's this long after its tag
+# was last trusted. Close to a face the tag camera (70 degrees wide, mounted 0.18 m ahead)
+# loses a tag that is off to the side: at the fine stage in front of a cap station's shelf
+# (7.5-27.5 cm beside the tag) it is outside the view, and so when backing off from there.
+ALIGN_TAG_MEMORY = 15.0
 LOOK_AROUND_OMEGA = 0.8  # rad/s
 
 
@@ -188,7 +193,9 @@ class LowLevel:
             if scan is None or self.senses.scan_time == last_scan[0]:
                 return self.drive, SkillState.running()  # no new scan: keep the command
             last_scan[0] = self.senses.scan_time
-            return alignment.step(scan, self.in_view(str(machine)), self.senses.scan_time)
+            since = self.senses.time - ALIGN_TAG_MEMORY
+            verified = self.machines.seen_since(str(machine), since)
+            return alignment.step(scan, verified, self.senses.scan_time)
 
         return _Driving(self, align)
 

@@ -154,3 +154,17 @@ def test_the_agent_fetches_a_base_from_the_base_station() -> None:
     assert done.status is Status.SUCCESS, done.outcome
     assert done.outcome is not None and done.outcome.result == base.id
     assert agent.world.robot(agent.rid).holding is not None
+
+
+def test_the_agent_takes_a_cap_carrier_from_the_shelf_and_puts_it_on_the_input() -> None:
+    from field_model.products import CapColor
+
+    agent = SimulatedAgent(seed=2)
+    explored = agent.run(RobotTask(1, TaskKind.EXPLORE_MACHINE, machine="C-CS2", zone=F16["C-CS2"]))
+    assert explored.status is Status.SUCCESS, explored.outcome
+    task = RobotTask(2, TaskKind.PREPARE_CAP, machine="C-CS2", cap_color=CapColor.BLACK)
+    done = agent.run(task)
+    assert done.status is Status.SUCCESS, done.outcome
+    held = agent.world.robot(agent.rid).holding
+    assert held is None  # the carrier went onto the conveyor
+    assert agent.prepared == [("C-CS2", ("CS", "RETRIEVE_CAP"))]
