@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 from google.protobuf.message import Message
 
 from field_model import MACHINE_NAMES, Pose2D, Team, zone_bounds, zone_of
-from robot_agent.executive import Executive, Intention, SkillTable, Status, Var, fact
+from robot_agent.executive import Executive, Intention, SkillTable, Status, Var, achieve, fact
 from robot_agent.plans import RobotTask, TaskError, TaskKind, plan_library, task_goal
 from robot_agent.shell.link_skills import light_skill, prepare_skill, report_skill
 from robot_agent.shell.outbox import LightReading, TeamOutbox, set_time
@@ -55,6 +55,11 @@ BEACON_PERIOD = 1.0  # s of simulated time, on the team channel (the referee box
 LINK_BEACON_PERIOD = 0.5  # s of simulated time on the team link: twice per robot_timeout
 MIN_SIGHTINGS = 3  # a machine is reported once its fused pose rests on this many sightings
 CAMERA_RATE_HZ = 5.0  # robot_agent.vision.CAMERA_RATE_HZ, without importing cv2 here
+# An idle robot standing at a machine's way-point blocks the next robot sent there (a 2016
+# robot holding a base at the BS output, waiting for a task that may never come): after this
+# many seconds without a task it drives to its start spot in the insertion area.
+PARK_AFTER = 5.0
+PARK_NEAR = 0.8  # m: "at a machine's way-point"
 _ANY = Var[Hashable]("_any")
 
 
@@ -116,6 +121,8 @@ class AgentCore:
         self.game_time: float | None = None
         self.game_state: int | None = None
         self.current: CurrentTask | None = None
+        self.parking: Intention | None = None
+        self._idle_since = 0.0
         self.finished: dict[int, prs.PrsTask] = {}  # task id -> its result
         self.results: list[prs.PrsTask] = []
         self._lidar: LidarGeometry | None = None
@@ -230,6 +237,7 @@ class AgentCore:
         if tid in self.finished:
             self.to_teamserver.append(self.finished[tid])  # it missed our result
             return
+        self._stop_parking()
         if self.current is not None:
             busy = f"busy with task {self.current.task.task_id}"
             self._finish_rejected(msg, busy)
@@ -254,7 +262,11 @@ class AgentCore:
         finished = self.executive.tick(now)
         self._log_events()
         for intention in finished:
+            if intention is self.parking:
+                self.parking = None
+                self._note("parked" if intention.status is Status.SUCCESS else "parking failed")
             self._finished(intention)
+        self._park_if_in_the_way()
         self.to_robot.append(drive_message(self.low.drive))
         self.to_robot.extend(grip_message(g) for g in self.low.grip_commands())
         wanted = CAMERA_RATE_HZ if self._readers else None
@@ -327,6 +339,32 @@ class AgentCore:
         return self._states.get(machine)
 
     # -- internals -----------------------------------------------------------------------------
+    def _park_if_in_the_way(self) -> None:
+        pose = self.low.senses.pose
+        if self.current is not None or self.parking is not None or pose is None:
+            return
+        if self.now - self._idle_since < PARK_AFTER:
+            return
+        near = None
+        for name in self.low.machines.machines:
+            for side in ("input", "output"):
+                wp = self.low.waypoints.resolve(f"{name}-{side}")
+                if wp is not None and math.hypot(wp.x - pose.x, wp.y - pose.y) < PARK_NEAR:
+                    near = f"{name}-{side}"
+        if near is None:
+            return
+        spot = f"{self.identity.team.prefix}-START{(self.identity.number - 1) % 3 + 1}"
+        self.parking = self.executive.post(achieve("fail_safe_waypoint", spot, 1), "park")
+        self._idle_since = self.now  # one try per idle spell at a machine
+        self._note("parking", at=near, to=spot)
+
+    def _stop_parking(self) -> None:
+        if self.parking is not None:
+            self.executive.drop(self.parking)
+            self._log_events()
+            self.low.drive = self.low.drive.zero()
+            self.parking = None
+
     def _game_now(self) -> float:
         return self.game_time if self.game_time is not None else self.now
 
@@ -368,6 +406,7 @@ class AgentCore:
         if current is None or current.intention is not intention:
             return
         self.current = None
+        self._idle_since = self.now
         task = current.task
         outcome = intention.outcome
         ok = intention.status is Status.SUCCESS
@@ -413,6 +452,7 @@ class AgentCore:
         self._log_events()
         self.low.drive = self.low.drive.zero()
         self.current = None
+        self._idle_since = self.now
         holding = self.low.senses.holding is not None
         why = "cancelled by the teamserver"
         result = result_message(

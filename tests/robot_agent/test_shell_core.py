@@ -3,6 +3,8 @@ lifecycle (busy, duplicate, cancel, rejected) without sockets."""
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from field_model import Side, Team
@@ -211,3 +213,23 @@ def test_the_teams_belief_gives_way_points_to_machines_never_seen() -> None:
     assert core.low.waypoints.exists("C-CS1-input")
     assert core.low.machines.in_zone(24) == []  # a belief is no sighting
     assert not core.low.in_view("C-CS1")
+
+
+def test_an_idle_robot_at_a_machine_goes_to_park_and_a_task_stops_it() -> None:
+    from field_model import Pose2D
+
+    core = _core()
+    core.low.machines.believe("C-BS", Pose2D(5.0, 4.5, math.pi))
+    goal = core.low.waypoints.resolve("C-BS-output")
+    assert goal is not None
+    core.low.perceive(0.0, Pose2D(goal.x, goal.y, 0.0))
+    for t in (1.0, 4.0):
+        core.now = t
+        core.decide()
+        assert core.parking is None  # not idle long enough
+    core.now = 5.5
+    core.decide()
+    assert core.parking is not None and core.parking.name == "park"
+    core.on_task(_task(kind="move", zone=6))
+    assert core.parking is None
+    assert [i.name for i in core.executive.intentions] == ["task-5"]
