@@ -11,6 +11,7 @@ from pathlib import Path
 
 import click
 
+from match_runner.match_cli import match
 from match_runner.sim_env import EnvironmentError_, GameView, Ports, SimEnvironment, SimEnvSettings
 from wireformat.cli_params import TEAM_KEY
 
@@ -166,6 +167,7 @@ def main_group() -> None:
 
 
 main_group.add_command(sim)
+main_group.add_command(match)
 
 
 def main() -> None:

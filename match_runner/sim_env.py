@@ -45,13 +45,19 @@ class Ports:
     cyan: tuple[int, int] = (4441, 4446)
     magenta: tuple[int, int] = (4442, 4447)
     robots: int = 4450
+    teamservers: tuple[int, int] = (4460, 4461)  # the cyan and magenta robot servers (TCP)
 
     @staticmethod
     def offset(base: int) -> Ports:
         """All ports shifted by ``base - 4440`` (several environments on one host)."""
         d = base - 4440
         return Ports(
-            4444 + d, (4444 + d, 4445 + d), (4441 + d, 4446 + d), (4442 + d, 4447 + d), 4450 + d
+            4444 + d,
+            (4444 + d, 4445 + d),
+            (4441 + d, 4446 + d),
+            (4442 + d, 4447 + d),
+            4450 + d,
+            (4460 + d, 4461 + d),
         )
 
 
@@ -70,6 +76,9 @@ class SimEnvSettings:
     processing_time_scale: float = 1.0
     sim_link_extensions: bool = True  # False: the emulator's simulator link as a real refbox's
     host: str = "127.0.0.1"
+    udp_host: str | None = None
+    """Where the referee box sends its UDP channels (default ``host``): a broadcast address
+    such as 127.255.255.255 lets several programs of a team on one host all hear them."""
     startup_timeout: float = 20.0
 
 
@@ -119,7 +128,7 @@ class SimEnvironment:
             "--public", f"{p.public[0]}/{p.public[1]}",
             "--cyan", f"{p.cyan[0]}/{p.cyan[1]}",
             "--magenta", f"{p.magenta[0]}/{p.magenta[1]}",
-            "--host", s.host,
+            "--host", s.udp_host or s.host,
             "--report", str(self.run_dir / "refbox-report.json"),
             "--log-file", str(self.run_dir / "refbox.log.jsonl"),
             "--wait-for-simulator",
@@ -190,20 +199,9 @@ class SimEnvironment:
         self._monitor = asyncio.get_running_loop().create_task(self._watch_children())
 
     async def _start_child(self, child: Child, log_path: Path, event: str) -> None:
-        """Start ``child`` and wait until its own structured log says ``event`` (it listens):
-        a port that answers could be another program's, a log line of our child cannot."""
-        offset = log_path.stat().st_size if log_path.exists() else 0
-        await child.start()
-        deadline = time.monotonic() + self.settings.startup_timeout
-        while not _logged(log_path, offset, event):
-            if not child.running:
-                raise EnvironmentError_(_start_failure(child, self.settings.ports))
-            if time.monotonic() > deadline:
-                raise EnvironmentError_(
-                    f"{child.name} did not start in {self.settings.startup_timeout:g} s "
-                    f"(its output: {child.log_path})"
-                )
-            await asyncio.sleep(0.05)
+        await start_child(
+            child, log_path, event, self.settings.startup_timeout, self.settings.ports
+        )
 
     async def _watch_children(self) -> None:
         while self.refbox.running and self.simulator.running:
@@ -293,6 +291,24 @@ class SimEnvironment:
                 ),
             ]
         )
+
+
+async def start_child(
+    child: Child, log_path: Path, event: str, timeout: float, ports: Ports
+) -> None:
+    """Start ``child`` and wait until its own structured log says ``event`` (it listens):
+    a port that answers could be another program's, a log line of our child cannot."""
+    offset = log_path.stat().st_size if log_path.exists() else 0
+    await child.start()
+    deadline = time.monotonic() + timeout
+    while not _logged(log_path, offset, event):
+        if not child.running:
+            raise EnvironmentError_(_start_failure(child, ports))
+        if time.monotonic() > deadline:
+            raise EnvironmentError_(
+                f"{child.name} did not start in {timeout:g} s (its output: {child.log_path})"
+            )
+        await asyncio.sleep(0.05)
 
 
 def _logged(log_path: Path, offset: int, event: str) -> bool:

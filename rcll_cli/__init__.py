@@ -17,6 +17,7 @@ SUBCOMMANDS: dict[str, str] = {
     "referee": "refbox_emulator.referee:referee",
     "simulator": "physics_sim.cli:simulator",
     "sim": "match_runner.cli:sim",
+    "match": "match_runner.match_cli:match",
     "teamserver": "teamserver.cli:teamserver",
 }
 

@@ -1,0 +1,222 @@
+"""A whole match as child processes on loopback: the referee-box emulator and the simulator
+(``SimEnvironment``), one teamserver per team, one robot agent per robot. ``Match.play`` starts
+them in order, each only once the one it needs is up (its own log says it listens; robots count
+as up once their teamserver attached them), plays the referee's part over the referee box's TCP
+port (team names, start, phase changes), follows the game and stops every process it started,
+also when one of them dies or the caller is interrupted. The folder it leaves:
+
+    refbox.out, refbox.log.jsonl, refbox-report.json     the referee box (console, log, report)
+    simulator.out, simulator.log.jsonl, field.png        the simulator and its picture
+    teamserver-<colour>.out/.log.jsonl/.sqlite           each teamserver and its store
+    agent-<colour>-<n>.out/.log.jsonl                    each robot agent
+    summary.json                                         points, criteria, orders, outcome
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from match_runner.commands import (
+    agent_args,
+    agent_program_missing,
+    robot_server_port,
+    store_path,
+    teamserver_args,
+)
+from match_runner.match_settings import LOOPBACK_BROADCAST, MatchSettings
+from match_runner.match_summary import build_summary
+from match_runner.ports import PortInUse, check_free
+from match_runner.processes import Child
+from match_runner.progress import MatchProgress
+from match_runner.referee import Referee
+from match_runner.sim_env import EnvironmentError_, SimEnvironment, SimEnvSettings, start_child
+from match_runner.team_logs import TeamLog
+
+POLL = 0.25  # wall seconds between looks at the game and the children
+STALL = 120.0  # wall seconds a running game's clock may stand still before the match fails
+
+
+class MatchError(RuntimeError):
+    """The match could not be played (a program is missing, would not start, or died)."""
+
+
+class Match:
+    """One match; ``await Match(settings).play()`` returns its summary."""
+
+    def __init__(
+        self,
+        settings: MatchSettings,
+        on_progress: Callable[[MatchProgress], None] | None = None,
+        stop: asyncio.Event | None = None,
+    ) -> None:
+        self.settings = s = settings
+        self.run_dir = s.run_dir
+        names = {t.color: t.name for t in s.teams}
+        self.env = SimEnvironment(
+            SimEnvSettings(
+                run_dir=s.run_dir, seed=s.seed, fixture=s.fixture, speed=s.speed,
+                lockstep=s.lockstep, expected_robots=s.robots, ports=s.ports,
+                cyan=names.get("cyan"), magenta=names.get("magenta"),
+                team_keys=tuple((t.name, t.key) for t in s.teams),
+                processing_time_scale=s.processing_time_scale, udp_host=LOOPBACK_BROADCAST,
+                startup_timeout=s.startup_timeout,
+            )
+        )  # fmt: skip
+        self.teamservers = {
+            t.color: Child(f"teamserver-{t.color}", teamserver_args(s, t), self._out(t.color))
+            for t in s.teams
+        }
+        self.agents = [
+            Child(name, agent_args(s, t, n), s.run_dir / f"{name}.out")
+            for t in s.teams
+            for n, name in enumerate(t.robot_names(), start=1)
+        ]
+        self.team_logs: dict[str, TeamLog] = {
+            t.color: TeamLog(s.run_dir / f"teamserver-{t.color}.log.jsonl") for t in s.teams
+        }
+        self.referee = Referee("127.0.0.1", s.ports.refbox_tcp)
+        self.progress = MatchProgress(s, self.referee.view, self.team_logs)
+        self._on_progress = on_progress
+        self._stop = stop or asyncio.Event()
+        self._started = 0.0
+        self._requested: str | None = None  # the phase change last asked of the referee box
+        self.summary: dict[str, Any] | None = None
+
+    def _out(self, color: str) -> Path:
+        return self.run_dir / f"teamserver-{color}.out"
+
+    @property
+    def children(self) -> list[Child]:
+        """Every process of the match, in start order."""
+        return [self.env.refbox, self.env.simulator, *self.teamservers.values(), *self.agents]
+
+    # -- the match -------------------------------------------------------------------------
+    async def play(self) -> dict[str, Any]:
+        """Start, play, stop; the summary (also written to summary.json). Raises
+        ``MatchError`` when the match could not be played; the folder is left either way."""
+        self._started = time.time()
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        outcome: dict[str, Any] = {"played": False, "stopped_because": "not started"}
+        try:
+            await self._start()
+            outcome["stopped_because"] = await self._follow()
+            outcome["played"] = outcome["stopped_because"] == "game over"
+        except (EnvironmentError_, MatchError, TimeoutError, OSError) as error:
+            outcome["stopped_because"] = f"error: {error}"
+            raise MatchError(str(error)) from None
+        finally:
+            summary = await self._stop_all(outcome)
+        return summary
+
+    async def _start(self) -> None:
+        s = self.settings
+        if s.robots:
+            missing = agent_program_missing(s.agent_module)
+            if missing:
+                raise MatchError(f"{missing}; no match without robots (--robots 0 plays one)")
+        try:
+            check_free({robot_server_port(s.ports, t.color): t.color for t in s.teams})
+        except PortInUse as error:
+            raise MatchError(str(error)) from None
+        await self.env.start()
+        for color, child in self.teamservers.items():
+            log = self.run_dir / f"teamserver-{color}.log.jsonl"
+            await start_child(child, log, "teamserver ready", s.startup_timeout, s.ports)
+        for agent in self.agents:
+            await agent.start()
+        await self._wait_for_robots()
+        await self.referee.start(s.startup_timeout)
+        self.referee.start_game()
+        self.referee.set_phase(s.phases[0])
+
+    async def _wait_for_robots(self) -> None:
+        """Until every teamserver attached all its robots (they beacon on the team link)."""
+        deadline = time.monotonic() + self.settings.startup_timeout
+        while True:
+            self._check_children()
+            missing = {
+                t.color: sorted(
+                    set(range(1, t.robots + 1)) - self.team_logs[t.color].poll().attached
+                )
+                for t in self.settings.teams
+            }
+            if not any(missing.values()):
+                return
+            if time.monotonic() > deadline:
+                raise MatchError(
+                    f"robots not attached to their teamserver after "
+                    f"{self.settings.startup_timeout:g} s: {missing} (see agent-*.out)"
+                )
+            await asyncio.sleep(0.1)
+
+    def _check_children(self) -> None:
+        for child in self.children:
+            if child.process is not None and not child.running:
+                raise MatchError(
+                    f"{child.name} exited with code {child.returncode} "
+                    f"(its output: {child.log_path}):\n{child.tail()}"
+                )
+
+    async def _follow(self) -> str:
+        """Play the referee until the game is over; why it ended."""
+        view = self.referee.view
+        last_time, last_change = -1.0, time.monotonic()
+        while not self._stop.is_set():
+            self._check_children()
+            for log in self.team_logs.values():
+                log.poll()
+            if self._on_progress is not None:
+                self._on_progress(self.progress)
+            if view.phase == "POST_GAME":
+                return "game over"
+            self._referee_decides()
+            if view.game_time != last_time or view.state != "RUNNING":
+                last_time, last_change = view.game_time, time.monotonic()
+            elif time.monotonic() - last_change > STALL:
+                raise MatchError(f"the game clock stood still for {STALL:g} s at {last_time:.1f}")
+            await asyncio.sleep(POLL)
+        return "interrupted"
+
+    def _referee_decides(self) -> None:
+        """Phase changes the match's settings ask for, as a referee would make them."""
+        s, view = self.settings, self.referee.view
+        wanted: str | None = None
+        if view.phase == "EXPLORATION":
+            if s.exploration_time is not None and view.game_time >= s.exploration_time:
+                wanted = "production" if "production" in s.phases else "post_game"
+        elif view.phase == "PRODUCTION":
+            over = s.production_time is not None and view.game_time >= s.production_time
+            if over or "production" not in s.phases:
+                wanted = "post_game"
+        if wanted is not None and wanted != self._requested:
+            self._requested = wanted
+            self.referee.set_phase(wanted)
+
+    async def _stop_all(self, outcome: dict[str, Any]) -> dict[str, Any]:
+        """Agents first, then the teamservers (they flush their stores), then the simulator
+        and the referee box (it writes its report)."""
+        await self.referee.close()
+        codes: dict[str, int | None] = {}
+        for group in (self.agents, list(self.teamservers.values())):
+            results = await asyncio.gather(*(c.stop() for c in group))
+            codes.update({c.name: r for c, r in zip(group, results, strict=True)})
+        await self.env.stop()
+        codes["simulator"] = self.env.simulator.returncode
+        codes["refbox"] = self.env.refbox.returncode
+        outcome = {
+            **outcome,
+            "wall_seconds": round(time.time() - self._started, 3),
+            "exit_codes": codes,
+        }
+        stores: dict[str, Path] = {
+            t.color: store_path(self.run_dir, t.color) for t in self.settings.teams
+        }
+        summary = build_summary(self.settings, self.env.report(), stores, outcome)
+        (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+        self.summary = summary
+        return summary

@@ -1,0 +1,88 @@
+"""What a match is made of: the field (seed or fixture), the clock, the phases to play, and one
+``TeamEntry`` per team (its name, key, scheduler and parameters, robots)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+from match_runner.sim_env import Ports
+
+Color = Literal["cyan", "magenta"]
+Phase = Literal["exploration", "production"]
+PHASES: tuple[Phase, ...] = ("exploration", "production")
+#: the referee box's broadcast address on loopback: every program of a team on this host
+#: hears the team's channel (a unicast datagram reaches only one of the sockets on a port)
+LOOPBACK_BROADCAST = "127.255.255.255"
+
+
+@dataclass(frozen=True)
+class TeamEntry:
+    """One team of a match and how it plays."""
+
+    name: str
+    color: Color
+    key: str = "randomkey"
+    robots: int = 3
+    scheduler: Literal["exploration", "random"] = "exploration"
+    k: float = 0.5
+    o_min: float = 25.0
+
+    def robot_names(self) -> list[str]:
+        """The names the runner gives this team's agent processes (``agent-cyan-1`` ...)."""
+        return [f"agent-{self.color}-{n}" for n in range(1, self.robots + 1)]
+
+
+@dataclass(frozen=True)
+class MatchSettings:
+    """Everything ``rcll match`` needs; the defaults play a full two-team match."""
+
+    run_dir: Path
+    teams: tuple[TeamEntry, ...] = (
+        TeamEntry("Carologistics", "cyan"),
+        TeamEntry("GRIPS", "magenta", key="grips-key"),
+    )
+    seed: int = 0
+    fixture: Path | None = None
+    speed: float = 1.0  # game seconds per wall second; 0: as fast as possible
+    lockstep: bool = False
+    phases: tuple[Phase, ...] = PHASES
+    exploration_time: float | None = None
+    """Game seconds after which the referee ends exploration (None: the rules' 240 s)."""
+    production_time: float | None = None
+    """Game seconds after which the referee ends production (None: the rules' 900 s and any
+    overtime)."""
+    ports: Ports = field(default_factory=Ports)
+    agent_module: str = "robot_agent"
+    """The robot program, run as ``python -m MODULE`` with the agent command-line contract."""
+    processing_time_scale: float = 1.0
+    startup_timeout: float = 60.0
+    """Wall seconds each start step may take (children listening, robots attached)."""
+    log_level: str = "info"
+
+    def __post_init__(self) -> None:
+        colors = [t.color for t in self.teams]
+        if not 1 <= len(self.teams) <= 2 or len(set(colors)) != len(colors):
+            raise ValueError("a match has one or two teams of different colours")
+        if len({t.name for t in self.teams}) != len(self.teams):
+            raise ValueError("the two teams need different names")
+        if not self.phases or any(p not in PHASES for p in self.phases):
+            raise ValueError(f"phases are a non-empty selection of {PHASES}")
+        if any(t.robots < 0 for t in self.teams):
+            raise ValueError("robots per team must be 0 or more")
+
+    @property
+    def robots(self) -> int:
+        """Agents in the whole match."""
+        return sum(t.robots for t in self.teams)
+
+    def team(self, color: Color) -> TeamEntry | None:
+        """The team playing ``color``, if any."""
+        return next((t for t in self.teams if t.color == color), None)
+
+    def clock(self) -> str:
+        """The clock mode in words."""
+        if self.lockstep:
+            return "lockstep"
+        return "as fast as possible" if self.speed == 0 else f"{self.speed:g}x real time"

@@ -1,0 +1,88 @@
+"""What each robot is doing, read from its teamserver's structured log (JSON lines) as the file
+grows: the tasks handed out, their results, robots attached and lost, reports sent. The runner
+reads the file only; it never talks to the teamserver."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+
+class LogFollower:
+    """Reads the complete JSON lines appended to a file since the last call."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._offset = 0
+
+    def new_entries(self) -> list[dict[str, Any]]:
+        try:
+            with self.path.open("rb") as log:
+                log.seek(self._offset)
+                data = log.read()
+        except OSError:
+            return []
+        end = data.rfind(b"\n") + 1  # a line being written waits for the next call
+        self._offset += end
+        entries = []
+        for line in data[:end].splitlines():
+            try:
+                entry = json.loads(line)
+            except ValueError:
+                continue
+            if isinstance(entry, dict):
+                entries.append(entry)
+        return entries
+
+
+@dataclass
+class TeamActivity:
+    """One team as its teamserver's log tells it."""
+
+    ready: bool = False
+    attached: set[int] = field(default_factory=set)
+    doing: dict[int, str] = field(default_factory=dict)  # robot -> what it does now
+    tasks: int = 0
+    failed: int = 0
+    reports: int = 0
+    errors: list[str] = field(default_factory=list)
+
+    def take(self, entry: dict[str, Any]) -> None:
+        """Apply one log entry."""
+        event, robot = entry.get("event"), entry.get("robot")
+        if event == "teamserver ready":
+            self.ready = True
+        elif event == "robot attached" and isinstance(robot, int):
+            self.attached.add(robot)
+            self.doing.setdefault(robot, "idle")
+        elif event in ("robot lost", "robot link down") and isinstance(robot, int):
+            self.attached.discard(robot)
+            self.doing[robot] = "lost" if event == "robot lost" else "link down"
+        elif event == "task" and isinstance(robot, int):
+            self.tasks += 1
+            self.doing[robot] = str(entry.get("what", "?"))
+        elif event == "task result" and isinstance(robot, int):
+            ok = bool(entry.get("success"))
+            self.failed += 0 if ok else 1
+            what = self.doing.get(robot, "task")
+            verdict = "done" if ok else f"failed {entry.get('reason', '')}".strip()
+            self.doing[robot] = f"idle ({what}: {verdict})"
+        elif event == "report":
+            self.reports += 1
+        elif entry.get("level") in ("error", "critical"):
+            self.errors.append(str(event))
+
+
+class TeamLog:
+    """A follower and the activity it feeds."""
+
+    def __init__(self, path: Path) -> None:
+        self.follower = LogFollower(path)
+        self.activity = TeamActivity()
+
+    def poll(self) -> TeamActivity:
+        for entry in self.follower.new_entries():
+            self.activity.take(entry)
+        return self.activity
