@@ -64,7 +64,7 @@ def _num(value: Any) -> str:
 def summary_table(summary: dict[str, Any]) -> str:
     """The summary as a few readable lines."""
     lines = [
-        f"match: {summary.get('stopped_because', '?')}; {summary['clock']}, "
+        f"match: {str(summary.get('stopped_because', '?')).splitlines()[0]}; {summary['clock']}, "
         f"wall {summary.get('wall_seconds', 0):.1f} s, game {summary['game'].get('phase')} "
         f"t={_num(summary['game'].get('game_time'))} s",
     ]
