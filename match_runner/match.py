@@ -136,7 +136,8 @@ class Match:
 
     async def _wait_for_robots(self) -> None:
         """Until every teamserver attached all its robots (they beacon on the team link)."""
-        deadline = time.monotonic() + self.settings.startup_timeout
+        timeout = self.settings.attach_timeout or self.settings.startup_timeout
+        deadline = time.monotonic() + timeout
         while True:
             self._check_children()
             missing = {
@@ -149,8 +150,8 @@ class Match:
                 return
             if time.monotonic() > deadline:
                 raise MatchError(
-                    f"robots not attached to their teamserver after "
-                    f"{self.settings.startup_timeout:g} s: {missing} (see agent-*.out)"
+                    f"robots not attached to their teamserver after {timeout:g} s: "
+                    f"{missing} (see agent-*.out)"
                 )
             await asyncio.sleep(0.1)
 

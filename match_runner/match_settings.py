@@ -59,6 +59,8 @@ class MatchSettings:
     processing_time_scale: float = 1.0
     startup_timeout: float = 60.0
     """Wall seconds each start step may take (children listening, robots attached)."""
+    attach_timeout: float | None = None
+    """Wall seconds for every robot to attach to its teamserver (None: ``startup_timeout``)."""
     log_level: str = "info"
 
     def __post_init__(self) -> None:

@@ -154,7 +154,7 @@ def test_ctrl_c_stops_every_process_and_exits_non_zero(tmp_path: Path) -> None:
 async def test_robots_not_attached_in_time_fail_the_start(tmp_path: Path) -> None:
     settings = _settings(
         tmp_path / "run", agent_module="tests.match_runner.silent_agent",
-        teams=settings_one(), lockstep=False, startup_timeout=5 * UNIT,
+        teams=settings_one(), lockstep=False, attach_timeout=3.0,
     )  # fmt: skip
     game = Match(settings)
     with pytest.raises(MatchError, match=r"robots not attached .*'cyan': \[1\]"):
