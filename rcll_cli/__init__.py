@@ -19,6 +19,7 @@ SUBCOMMANDS: dict[str, str] = {
     "sim": "match_runner.cli:sim",
     "match": "match_runner.match_cli:match",
     "teamserver": "teamserver.cli:teamserver",
+    "agent": "robot_agent.cli:agent",
 }
 
 
