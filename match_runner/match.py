@@ -192,7 +192,10 @@ class Match:
                 wanted = "production" if "production" in s.phases else "post_game"
         elif view.phase == "PRODUCTION":
             over = s.production_time is not None and view.game_time >= s.production_time
-            if over or "production" not in s.phases:
+            enough = s.end_after_deliveries is not None and (
+                sum(view.delivered.values()) >= s.end_after_deliveries
+            )
+            if over or enough or "production" not in s.phases:
                 wanted = "post_game"
         if wanted is not None and wanted != self._requested:
             self._requested = wanted

@@ -86,6 +86,8 @@ def _teams(
               help="Phases to play, comma-separated.")  # fmt: skip
 @click.option("--exploration-time", type=float, help="End exploration after this many s [240].")
 @click.option("--production-time", type=float, help="End production after this many s [900].")
+@click.option("--end-after-deliveries", type=int,
+              help="End the game once this many products were delivered.")  # fmt: skip
 @click.option("--run-dir", type=click.Path(file_okay=False, path_type=Path),
               help="Match folder [runs/match-<date>-<time>].")  # fmt: skip
 @click.option("--port-base", type=int, default=4440, show_default=True,

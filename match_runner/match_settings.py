@@ -53,6 +53,8 @@ class MatchSettings:
     production_time: float | None = None
     """Game seconds after which the referee ends production (None: the rules' 900 s and any
     overtime)."""
+    end_after_deliveries: int | None = None
+    """The referee ends the game once the teams delivered this many products together."""
     ports: Ports = field(default_factory=Ports)
     agent_module: str = "robot_agent"
     """The robot program, run as ``python -m MODULE`` with the agent command-line contract."""

@@ -22,6 +22,7 @@ class MatchProgress:
         v = self.view
         teams = "  ".join(
             f"{t.color} {t.name} {v.points[t.color]} pts, {v.machines_reported(t.color)}/6 reported"
+            + (f", {v.delivered[t.color]} delivered" if v.phase == "PRODUCTION" else "")
             for t in self.settings.teams
         )
         return f"{v.phase:<11} {v.state:<8} t={v.game_time:7.1f}s  {teams}"

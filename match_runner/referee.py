@@ -36,6 +36,7 @@ class RefereeView:
     #: (colour, number) -> robot state as the referee box sees it (ACTIVE, MAINTENANCE, ...)
     robots: dict[tuple[str, int], str] = field(default_factory=dict)
     orders: int = 0
+    delivered: dict[str, int] = field(default_factory=lambda: {"cyan": 0, "magenta": 0})
     game_states: int = 0
 
     def machines_reported(self, color: str) -> int:
@@ -67,6 +68,10 @@ class RefereeView:
                 self.robots[(color, r.number)] = RobotInfo_pb2.RobotState.Name(r.state)
         elif isinstance(message, OrderInfo_pb2.OrderInfo):
             self.orders = len(message.orders)
+            self.delivered = {
+                "cyan": sum(o.quantity_delivered_cyan for o in message.orders),
+                "magenta": sum(o.quantity_delivered_magenta for o in message.orders),
+            }
 
 
 class Referee:
