@@ -24,8 +24,10 @@ class Child:
     async def start(self) -> None:
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         self._log = self.log_path.open("wb")
+        # Its own session: a Ctrl-C in the terminal reaches only the runner, which then stops
+        # its children in order, each with one SIGINT (a second one means "exit at once").
         self.process = await asyncio.create_subprocess_exec(
-            *self.args, stdout=self._log, stderr=asyncio.subprocess.STDOUT
+            *self.args, stdout=self._log, stderr=asyncio.subprocess.STDOUT, start_new_session=True
         )
 
     @property

@@ -134,19 +134,20 @@ def test_ctrl_c_stops_every_process_and_exits_non_zero(tmp_path: Path) -> None:
                "--port-base", str(free_port_base()))  # fmt: skip
     proc = subprocess.Popen(
         cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT,
-        env=dict(os.environ),
+        env=dict(os.environ), start_new_session=True,
     )  # fmt: skip
     deadline = time.monotonic() + 60 * UNIT
     log = run / "refbox.log.jsonl"
     while not (log.exists() and "EXPLORATION" in log.read_text()):
         assert proc.poll() is None and time.monotonic() < deadline
         time.sleep(0.1)
-    proc.send_signal(signal.SIGINT)
+    os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: to the whole foreground group
     out, _ = proc.communicate(timeout=60 * UNIT)
     assert proc.returncode == 130, out
     summary = json.loads((run / "summary.json").read_text())
     assert summary["stopped_because"] == "interrupted" and not summary["played"]
-    assert all(code is not None for code in summary["exit_codes"].values())  # all ended
+    # each child was stopped by the runner, in order, and ended cleanly
+    assert all(code == 0 for code in summary["exit_codes"].values()), summary["exit_codes"]
     assert "match folder:" in out
 
 
