@@ -66,7 +66,8 @@ def summary_table(summary: dict[str, Any]) -> str:
     lines = [
         f"match: {str(summary.get('stopped_because', '?')).splitlines()[0]}; {summary['clock']}, "
         f"wall {summary.get('wall_seconds', 0):.1f} s, game {summary['game'].get('phase')} "
-        f"t={_num(summary['game'].get('game_time'))} s",
+        f"t={_num(summary['game'].get('game_time'))} s"
+        + (" (overtime)" if summary["game"].get("overtime") else ""),
     ]
     criteria = ["Zr", "Zw", "Lr", "Lw", "Pz", "Pl", "P", "Rz", "Rl", "acc_Z", "acc_L"]
     lines.append(
