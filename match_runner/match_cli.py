@@ -73,7 +73,7 @@ def _teams(
               help="Fixed game (YAML/JSON), e.g. refbox_emulator/fixtures/f16.yaml.")  # fmt: skip
 @click.option("--speed", type=float, default=1.0, show_default=True,
               help="Game seconds per wall second (0: as fast as possible).")  # fmt: skip
-@click.option("--lockstep", is_flag=True, help="Reproducible: the world waits for every robot.")
+@click.option("--lockstep", is_flag=True, help="The world waits for every robot.")
 @click.option("--teams", "team_count", type=click.IntRange(1, 2), default=2, show_default=True,
               help="1: cyan only; 2: cyan and magenta.")  # fmt: skip
 @click.option("--name", "names", multiple=True, help="Team name [Carologistics / GRIPS].")
