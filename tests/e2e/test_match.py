@@ -1,9 +1,9 @@
 """End to end with the real programs: ``rcll match``'s runner starts the referee-box emulator, the
 simulator, a teamserver and three robot agents (``python -m robot_agent``) as processes, and plays
-as the referee. Lockstep and seeded: the world waits for every robot (the teamserver, outside
-the barrier, still decides on its own wall-clock rounds, so the figures vary a little from run to
-run and the checks are bounds); the verdicts are what a user relies on (machines reported and scored; a product chosen from the
-orders, built and delivered for points), and each test prints its figures."""
+as the referee. Lockstep and seeded: the world waits for every robot (the teamserver, outside the
+barrier, still decides in its own wall-clock rounds, so the figures vary a little from run to run
+and the checks are bounds). The verdicts are what a user relies on (machines reported and scored;
+a product chosen from the orders, built and delivered for points); each test prints its figures."""
 
 from __future__ import annotations
 
