@@ -60,14 +60,6 @@ async def test_a_seeded_exploration_with_three_robots_reports_machines_and_score
     assert team["points"] == ex["refbox_points"] == max(ex["P"], 0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="integration gap, measured 2026-12-16: an agent knows the way-points only of machines "
-    "it saw itself, and the teamserver hands production tasks to any free robot, so most steps "
-    "fail with NAVIGATION_FAILED (unknown way-point C-CS1-input); a robot holding a base parked "
-    "at the BS output blocks the robot sent to fetch a slide base there (10 x 60 s retries). "
-    "Strict: it fails CI the day a product is delivered, to remove this mark.",
-)
 async def test_a_production_run_builds_and_delivers_a_product_chosen_from_the_orders(
     tmp_path: Path,
 ) -> None:
