@@ -30,7 +30,9 @@ def _color(enum: Any, value: int | None) -> str | None:
 def _query(store: Path, sql: str) -> list[sqlite3.Row]:
     if not store.exists():
         return []
-    with contextlib.closing(sqlite3.connect(f"file:{store}?mode=ro", uri=True)) as db:
+    # read-write mode only so that closing the last connection removes the empty -wal/-shm
+    # files a read-only one would leave beside the store; nothing is written
+    with contextlib.closing(sqlite3.connect(store)) as db:
         db.row_factory = sqlite3.Row
         try:
             return list(db.execute(sql))
