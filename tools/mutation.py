@@ -1,0 +1,193 @@
+"""Mutation testing of the rule and format modules with mutmut (outside CI).
+
+    python tools/mutation.py                  # every target below
+    python tools/mutation.py wireformat/crypto.py physics_sim/link.py   # some targets only
+
+It copies the working tree (tracked and untracked, not ignored files) to a scratch folder, appends
+a ``[tool.mutmut]`` table built from ``TARGETS`` to the copy's pyproject.toml, runs ``mutmut run``
+there under ``nice`` and prints the score of each target. A surviving mutant must be killed by a
+test or explained, one line each, in docs/mutation-survivors.md; the command exits 1 while a
+survivor is neither. Needs the dev extras (``pip install -e ".[dev]"``).
+
+To add a module (the team layer's knowledge base, schedulers and executive will join): append a
+``Target`` with its file and, if only part of the file holds rules, the functions to mutate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import fnmatch
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SURVIVORS_DOC = ROOT / "docs" / "mutation-survivors.md"
+#: The packages the tests import; all are copied so that the tests use the scratch copy.
+PACKAGES = (
+    "wireformat",
+    "field_model",
+    "refbox_emulator",
+    "physics_sim",
+    "rcll_cli",
+    "match_runner",
+)
+#: Tests that judge the mutants (each mutant runs only the tests that reach its function).
+TEST_DIRS = ("tests/wireformat", "tests/refbox_emulator", "tests/physics_sim")
+#: Network tests repeat the unit tests' rules through sockets and subprocess tests do not see
+#: the mutants; leaving them out keeps a run short and its verdicts free of timing.
+PYTEST_ARGS = ("-m", "not network and not e2e", "-p", "no:cacheprovider", "-q")
+
+
+@dataclass(frozen=True)
+class Target:
+    """A source file to mutate; ``functions`` limits it (``Class.method`` or ``function``)."""
+
+    path: str
+    functions: tuple[str, ...] = ()
+
+    @property
+    def module(self) -> str:
+        return self.path.removesuffix(".py").replace("/", ".")
+
+    def mutant_globs(self) -> list[str]:
+        """mutmut's names for this target's mutants (``mod.x_func__mutmut_3``,
+        ``mod.xǁClassǁmethod__mutmut_3``)."""
+        if not self.functions:
+            return [f"{self.module}.*"]
+        globs = []
+        for name in self.functions:
+            cls, _, func = name.rpartition(".")
+            mangled = f"x\u01c1{cls}\u01c1{func}" if cls else f"x_{func}"
+            globs.append(f"{self.module}.{mangled}__mutmut_*")
+        return globs
+
+    def owns(self, mutant: str) -> bool:
+        return any(fnmatch.fnmatchcase(mutant, g) for g in self.mutant_globs())
+
+
+TARGETS = (
+    Target("wireformat/codec.py"),
+    Target("wireformat/crypto.py"),
+    Target("wireformat/frame.py"),
+    Target("refbox_emulator/scoring.py"),
+    Target("refbox_emulator/delivery.py"),
+    Target("refbox_emulator/exploration.py"),
+    Target("refbox_emulator/machines.py"),
+    # The gripper rules live in the world: which point, tolerance, outcome, where a workpiece falls.
+    Target(
+        "physics_sim/world.py",
+        ("World._target", "World._finish_grip", "World._drop", "World._grip_result"),
+    ),
+    Target("physics_sim/lidar.py"),
+    Target("physics_sim/link.py"),
+)
+
+
+def _copy_tree(dest: Path) -> None:
+    listed = subprocess.run(
+        ["git", "ls-files", "-co", "--exclude-standard", "-z"],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+    ).stdout.split(b"\0")
+    if dest.exists():
+        shutil.rmtree(dest)
+    for raw in listed:
+        rel = raw.decode()
+        src = ROOT / rel
+        if rel and src.is_file():
+            (dest / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / rel)
+
+
+def _toml_list(items: list[str] | tuple[str, ...]) -> str:
+    return "[" + ", ".join(json.dumps(i) for i in items) + "]"
+
+
+def _mutmut_table(targets: list[Target]) -> str:
+    return (
+        "\n[tool.mutmut]\n"
+        f"source_paths = {_toml_list(PACKAGES)}\n"
+        f"only_mutate = {_toml_list([t.path for t in targets])}\n"
+        f"pytest_add_cli_args = {_toml_list(PYTEST_ARGS)}\n"
+        f"pytest_add_cli_args_test_selection = {_toml_list(TEST_DIRS)}\n"
+        "use_git_change_detection = false\n"
+    )
+
+
+def _justified() -> set[str]:
+    """Mutant names explained in docs/mutation-survivors.md (lines starting ``- `name```)."""
+    names = set()
+    for line in SURVIVORS_DOC.read_text().splitlines() if SURVIVORS_DOC.exists() else []:
+        if line.startswith("- `"):
+            names.add(line[3:].split("`", 1)[0])
+    return names
+
+
+def _results(work: Path, targets: list[Target]) -> dict[str, dict[str, str]]:
+    """Per target path: mutant name -> mutmut status (from ``mutmut results --all true``)."""
+    listed = subprocess.run(
+        [sys.executable, "-m", "mutmut", "results", "--all", "true"],
+        cwd=work,
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    statuses = {}
+    for line in listed.splitlines():
+        name, sep, status = line.strip().rpartition(": ")
+        if sep:
+            statuses[name] = status
+    return {t.path: {n: s for n, s in sorted(statuses.items()) if t.owns(n)} for t in targets}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("targets", nargs="*", help="paths of TARGETS to run (default: all)")
+    parser.add_argument(
+        "--workdir", type=Path, default=Path(tempfile.gettempdir()) / "rcll-fleet-mutation"
+    )
+    parser.add_argument("--jobs", type=int, default=2, help="mutants run at once")
+    parser.add_argument("--report-only", action="store_true", help="read the last run's results")
+    args = parser.parse_args(argv)
+    chosen = [t for t in TARGETS if not args.targets or t.path in args.targets]
+    if unknown := set(args.targets) - {t.path for t in TARGETS}:
+        parser.error(f"not a target: {', '.join(sorted(unknown))}")
+    if not args.report_only:
+        _copy_tree(args.workdir)
+        with (args.workdir / "pyproject.toml").open("a") as f:
+            f.write(_mutmut_table(chosen))
+        env = dict(os.environ, HYPOTHESIS_PROFILE="dev", PYTHONPATH="")
+        env.setdefault("RCLL_SHARED", str(ROOT.parent / "shared"))
+        globs = [g for t in chosen for g in t.mutant_globs()]
+        cmd = ["nice", "-n", "19", sys.executable, "-m", "mutmut", "run"]
+        subprocess.run([*cmd, "--max-children", str(args.jobs), *globs], cwd=args.workdir, env=env)
+    results = _results(args.workdir, chosen)
+    justified = _justified()
+    unexplained = 0
+    print(f"\n{'target':34} {'mutants':>7} {'killed':>6} {'survived':>8} {'justified':>9} score")
+    for path, statuses in results.items():
+        counts = Counter(statuses.values())
+        survivors = [n for n, s in statuses.items() if s != "killed"]
+        explained = [n for n in survivors if n in justified]
+        unexplained += len(survivors) - len(explained)
+        total = len(statuses)
+        score = f"{100 * counts['killed'] / total:5.1f}%" if total else "  -"
+        killed, left = counts["killed"], len(survivors)
+        print(f"{path:34} {total:7} {killed:6} {left:8} {len(explained):9} {score}")
+        for name in survivors:
+            if name not in justified:
+                print(f"    {statuses[name]:10} {name}   (mutmut show {name})")
+    print(f"\nunexplained survivors: {unexplained} (work folder {args.workdir})")
+    return 1 if unexplained else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
