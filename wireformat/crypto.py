@@ -96,19 +96,6 @@ def iv_from_counter(counter: int) -> bytes:
 _PADDING = [bytes((n,)) * n for n in range(BLOCK + 1)]
 
 
-def pkcs7_pad(data: bytes) -> bytes:
-    return data + _PADDING[BLOCK - len(data) % BLOCK]
-
-
-def pkcs7_unpad(data: bytes) -> bytes:
-    if not data or len(data) % BLOCK:
-        raise DecryptionError("ciphertext is not a whole number of blocks")
-    n = data[-1]
-    if not 1 <= n <= BLOCK or data[-n:] != _PADDING[n]:
-        raise DecryptionError("bad PKCS#7 padding (wrong key?)")
-    return data[:-n]
-
-
 def _xor(a: bytes, b: bytes) -> bytes:
     """Bytewise XOR of two equally long byte strings (one big-int operation)."""
     return (int.from_bytes(a) ^ int.from_bytes(b)).to_bytes(len(a))

@@ -1,44 +1,72 @@
-"""The long-lived-context CBC tricks produce standard AES-CBC, checked against a fresh context."""
+"""The long-lived-context CBC tricks produce standard AES-CBC, checked against a reference.
+
+The reference is written from wire-spec.md section 3 with ``cryptography`` and ``hashlib`` only:
+it shares no code with wireformat.crypto (key derivation, padding), so one mistake cannot hide
+in both.
+"""
 
 from __future__ import annotations
 
+import hashlib
+
 import pytest
+from cryptography.hazmat.primitives import padding
 from cryptography.hazmat.primitives.ciphers import Cipher as AesCipher
 from cryptography.hazmat.primitives.ciphers import algorithms, modes
 from hypothesis import given
 from hypothesis import strategies as st
 
-from wireformat.crypto import (
-    Cipher,
-    Decryptor,
-    Encryptor,
-    derive_key,
-    iv_from_counter,
-    pkcs7_pad,
-    pkcs7_unpad,
-)
+from wireformat.crypto import Cipher, Decryptor, Encryptor, iv_from_counter
 from wireformat.errors import DecryptionError, UnknownCipher
 
 CBC = [Cipher.AES_128_CBC, Cipher.AES_256_CBC]
 ECB = [Cipher.AES_128_ECB, Cipher.AES_256_ECB]
+#: wire-spec 3.1: key length of each cipher id (the reference does not ask the product).
+KEY_BYTES = {1: 16, 2: 16, 3: 32, 4: 32}
 
 
-def reference_decrypt(cipher: Cipher, key: str, body: bytes) -> bytes:
-    """Textbook decryption with a new context per frame."""
-    algorithm = algorithms.AES(derive_key(key, cipher))
-    if cipher.uses_iv:
-        ctx = AesCipher(algorithm, modes.CBC(body[:16])).decryptor()
-        data = body[16:]
-    else:
-        ctx = AesCipher(algorithm, modes.ECB()).decryptor()
-        data = body
-    return pkcs7_unpad(ctx.update(data) + ctx.finalize())
+def spec_key(key: str, cipher_id: int) -> bytes:
+    """wire-spec 3.2: SHA-256 applied 8 times to the key string's bytes, then truncated."""
+    digest = key.encode()
+    for _ in range(8):
+        digest = hashlib.sha256(digest).digest()
+    return digest[: KEY_BYTES[cipher_id]]
 
 
-def reference_encrypt(cipher: Cipher, key: str, iv: bytes, plaintext: bytes) -> bytes:
-    algorithm = algorithms.AES(derive_key(key, cipher))
-    ctx = AesCipher(algorithm, modes.CBC(iv)).encryptor()
-    return iv + ctx.update(pkcs7_pad(plaintext)) + ctx.finalize()
+def spec_context(cipher_id: int, key: str, iv: bytes | None) -> AesCipher[modes.Mode]:
+    mode: modes.Mode = modes.ECB() if iv is None else modes.CBC(iv)
+    return AesCipher(algorithms.AES(spec_key(key, cipher_id)), mode)
+
+
+def reference_decrypt(cipher_id: int, key: str, body: bytes) -> bytes:
+    """Textbook decryption with a new context per frame (IV = the body's first block for CBC)."""
+    cbc = cipher_id in (2, 4)
+    ctx = spec_context(cipher_id, key, body[:16] if cbc else None).decryptor()
+    padded = ctx.update(body[16:] if cbc else body) + ctx.finalize()
+    unpadder = padding.PKCS7(128).unpadder()
+    return unpadder.update(padded) + unpadder.finalize()
+
+
+def reference_encrypt(cipher_id: int, key: str, iv: bytes, plaintext: bytes) -> bytes:
+    padder = padding.PKCS7(128).padder()
+    padded = padder.update(plaintext) + padder.finalize()
+    ctx = spec_context(cipher_id, key, iv).encryptor()
+    return iv + ctx.update(padded) + ctx.finalize()
+
+
+def raw_body(cipher_id: int, key: str, padded: bytes) -> bytes:
+    """A frame body whose decrypted plaintext is exactly ``padded`` (no padding added)."""
+    iv = bytes(range(16)) if cipher_id in (2, 4) else None
+    ctx = spec_context(cipher_id, key, iv).encryptor()
+    return (iv or b"") + ctx.update(padded) + ctx.finalize()
+
+
+def test_reference_key_matches_the_spec_example() -> None:
+    # wire-spec 3.2 and 3.3 examples: the reference itself is checked against the spec's numbers.
+    digest = "16cf20322cb9067a2b072bfe210e6fb903eef057189c24928520ec857c3e0a09"
+    assert spec_key("randomkey", 4).hex() == digest
+    assert spec_key("randomkey", 2).hex() == digest[:32]
+    assert iv_from_counter(1).hex() == "7c9fa136d4413fa6173637e883b6998d"
 
 
 @given(
@@ -55,10 +83,10 @@ def test_every_frame_is_standard_aes(
     for plaintext, mode in zip(plaintexts, modes_, strict=False):
         iv = bytes(range(16)) if mode == "explicit" else None
         body = encryptor.encrypt(plaintext, iv)
-        assert reference_decrypt(cipher, key, body) == plaintext
+        assert reference_decrypt(cipher.value, key, body) == plaintext
         assert decryptor.decrypt(cipher, body) == plaintext
         if cipher.uses_iv and iv is not None:
-            assert body == reference_encrypt(cipher, key, iv, plaintext)
+            assert body == reference_encrypt(cipher.value, key, iv, plaintext)
 
 
 def test_random_ivs_differ_and_counter_ivs_follow_the_cpp_scheme() -> None:
@@ -96,3 +124,29 @@ def test_misuse_is_a_usage_error() -> None:
         Cipher.from_name("AES-128-CBC")  # names are case-sensitive, as in protobuf_comm
     with pytest.raises(UnknownCipher):
         Encryptor("k").encrypt(b"x", iv=b"short")
+
+
+@pytest.mark.parametrize("cipher", CBC + ECB)
+@pytest.mark.parametrize("n", range(1, 17))
+def test_padding_of_every_length_is_accepted_and_stripped(cipher: Cipher, n: int) -> None:
+    message = b"m" * (32 - n)
+    body = raw_body(cipher.value, "randomkey", message + bytes((n,)) * n)
+    assert Decryptor("randomkey").decrypt(cipher, body) == message
+
+
+@pytest.mark.parametrize("cipher", CBC + ECB)
+@pytest.mark.parametrize("n", range(2, 17))
+def test_bad_padding_with_a_valid_last_byte_is_rejected(cipher: Cipher, n: int) -> None:
+    # The last byte says n bytes of padding, but the byte before it is not n: PKCS#7 says the
+    # whole padding must be n copies of n (corrupt ciphertext or a wrong key).
+    padded = b"m" * (32 - n) + bytes((n,)) * (n - 2) + bytes((n ^ 0x40, n))
+    with pytest.raises(DecryptionError):
+        Decryptor("randomkey").decrypt(cipher, raw_body(cipher.value, "randomkey", padded))
+
+
+@pytest.mark.parametrize("cipher", CBC + ECB)
+@pytest.mark.parametrize("last", [0, 17, 255])
+def test_a_last_byte_outside_1_to_16_is_rejected(cipher: Cipher, last: int) -> None:
+    padded = bytes((last,)) * 32
+    with pytest.raises(DecryptionError):
+        Decryptor("randomkey").decrypt(cipher, raw_body(cipher.value, "randomkey", padded))
