@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 from field_model import Pose2D, Team
 from physics_sim import (
     BaseColor,
@@ -123,3 +125,52 @@ def test_busy_and_bookkeeping_outcomes() -> None:
     release = _grip(world, rid, GripperAction.RELEASE, OUTPUT)
     assert release.outcome is GripOutcome.SUCCEEDED and release.workpiece_fell
     assert _grip(world, rid, GripperAction.PLACE, OUTPUT).outcome is GripOutcome.NOT_HOLDING
+
+
+# docs/robot-link.md: "The gripper acts on a point only when it is within 2.5 cm and 6 degrees of
+# it". Stated here, not read from the product's config, so a changed tolerance fails these tests.
+TOLERANCE_M = 0.025
+TOLERANCE_DEG = 6.0
+
+
+def _robot_at(offset: tuple[float, float], yaw_error_deg: float) -> tuple[World, RobotId]:
+    """A robot whose gripper point is ``offset`` (metres, field frame) from C-BS's output point
+    and whose heading is ``yaw_error_deg`` off facing the machine."""
+    world = make_world()
+    world.put_workpiece("C-BS", OUTPUT, world.new_workpiece(BaseColor.RED))
+    px, py, face = world.machines["C-BS"].point_pose(OUTPUT)
+    yaw = face + math.pi + math.radians(yaw_error_deg)
+    reach = world.config.gripper.reach
+    gx, gy = px + offset[0], py + offset[1]
+    rid = world.add_robot(
+        Team.CYAN, 1, pose=Pose2D(gx - reach * math.cos(yaw), gy - reach * math.sin(yaw), yaw)
+    )
+    return world, rid
+
+
+def _pick_outcome(offset: tuple[float, float], yaw_error_deg: float) -> GripOutcome:
+    world, rid = _robot_at(offset, yaw_error_deg)
+    px, py, _ = world.machines["C-BS"].point_pose(OUTPUT)
+    outcome = _grip(world, rid, GripperAction.PICK, OUTPUT, "C-BS").outcome
+    gx, gy = world.robot(rid).gripper_point()
+    # The robot stood still: the verdict is about the distance the test set up.
+    assert math.isclose(math.hypot(gx - px, gy - py), math.hypot(*offset), abs_tol=2e-4)
+    return outcome
+
+
+@pytest.mark.parametrize("direction", [0.0, 90.0, 180.0, 270.0])
+def test_distance_tolerance_is_2_5_cm(direction: float) -> None:
+    a = math.radians(direction)
+    for distance, expected in [
+        (TOLERANCE_M - 0.0008, GripOutcome.SUCCEEDED),
+        (TOLERANCE_M + 0.0008, GripOutcome.OUT_OF_TOLERANCE),
+    ]:
+        offset = (distance * math.cos(a), distance * math.sin(a))
+        assert _pick_outcome(offset, 0.0) is expected, (distance, direction)
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_heading_tolerance_is_6_degrees_with_the_gripper_on_the_point(sign: float) -> None:
+    # The gripper point stays exactly on the station point: only the heading decides.
+    assert _pick_outcome((0.0, 0.0), sign * (TOLERANCE_DEG - 0.3)) is GripOutcome.SUCCEEDED
+    assert _pick_outcome((0.0, 0.0), sign * (TOLERANCE_DEG + 0.3)) is GripOutcome.OUT_OF_TOLERANCE

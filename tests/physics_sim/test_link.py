@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 import pytest
 
+from field_model import Pose2D, Team
 from physics_sim import LinkProtocolError, RobotSession
-from physics_sim.link import decode_ranges, output_message
+from physics_sim.frames import GripperState, SensorFrame
+from physics_sim.link import decode_ranges, output_message, sensor_frame_message
+from physics_sim.robot import OdometryReading, RobotId
 from tests.physics_sim.sim_harness import make_world
 from wireformat.codec import MessageCodec
 from wireformat.frame import StreamDecoder
@@ -49,6 +53,46 @@ def test_frames_survive_the_wire_codec() -> None:
     decoded = [codec.parse(f) for f in StreamDecoder().feed(data)]
     assert isinstance(decoded[0], D.SimSensorFrame)
     assert len(decode_ranges(decoded[0])) == 360  # type: ignore[arg-type]
+
+
+def documented_ranges(msg: D.SimSensorFrame) -> list[float]:
+    """docs/robot-link.md: ranges_f32le holds one little-endian float32 per beam. Read with
+    struct alone, as a client in another language would."""
+    data = msg.ranges_f32le
+    assert len(data) % 4 == 0
+    return list(struct.unpack(f"<{len(data) // 4}f", data))
+
+
+def test_lidar_ranges_are_little_endian_float32_on_the_wire() -> None:
+    ranges = np.array([0.5, 1.25, math.inf, 7.75], dtype=np.float32)
+    frame = SensorFrame(
+        RobotId(Team.CYAN, 1), 0, 1, OdometryReading(Pose2D(0, 0, 0), 0, 0, 0), Pose2D(0, 0, 0),
+        0.0, 0.0, ranges, None, GripperState.OPEN, None, False,
+    )  # fmt: skip
+    codec = MessageCodec()
+    (wire_frame,) = StreamDecoder().feed(codec.encode(sensor_frame_message(frame)))
+    msg = codec.parse(wire_frame)
+    assert isinstance(msg, D.SimSensorFrame) and msg.has_scan
+    # IEEE 754 binary32: 0.5 = 3f000000, 1.25 = 3fa00000, +inf = 7f800000, 7.75 = 40f80000;
+    # little-endian puts the low byte first.
+    assert msg.ranges_f32le == bytes.fromhex("0000003f0000a03f0000807f0000f840")
+    assert documented_ranges(msg) == [0.5, 1.25, math.inf, 7.75]
+
+
+def test_simulated_scan_decodes_to_ranges_within_the_announced_limits() -> None:
+    world = make_world()
+    session = RobotSession(world)
+    (welcome,) = session.receive(L.SimRobotHello(team_color=1, robot_number=1, team_name="C"))
+    world.step()
+    (scan,) = [
+        m for m in map(output_message, world.drain_outputs())
+        if isinstance(m, D.SimSensorFrame) and m.has_scan
+    ]  # fmt: skip
+    ranges = documented_ranges(scan)
+    assert len(ranges) == welcome.lidar_beams
+    hits = [r for r in ranges if not math.isinf(r)]
+    assert hits and all(r > 0 for r in ranges)
+    assert all(welcome.lidar_range_min <= r <= welcome.lidar_range_max for r in hits)
 
 
 def test_refusals_and_errors() -> None:

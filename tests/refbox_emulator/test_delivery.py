@@ -46,6 +46,31 @@ def test_in_window_prefers_most_remaining_then_earliest_end_then_highest_id() ->
     assert judge(book((1, 1, 0, 900, 1), (2, 1, 0, 900, 1)), 10).order_id == 2
 
 
+@pytest.mark.parametrize(
+    ("specs", "delivered", "chosen"),
+    [
+        # More remaining wins over an earlier end (and over the higher id).
+        (((1, 2, 0, 900, 1), (2, 1, 0, 800, 1)), {}, 1),
+        (((1, 1, 0, 800, 1), (2, 2, 0, 900, 1)), {}, 2),
+        # Remaining, not requested: order 1 asked for 3 but has 1 left, order 2 has 2 left.
+        (((1, 3, 0, 800, 1), (2, 2, 0, 900, 1)), {1: 2}, 2),
+        # Equal remaining (2 and 2): the earlier end wins over the higher id.
+        (((1, 3, 0, 800, 1), (2, 2, 0, 900, 1)), {1: 1}, 1),
+        # Equal remaining and end: the highest id.
+        (((1, 2, 0, 900, 1), (2, 2, 0, 900, 1), (3, 1, 0, 900, 1)), {}, 2),
+    ],
+)
+def test_in_window_tie_breaks_separate_the_three_keys(
+    specs: tuple[tuple[int, int, int, int, int], ...], delivered: dict[int, int], chosen: int
+) -> None:
+    """rules-2016.md 5.8 case 1: most remaining, then earliest end, then highest id."""
+    orders = book(*specs)
+    for oid, count in delivered.items():
+        orders.orders[oid].delivered[CYAN] = count
+    verdict = judge(orders, 10)
+    assert (verdict.outcome, verdict.order_id) == (DeliveryOutcome.IN_WINDOW, chosen)
+
+
 def test_precedence_in_window_over_late_over_wrong_gate_over_early_over_too_many() -> None:
     orders = book((1, 1, 0, 100, 2), (2, 1, 200, 300, 2))
     assert judge(orders, 150, gate=2).outcome is DeliveryOutcome.LATE
