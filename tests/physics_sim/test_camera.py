@@ -13,7 +13,14 @@ from physics_sim import CameraShot, Lamp, LampState, SimConfig, World
 from physics_sim.camera import CameraRenderer, MachineView, RobotView
 from physics_sim.config import CameraConfig
 from physics_sim.frames import CameraFrame
-from physics_sim.geometry import LAMP_HEIGHT, TOWER_RADIUS, tower_position
+from physics_sim.geometry import (
+    LAMP_HEIGHT,
+    TOWER_BASE,
+    TOWER_DEPTH,
+    TOWER_LATERAL,
+    TOWER_RADIUS,
+    tower_position,
+)
 from physics_sim.link import camera_image_message
 
 MACHINE = Pose2D(0.0, 0.0, 0.0)
@@ -40,6 +47,31 @@ def _pattern(lit: set[Lamp], state: LampState = LampState.ON) -> dict[Lamp, Lamp
     return {lamp: (state if lamp in lit else LampState.OFF) for lamp in Lamp}
 
 
+# The signal tower of the machine frame (physics_sim/geometry.py): lamps stacked green (bottom),
+# yellow, red (top), each LAMP_HEIGHT tall above TOWER_BASE, at (TOWER_DEPTH, TOWER_LATERAL) in
+# the machine's frame. The test projects them itself; it does not ask the renderer where they are.
+LAMP_LEVEL = {Lamp.GREEN: 0, Lamp.YELLOW: 1, Lamp.RED: 2}
+
+
+def lamp_pixel(cfg: CameraConfig, robot: Pose2D, machine: Pose2D, lamp: Lamp) -> tuple[float, ...]:
+    """(u, v, depth) of a lamp's centre for the documented pinhole camera: ``mount_x`` ahead of
+    the robot centre, ``mount_height`` above the floor, pitched up by ``pitch``, ``hfov`` wide,
+    u to the right and v down from the image centre."""
+    c, s = math.cos(machine.yaw), math.sin(machine.yaw)
+    lx = machine.x + c * TOWER_DEPTH - s * TOWER_LATERAL
+    ly = machine.y + s * TOWER_DEPTH + c * TOWER_LATERAL
+    lz = TOWER_BASE + (LAMP_LEVEL[lamp] + 0.5) * LAMP_HEIGHT
+    cx = robot.x + cfg.mount_x * math.cos(robot.yaw)
+    cy = robot.y + cfg.mount_x * math.sin(robot.yaw)
+    ahead = (lx - cx) * math.cos(robot.yaw) + (ly - cy) * math.sin(robot.yaw)
+    left = -(lx - cx) * math.sin(robot.yaw) + (ly - cy) * math.cos(robot.yaw)
+    above = lz - cfg.mount_height
+    depth = ahead * math.cos(cfg.pitch) + above * math.sin(cfg.pitch)
+    up = above * math.cos(cfg.pitch) - ahead * math.sin(cfg.pitch)
+    f = cfg.width / 2 / math.tan(cfg.hfov / 2)
+    return cfg.width / 2 - f * left / depth, cfg.height / 2 - f * up / depth, depth
+
+
 def _lit_lamps(img: np.ndarray, r: CameraRenderer, robot: Pose2D = ROBOT) -> set[Lamp]:
     return _lit_lamps_at(img, r, robot, MACHINE)
 
@@ -48,10 +80,11 @@ def _lit_lamps_at(img: np.ndarray, r: CameraRenderer, robot: Pose2D, machine: Po
     """A crude classifier: a lamp is lit when enough pixels of its box are bright in its hue."""
     found = set()
     b, g, red = (img[:, :, i].astype(int) for i in range(3))
+    f = r.cfg.width / 2 / math.tan(r.cfg.hfov / 2)
     for lamp in Lamp:
-        u, v, depth = r.lamp_pixel(robot, machine, lamp)
-        half_w = max(1, int(r.fx * TOWER_RADIUS / depth * 0.9))
-        half_h = max(1, int(r.fx * LAMP_HEIGHT / depth * 0.25))
+        u, v, depth = lamp_pixel(r.cfg, robot, machine, lamp)
+        half_w = max(1, int(f * TOWER_RADIUS / depth * 0.9))
+        half_h = max(1, int(f * LAMP_HEIGHT / depth * 0.25))
         ys = slice(int(v) - half_h, int(v) + half_h + 1)
         xs = slice(int(u) - half_w, int(u) + half_w + 1)
         bb, gg, rr = b[ys, xs], g[ys, xs], red[ys, xs]
@@ -64,6 +97,21 @@ def _lit_lamps_at(img: np.ndarray, r: CameraRenderer, robot: Pose2D, machine: Po
         if int(match.sum()) >= 3:
             found.add(lamp)
     return found
+
+
+def test_lamps_appear_where_the_documented_camera_puts_them() -> None:
+    # Red on top, green at the bottom, all in the picture, for the test's own projection.
+    cfg = CameraConfig(enabled=True)
+    pixels = {lamp: lamp_pixel(cfg, ROBOT, MACHINE, lamp) for lamp in Lamp}
+    assert pixels[Lamp.RED][1] < pixels[Lamp.YELLOW][1] < pixels[Lamp.GREEN][1]
+    assert all(0 <= u < cfg.width and 0 <= v < cfg.height for u, v, _ in pixels.values())
+    # A single lit lamp is found at its own place and nowhere else.
+    r = _renderer()
+    for lamp in Lamp:
+        img = r.render(
+            ROBOT, [MachineView(MACHINE, _pattern({lamp}), Team.CYAN)], [], 1.0, 0.0, 2.0
+        )
+        assert _lit_lamps(img, r) == {lamp}
 
 
 @pytest.mark.parametrize("code", sorted(CODES))
