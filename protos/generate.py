@@ -20,6 +20,7 @@ import re
 import shutil
 import subprocess
 import sys
+import sysconfig
 import tempfile
 from pathlib import Path
 
@@ -56,6 +57,21 @@ def _rewrite_imports(text: str, owner: dict[str, str]) -> str:
     return _IMPORT_RE.sub(replace, text)
 
 
+def mypy_plugin() -> str:
+    """Path of mypy-protobuf's protoc-gen-mypy: beside this Python's scripts first (a venv's
+    python called by its full path has no venv on PATH), else wherever PATH finds it."""
+    name = "protoc-gen-mypy.exe" if sys.platform == "win32" else "protoc-gen-mypy"
+    folders = [sysconfig.get_path("scripts"), str(Path(sys.executable).parent)]
+    for folder in folders:
+        candidate = Path(folder) / name
+        if candidate.is_file():
+            return str(candidate)
+    found = shutil.which(name)
+    if found is None:
+        raise SystemExit(f"{name} not found: install the dev extras (mypy-protobuf)")
+    return found
+
+
 def generate(out_dir: Path) -> None:
     """Run protoc for every package folder and write the post-processed modules to out_dir."""
     owner = _module_owner()
@@ -68,6 +84,7 @@ def generate(out_dir: Path) -> None:
             sys.executable,
             "-m",
             "grpc_tools.protoc",
+            f"--plugin=protoc-gen-mypy={mypy_plugin()}",
             *include_paths,
             f"--python_out={target}",
             f"--mypy_out={target}",
