@@ -97,8 +97,9 @@ def _copy_tree(dest: Path) -> None:
         check=True,
         capture_output=True,
     ).stdout.split(b"\0")
-    if dest.exists():
-        shutil.rmtree(dest)
+    for old in dest.iterdir() if dest.exists() else []:
+        if old.name != "mutants":  # mutmut's results: kept for --survivors
+            shutil.rmtree(old) if old.is_dir() else old.unlink()
     for raw in listed:
         rel = raw.decode()
         src = ROOT / rel
@@ -148,6 +149,28 @@ def _results(work: Path, targets: list[Target]) -> dict[str, dict[str, str]]:
     return {t.path: {n: s for n, s in sorted(statuses.items()) if t.owns(n)} for t in targets}
 
 
+def _not_killed(work: Path, targets: list[Target]) -> list[str]:
+    return [n for st in _results(work, targets).values() for n, s in st.items() if s != "killed"]
+
+
+def _run(work: Path, targets: list[Target], jobs: int, survivors: bool) -> None:
+    rerun = _not_killed(work, targets) if survivors else []
+    if not survivors:
+        shutil.rmtree(work / "mutants", ignore_errors=True)
+    _copy_tree(work)
+    with (work / "pyproject.toml").open("a") as f:
+        f.write(_mutmut_table(targets))
+    env = dict(os.environ, HYPOTHESIS_PROFILE="dev", PYTHONPATH="")
+    env.setdefault("RCLL_SHARED", str(ROOT.parent / "shared"))
+    cmd = ["nice", "-n", "19", sys.executable, "-m", "mutmut", "run", "--max-children", str(jobs)]
+    names = rerun or [g for t in targets for g in t.mutant_globs()]
+    subprocess.run([*cmd, *names], cwd=work, env=env, check=False)
+    if survivors:  # mutants of functions changed since the last run have no verdict yet
+        fresh = [n for n in _not_killed(work, targets) if n not in rerun]
+        if fresh:
+            subprocess.run([*cmd, *fresh], cwd=work, env=env, check=False)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("targets", nargs="*", help="paths of TARGETS to run (default: all)")
@@ -156,19 +179,18 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--jobs", type=int, default=2, help="mutants run at once")
     parser.add_argument("--report-only", action="store_true", help="read the last run's results")
+    parser.add_argument(
+        "--survivors",
+        action="store_true",
+        help="rerun only the last run's surviving mutants (after adding tests); new and changed "
+        "functions are mutated afresh",
+    )
     args = parser.parse_args(argv)
     chosen = [t for t in TARGETS if not args.targets or t.path in args.targets]
     if unknown := set(args.targets) - {t.path for t in TARGETS}:
         parser.error(f"not a target: {', '.join(sorted(unknown))}")
     if not args.report_only:
-        _copy_tree(args.workdir)
-        with (args.workdir / "pyproject.toml").open("a") as f:
-            f.write(_mutmut_table(chosen))
-        env = dict(os.environ, HYPOTHESIS_PROFILE="dev", PYTHONPATH="")
-        env.setdefault("RCLL_SHARED", str(ROOT.parent / "shared"))
-        globs = [g for t in chosen for g in t.mutant_globs()]
-        cmd = ["nice", "-n", "19", sys.executable, "-m", "mutmut", "run"]
-        subprocess.run([*cmd, "--max-children", str(args.jobs), *globs], cwd=args.workdir, env=env)
+        _run(args.workdir, chosen, args.jobs, args.survivors)
     results = _results(args.workdir, chosen)
     justified = _justified()
     unexplained = 0

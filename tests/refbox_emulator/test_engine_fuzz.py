@@ -96,7 +96,13 @@ messages = st.one_of(
 steps = st.lists(st.tuples(messages, origins, st.integers(0, 30)), max_size=20)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# Each example plays a message sequence against a whole game (about 35 ms): a tenth of the
+# profile's count (1,000 in CI, 50 locally) keeps CI near a minute for this test.
+@settings(
+    max_examples=max(1, settings().max_examples // 10),
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
 @given(steps, st.booleans())
 def test_engine_survives_any_message_sequence(seq: list, in_production: bool) -> None:  # type: ignore[type-arg]
     g = production_game() if in_production else exploration_game()

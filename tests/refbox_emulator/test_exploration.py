@@ -44,7 +44,7 @@ def test_reports_count_from_any_channel_and_while_paused() -> None:
     assert g.points(MAGENTA) == 8
 
 
-@settings(max_examples=100, deadline=None)
+@settings(deadline=None)
 @given(st.integers(0, 2**32 - 1))
 def test_each_team_list_holds_its_six_machines_and_six_empty_zones(seed: int) -> None:
     zones = place_machines(random.Random(seed))

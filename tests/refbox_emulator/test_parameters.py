@@ -14,7 +14,7 @@ from refbox_emulator.products import ORDER_BASE_COLORS, Complexity, RingColor
 seeds = st.integers(min_value=0, max_value=2**32 - 1)
 
 
-@settings(max_examples=150, deadline=None)
+@settings(deadline=None)
 @given(seeds)
 def test_signals_rings_and_down_periods(seed: int) -> None:
     p = generate_parameters(random.Random(seed))
@@ -35,7 +35,7 @@ def test_signals_rings_and_down_periods(seed: int) -> None:
         assert period.start >= 1 and period.end <= 900
 
 
-@settings(max_examples=150, deadline=None)
+@settings(deadline=None)
 @given(seeds)
 def test_orders(seed: int) -> None:
     orders = {o.id: o for o in generate_parameters(random.Random(seed)).orders}

@@ -22,7 +22,7 @@ from refbox_emulator.placement import PAIRS, draw_yaws, machine_poses, place_mac
 seeds = st.integers(min_value=0, max_value=2**32 - 1)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(deadline=None)
 @given(seeds)
 def test_placement_invariants_for_any_seed(seed: int) -> None:
     zones = place_machines(random.Random(seed))
@@ -50,7 +50,7 @@ def test_placement_is_reproducible_and_varies_with_the_seed() -> None:
     assert len(fields) > 10
 
 
-@settings(max_examples=100, deadline=None)
+@settings(deadline=None)
 @given(seeds)
 def test_poses_are_zone_centres_with_45_degree_yaw_mirrored(seed: int) -> None:
     rng = random.Random(seed)

@@ -51,7 +51,7 @@ events = st.builds(
 )
 
 
-@settings(max_examples=60, deadline=None)
+@settings(deadline=None)
 @given(st.lists(events, max_size=30))
 def test_score_never_negative_and_floored_per_phase(evs: list[PointEvent]) -> None:
     board = Scoreboard()
