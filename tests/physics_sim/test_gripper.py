@@ -16,7 +16,7 @@ from physics_sim import (
     RobotId,
     StationPoint,
 )
-from physics_sim.geometry import MACHINE_DEPTH, MACHINE_WIDTH, to_local
+from physics_sim.geometry import MACHINE_DEPTH, MACHINE_WIDTH, to_local, to_world
 from physics_sim.world import World
 from tests.physics_sim.sim_harness import make_world, pose_in_front
 
@@ -174,3 +174,41 @@ def test_heading_tolerance_is_6_degrees_with_the_gripper_on_the_point(sign: floa
     # The gripper point stays exactly on the station point: only the heading decides.
     assert _pick_outcome((0.0, 0.0), sign * (TOLERANCE_DEG - 0.3)) is GripOutcome.SUCCEEDED
     assert _pick_outcome((0.0, 0.0), sign * (TOLERANCE_DEG + 0.3)) is GripOutcome.OUT_OF_TOLERANCE
+
+
+HX, HY = MACHINE_DEPTH / 2, MACHINE_WIDTH / 2
+
+
+def _drop_at(lx: float, ly: float) -> tuple[float, float]:
+    """A PLACE that misses with the gripper at (lx, ly) in C-BS's frame (input face at +x);
+    where the workpiece lands, in the same frame."""
+    world = make_world()
+    m = world.machines["C-BS"].pose
+    face = 1.0 if lx > 0 else -1.0
+    reach = world.config.gripper.reach
+    x, y = to_world(m, lx + face * reach, ly)  # the robot stands outside, facing the machine
+    yaw = m.yaw + (math.pi if face > 0 else 0.0)
+    rid = world.add_robot(Team.CYAN, 1, pose=Pose2D(x, y, yaw))
+    world.robot(rid).holding = world.new_workpiece(BaseColor.SILVER)
+    held = world.robot(rid).holding
+    point = StationPoint.CONVEYOR_INPUT if face > 0 else OUTPUT
+    result = _grip(world, rid, GripperAction.PLACE, point, "C-BS")
+    assert result.outcome is GripOutcome.OUT_OF_TOLERANCE and result.workpiece_fell
+    (fallen,) = world.floor
+    assert fallen.workpiece is held
+    return to_local(m, fallen.x, fallen.y)
+
+
+def test_a_workpiece_dropped_over_the_machine_lands_beside_the_face_it_fell_from() -> None:
+    # Over the conveyor end (within 3 cm of the face, inside the width): 4 cm off the face.
+    assert _drop_at(-(HX + 0.02), 0.2) == pytest.approx((-(HX + 0.04), 0.2), abs=2e-3)
+    assert _drop_at(HX + 0.02, -0.25) == pytest.approx((HX + 0.04, -0.25), abs=2e-3)
+    assert _drop_at(-(HX + 0.02), HY - 0.01) == pytest.approx((-(HX + 0.04), HY - 0.01), abs=2e-3)
+    assert _drop_at(-(HX + 0.02), 0.3) == pytest.approx((-(HX + 0.04), 0.3), abs=2e-3)
+
+
+def test_a_workpiece_dropped_beside_the_machine_lands_where_the_gripper_is() -> None:
+    # More than 3 cm in front of the face, or beyond the machine's width: straight down.
+    assert _drop_at(-(HX + 0.05), 0.2) == pytest.approx((-(HX + 0.05), 0.2), abs=2e-3)
+    assert _drop_at(-(HX + 0.02), HY + 0.02) == pytest.approx((-(HX + 0.02), HY + 0.02), abs=2e-3)
+    assert _drop_at(HX + 0.02, -(HY + 0.02)) == pytest.approx((HX + 0.02, -(HY + 0.02)), abs=2e-3)

@@ -166,3 +166,28 @@ def test_delivery_gate_is_last_processed_then_prepared_then_wildcard() -> None:
     assert ds.consume_gate() == 3
     assert ds.consume_gate() == 1  # the prepared one
     assert ds.consume_gate() == 0
+
+
+def _broken_by(cause: str) -> tuple[Machine, MachineEffects]:
+    m, fx = rs(), MachineEffects()
+    if cause == "rule":
+        m.break_down("C-RS1: prepared with a foreign ring", 40.0, fx)
+    else:
+        for t in (10.0, 20.0, 30.0):
+            m.add_base(t, fx)
+        m.add_base(40.0, fx)  # a fourth base with three loaded: too many
+    return m, fx
+
+
+def test_a_broken_machine_records_why_and_when_and_recovers_30_s_later() -> None:
+    """rules-2016.md 5.4: BROKEN for 30 s, then IDLE; the reason goes to the team as attention."""
+    for cause, reason in (("rule", "C-RS1: prepared with a foreign ring"), ("slide", "too many")):
+        m, fx = _broken_by(cause)
+        change = fx.changes[-1]
+        assert (change.game_time, change.old, change.new) == (40.0, S.IDLE, S.BROKEN), cause
+        assert reason in change.reason and reason in m.broken_reason
+        assert fx.attentions[-1][0] is Team.CYAN and reason in fx.attentions[-1][1]
+        m.tick(70.0, fx)
+        assert m.state is S.BROKEN, cause  # exactly 30 s: not yet
+        m.tick(70.1, fx)
+        assert m.state is S.IDLE, cause
