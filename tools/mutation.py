@@ -23,7 +23,6 @@ import shutil
 import subprocess
 import sys
 import tempfile
-from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,6 +42,9 @@ TEST_DIRS = ("tests/wireformat", "tests/refbox_emulator", "tests/physics_sim")
 #: Network tests repeat the unit tests' rules through sockets and subprocess tests do not see
 #: the mutants; leaving them out keeps a run short and its verdicts free of timing.
 PYTEST_ARGS = ("-m", "not network and not e2e", "-p", "no:cacheprovider", "-q")
+#: Verdicts that mean the tests noticed the mutant. A timeout is mutmut's CPU-time limit (15x
+#: the tests' own time): the mutant made a test loop or hang, which a test run would report.
+DETECTED = frozenset({"killed", "timeout", "segfault"})
 
 
 @dataclass(frozen=True)
@@ -150,7 +152,8 @@ def _results(work: Path, targets: list[Target]) -> dict[str, dict[str, str]]:
 
 
 def _not_killed(work: Path, targets: list[Target]) -> list[str]:
-    return [n for st in _results(work, targets).values() for n, s in st.items() if s != "killed"]
+    statuses = _results(work, targets).values()
+    return [n for st in statuses for n, s in st.items() if s not in DETECTED]
 
 
 def _run(work: Path, targets: list[Target], jobs: int, survivors: bool) -> None:
@@ -196,14 +199,12 @@ def main(argv: list[str] | None = None) -> int:
     unexplained = 0
     print(f"\n{'target':34} {'mutants':>7} {'killed':>6} {'survived':>8} {'justified':>9} score")
     for path, statuses in results.items():
-        counts = Counter(statuses.values())
-        survivors = [n for n, s in statuses.items() if s != "killed"]
+        survivors = [n for n, s in statuses.items() if s not in DETECTED]
         explained = [n for n in survivors if n in justified]
         unexplained += len(survivors) - len(explained)
-        total = len(statuses)
-        score = f"{100 * counts['killed'] / total:5.1f}%" if total else "  -"
-        killed, left = counts["killed"], len(survivors)
-        print(f"{path:34} {total:7} {killed:6} {left:8} {len(explained):9} {score}")
+        total, left = len(statuses), len(survivors)
+        score = f"{100 * (total - left) / total:5.1f}%" if total else "  -"
+        print(f"{path:34} {total:7} {total - left:6} {left:8} {len(explained):9} {score}")
         for name in survivors:
             if name not in justified:
                 print(f"    {statuses[name]:10} {name}   (mutmut show {name})")

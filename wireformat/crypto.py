@@ -96,11 +96,6 @@ def iv_from_counter(counter: int) -> bytes:
 _PADDING = [bytes((n,)) * n for n in range(BLOCK + 1)]
 
 
-def _xor(a: bytes, b: bytes) -> bytes:
-    """Bytewise XOR of two equally long byte strings (one big-int operation)."""
-    return (int.from_bytes(a) ^ int.from_bytes(b)).to_bytes(len(a))
-
-
 # Creating an OpenSSL cipher context costs about 25 times more than encrypting a small frame, so
 # both sides keep one long-lived CBC context per key and steer its chaining:
 # * encryption with a fresh random IV: feed one random block R before the message. The context

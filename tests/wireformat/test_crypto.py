@@ -120,8 +120,12 @@ def test_misuse_is_a_usage_error() -> None:
         Encryptor("", Cipher.AES_128_CBC)
     with pytest.raises(UnknownCipher):
         Encryptor("k", Cipher.NONE)
-    with pytest.raises(UnknownCipher):
-        Cipher.from_name("AES-128-CBC")  # names are case-sensitive, as in protobuf_comm
+    # Names are case-sensitive, as in protobuf_comm; the error lists the names that work.
+    known = "known: none, aes-128-ecb, aes-128-cbc, aes-256-ecb, aes-256-cbc"
+    with pytest.raises(UnknownCipher, match=f"unknown cipher 'AES-128-CBC'; {known}$"):
+        Cipher.from_name("AES-128-CBC")
+    with pytest.raises(UnknownCipher, match="random IVs; give counter_seed for C"):
+        Encryptor("k").next_iv()
     with pytest.raises(UnknownCipher):
         Encryptor("k").encrypt(b"x", iv=b"short")
 
