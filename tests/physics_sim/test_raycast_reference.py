@@ -68,11 +68,15 @@ def reference_scan(
 def box(cx: float, cy: float, yaw: float, hx: float, hy: float) -> list[Seg]:
     """A rectangle's faces, counter-clockwise so that (dy, -dx) points outwards."""
     c, s = math.cos(yaw), math.sin(yaw)
-    pts = [(cx + c * x - s * y, cy + s * x + c * y) for x, y in ((hx, -hy), (hx, hy), (-hx, hy), (-hx, -hy))]  # fmt: skip
+    corners = ((hx, -hy), (hx, hy), (-hx, hy), (-hx, -hy))
+    pts = [(cx + c * x - s * y, cy + s * x + c * y) for x, y in corners]
     return [(pts[i], pts[(i + 1) % 4]) for i in range(4)]
 
 
-def scene(seed: int) -> tuple[list[Seg], list[Seg], list[int], list[tuple[tuple[float, float], float]]]:  # fmt: skip
+Disc = tuple[tuple[float, float], float]
+
+
+def scene(seed: int) -> tuple[list[Seg], list[Seg], list[int], list[Disc]]:
     rng = np.random.default_rng(seed)
     walls: list[Seg] = [((-6, 0), (6, 0)), ((6, 0), (6, 6)), ((6, 6), (-6, 6)), ((-6, 6), (-6, 0))]
     for _ in range(3):
