@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import pytest
@@ -18,9 +19,10 @@ from physics_sim import (
 )
 from physics_sim.geometry import MACHINE_DEPTH, MACHINE_WIDTH, to_local, to_world
 from physics_sim.world import World
-from tests.physics_sim.sim_harness import make_world, pose_in_front
+from tests.physics_sim.sim_harness import f16_poses, make_world, pose_in_front
 
 INPUT = StationPoint.CONVEYOR_INPUT
+_SEQ = itertools.count(7)  # every command its own seq, so an echo of the wrong one fails
 OUTPUT = StationPoint.CONVEYOR_OUTPUT
 
 
@@ -31,11 +33,17 @@ def _grip(
     point: StationPoint,
     machine: str | None = None,
 ) -> GripResult:
-    world.apply(rid, Grip(7, action, point, machine))
+    start_ns, seq = world.time_ns, next(_SEQ)
+    world.apply(rid, Grip(seq, action, point, machine))
     world.run(world.config.gripper.action_time + 0.1)
     results = [o for o in world.drain_outputs() if isinstance(o, GripResult)]
     assert len(results) == 1
-    return results[0]
+    result = results[0]
+    # The result names the robot, echoes the command's seq and is stamped when the action ends.
+    assert (result.robot, result.seq) == (rid, seq)
+    took = (result.time_ns - start_ns) / 1e9
+    assert world.config.gripper.action_time <= took <= world.config.gripper.action_time + 0.05
+    return result
 
 
 def _setup(offset: float = 0.0, lateral: float = 0.0) -> tuple[World, RobotId]:
@@ -53,7 +61,7 @@ def _setup(offset: float = 0.0, lateral: float = 0.0) -> tuple[World, RobotId]:
 def test_pick_within_tolerance_succeeds() -> None:
     world, rid = _setup(offset=0.01)
     result = _grip(world, rid, GripperAction.PICK, OUTPUT)
-    assert result.outcome is GripOutcome.SUCCEEDED
+    assert result.outcome is GripOutcome.SUCCEEDED and not result.workpiece_fell
     assert result.holding is not None and result.holding.base is BaseColor.RED
     assert world.machines["C-BS"].contents[OUTPUT] is None
 
@@ -81,7 +89,12 @@ def test_place_within_tolerance_and_outside() -> None:
     world, rid = _setup()
     assert _grip(world, rid, GripperAction.PICK, OUTPUT).outcome is GripOutcome.SUCCEEDED
     # Put it back exactly where it was: succeeds.
-    assert _grip(world, rid, GripperAction.PLACE, OUTPUT).outcome is GripOutcome.SUCCEEDED
+    placed = _grip(world, rid, GripperAction.PLACE, OUTPUT)
+    assert (placed.outcome, placed.workpiece_fell, placed.holding) == (
+        GripOutcome.SUCCEEDED,
+        False,
+        None,
+    )
     assert world.machines["C-BS"].contents[OUTPUT] is not None
     assert _grip(world, rid, GripperAction.PICK, OUTPUT).outcome is GripOutcome.SUCCEEDED
     # Now move 5 cm sideways and place: the gripper opens over nothing, the workpiece falls.
@@ -98,7 +111,7 @@ def test_place_on_an_occupied_point_keeps_the_workpiece() -> None:
     assert _grip(world, rid, GripperAction.PICK, OUTPUT).outcome is GripOutcome.SUCCEEDED
     world.put_workpiece("C-BS", OUTPUT, world.new_workpiece(BaseColor.BLACK))
     result = _grip(world, rid, GripperAction.PLACE, OUTPUT)
-    assert result.outcome is GripOutcome.POINT_OCCUPIED
+    assert result.outcome is GripOutcome.POINT_OCCUPIED and not result.workpiece_fell
     assert result.holding is not None
 
 
@@ -118,13 +131,44 @@ def test_busy_and_bookkeeping_outcomes() -> None:
     world.run(world.config.gripper.action_time + 0.1)
     results = {o.seq: o.outcome for o in world.drain_outputs() if isinstance(o, GripResult)}
     assert results == {1: GripOutcome.SUCCEEDED, 2: GripOutcome.BUSY}
-    assert _grip(world, rid, GripperAction.PICK, OUTPUT).outcome is GripOutcome.ALREADY_HOLDING
-    assert _grip(world, rid, GripperAction.PLACE, StationPoint.RING_SLIDE, "C-BS").outcome is (
-        GripOutcome.NO_SUCH_POINT
-    )
+    held = world.robot(rid).holding
+    for action, point, machine, outcome in (
+        (GripperAction.PICK, OUTPUT, None, GripOutcome.ALREADY_HOLDING),
+        (GripperAction.PLACE, StationPoint.RING_SLIDE, "C-BS", GripOutcome.NO_SUCH_POINT),
+        (GripperAction.PLACE, OUTPUT, "C-XX", GripOutcome.NO_SUCH_POINT),
+    ):
+        result = _grip(world, rid, action, point, machine)
+        assert (result.outcome, result.workpiece_fell) == (outcome, False)
+        assert result.holding is not None and result.holding.id == held.id  # type: ignore[union-attr]
+    gx, gy = world.robot(rid).gripper_point()
     release = _grip(world, rid, GripperAction.RELEASE, OUTPUT)
     assert release.outcome is GripOutcome.SUCCEEDED and release.workpiece_fell
-    assert _grip(world, rid, GripperAction.PLACE, OUTPUT).outcome is GripOutcome.NOT_HOLDING
+    assert release.holding is None and world.robot(rid).holding is None
+    (fallen,) = world.floor  # straight down from the open gripper
+    assert fallen.workpiece.id == held.id and (fallen.x, fallen.y) == pytest.approx((gx, gy))  # type: ignore[union-attr]
+    result = _grip(world, rid, GripperAction.PLACE, OUTPUT)
+    assert (result.outcome, result.workpiece_fell) == (GripOutcome.NOT_HOLDING, False)
+
+
+def test_pick_at_an_empty_point_within_tolerance_finds_nothing() -> None:
+    world, rid = _setup()
+    world.machines["C-BS"].contents[OUTPUT] = None
+    result = _grip(world, rid, GripperAction.PICK, OUTPUT)
+    assert (result.outcome, result.workpiece_fell, result.holding) == (
+        GripOutcome.NOTHING_THERE,
+        False,
+        None,
+    )
+
+
+@pytest.mark.parametrize(("lateral", "falls"), [(0.055, True), (0.065, False)])
+def test_a_miss_within_6_cm_knocks_the_workpiece_off(lateral: float, falls: bool) -> None:
+    world, rid = _setup(lateral=lateral)
+    wp = world.machines["C-BS"].contents[OUTPUT]
+    result = _grip(world, rid, GripperAction.PICK, OUTPUT, "C-BS")
+    assert (result.outcome, result.workpiece_fell) == (GripOutcome.OUT_OF_TOLERANCE, falls)
+    assert (world.machines["C-BS"].contents[OUTPUT] is None) is falls
+    assert [f.workpiece.id for f in world.floor] == ([wp.id] if falls else [])  # type: ignore[union-attr]
 
 
 # docs/robot-link.md: "The gripper acts on a point only when it is within 2.5 cm and 6 degrees of
@@ -133,10 +177,14 @@ TOLERANCE_M = 0.025
 TOLERANCE_DEG = 6.0
 
 
-def _robot_at(offset: tuple[float, float], yaw_error_deg: float) -> tuple[World, RobotId]:
+def _robot_at(
+    offset: tuple[float, float], yaw_error_deg: float, machine_yaw: float = 0.0
+) -> tuple[World, RobotId]:
     """A robot whose gripper point is ``offset`` (metres, field frame) from C-BS's output point
     and whose heading is ``yaw_error_deg`` off facing the machine."""
-    world = make_world()
+    poses = f16_poses()
+    poses["C-BS"] = Pose2D(poses["C-BS"].x, poses["C-BS"].y, machine_yaw)
+    world = make_world(poses=poses)
     world.put_workpiece("C-BS", OUTPUT, world.new_workpiece(BaseColor.RED))
     px, py, face = world.machines["C-BS"].point_pose(OUTPUT)
     yaw = face + math.pi + math.radians(yaw_error_deg)
@@ -148,8 +196,10 @@ def _robot_at(offset: tuple[float, float], yaw_error_deg: float) -> tuple[World,
     return world, rid
 
 
-def _pick_outcome(offset: tuple[float, float], yaw_error_deg: float) -> GripOutcome:
-    world, rid = _robot_at(offset, yaw_error_deg)
+def _pick_outcome(
+    offset: tuple[float, float], yaw_error_deg: float, machine_yaw: float = 0.0
+) -> GripOutcome:
+    world, rid = _robot_at(offset, yaw_error_deg, machine_yaw)
     px, py, _ = world.machines["C-BS"].point_pose(OUTPUT)
     outcome = _grip(world, rid, GripperAction.PICK, OUTPUT, "C-BS").outcome
     gx, gy = world.robot(rid).gripper_point()
@@ -169,11 +219,15 @@ def test_distance_tolerance_is_2_5_cm(direction: float) -> None:
         assert _pick_outcome(offset, 0.0) is expected, (distance, direction)
 
 
+@pytest.mark.parametrize("machine_yaw", [0.0, 0.5, -2.0])
 @pytest.mark.parametrize("sign", [1.0, -1.0])
-def test_heading_tolerance_is_6_degrees_with_the_gripper_on_the_point(sign: float) -> None:
+def test_heading_tolerance_is_6_degrees_with_the_gripper_on_the_point(
+    sign: float, machine_yaw: float
+) -> None:
     # The gripper point stays exactly on the station point: only the heading decides.
-    assert _pick_outcome((0.0, 0.0), sign * (TOLERANCE_DEG - 0.3)) is GripOutcome.SUCCEEDED
-    assert _pick_outcome((0.0, 0.0), sign * (TOLERANCE_DEG + 0.3)) is GripOutcome.OUT_OF_TOLERANCE
+    inside = _pick_outcome((0.0, 0.0), sign * (TOLERANCE_DEG - 0.3), machine_yaw)
+    outside = _pick_outcome((0.0, 0.0), sign * (TOLERANCE_DEG + 0.3), machine_yaw)
+    assert (inside, outside) == (GripOutcome.SUCCEEDED, GripOutcome.OUT_OF_TOLERANCE)
 
 
 HX, HY = MACHINE_DEPTH / 2, MACHINE_WIDTH / 2

@@ -239,3 +239,20 @@ def test_late_state_changes_act_as_of_when_the_refbox_made_them() -> None:
     on_time = _bs_delivered_step([(0, "PROCESSING", 0), (20, "DOWN", 0), (45, "PROCESSING", 0)])
     late = _bs_delivered_step([(3, "PROCESSING", 3), (30, "DOWN", 10), (50, "PROCESSING", 5)])
     assert on_time == late == 60 + 25  # 1 s of dispensing, 25 steps down
+
+
+def test_knocking_the_output_workpiece_off_counts_as_retrieved() -> None:
+    # The workpiece left the machine (on the floor now): the refbox hears RETRIEVED, as when a
+    # robot picks it, so the machine does not wait for it forever.
+    world = make_world()
+    rid = world.add_robot(Team.CYAN, 1)
+    world.on_machine_info(info(_bs_prepared(2, 3)))
+    world.run(1.1)
+    assert _states(world) == [("C-BS", MachineCommands_pb2.DELIVERED)]
+    world.on_machine_info(info(_bs_prepared(2, 3, "READY-AT-OUTPUT")))
+    _teleport(world, rid, "C-BS", OUT)
+    body = world.robot(rid).body
+    body.position = (body.position.x, body.position.y + 0.045)  # beyond 2.5 cm, within 6 cm
+    result = _grip(world, rid, GripperAction.PICK, OUT)
+    assert result.outcome is GripOutcome.OUT_OF_TOLERANCE and result.workpiece_fell
+    assert _states(world) == [("C-BS", MachineCommands_pb2.RETRIEVED)]
