@@ -16,7 +16,7 @@ from google.protobuf.message import Message
 
 from tests.conftest import SPEC
 from wireformat.codec import CryptoSettings, MessageCodec
-from wireformat.crypto import Cipher, derive_key, iv_from_counter
+from wireformat.crypto import Cipher, Encryptor, derive_key, iv_from_counter
 from wireformat.errors import (
     CryptoModeMismatch,
     DecryptionError,
@@ -26,8 +26,15 @@ from wireformat.errors import (
     ProtocolError,
     TruncatedFrame,
     UnknownMessageType,
+    UsageError,
 )
-from wireformat.frame import StreamDecoder, decode_datagram_v1, encode_frame_v1
+from wireformat.frame import (
+    StreamDecoder,
+    decode_datagram,
+    decode_datagram_v1,
+    encode_frame,
+    encode_frame_v1,
+)
 from wireformat.msgs.llsf_msgs import AttentionMessage_pb2
 from wireformat.registry import default_registry
 
@@ -283,3 +290,24 @@ def test_every_receiver_case_is_covered() -> None:
         }
     )
     assert {c["case"] for c in CASES} <= covered
+
+
+@pytest.mark.parametrize("vector", V2, ids=lambda v: v["id"])
+def test_frame_layer_alone_reproduces_every_v2_vector(vector: dict[str, Any]) -> None:
+    # wireformat.frame.encode_frame without the codec's fast path: same bytes as the C++ peer.
+    cipher = Cipher(vector["cipher_id"])
+    encryptor = Encryptor(vector["key_string"], cipher) if cipher else None
+    iv = bytes.fromhex(vector["iv_hex"]) if vector["iv_hex"] else None
+    payload = bytes.fromhex(vector["payload_hex"])
+    frame = encode_frame(vector["comp_id"], vector["msg_type"], payload, encryptor, iv)
+    assert frame.hex() == vector["frame_hex"]
+
+
+def test_comp_id_and_msg_type_must_fit_16_bits() -> None:
+    assert decode_datagram(encode_frame(0xFFFF, 0, b"")).key == (0xFFFF, 0)
+    assert decode_datagram(encode_frame(0, 0xFFFF, b"")).key == (0, 0xFFFF)
+    for comp_id, msg_type in ((0x10000, 1), (1, 0x10000), (-1, 1), (1, -1)):
+        with pytest.raises(UsageError, match=f"must fit 16 bits, got {comp_id}:{msg_type}"):
+            encode_frame(comp_id, msg_type, b"")
+        with pytest.raises(UsageError):
+            encode_frame_v1(comp_id, msg_type, b"")
