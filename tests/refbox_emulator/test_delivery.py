@@ -9,11 +9,13 @@ from refbox_emulator.delivery import (
     DeliveryDesk,
     DeliveryOutcome,
     DeliveryReport,
+    DeliveryVerdict,
     judge_by_colors,
     lateness_points,
 )
 from refbox_emulator.orders import OrderBook, OrderSpec
 from refbox_emulator.products import BaseColor, CapColor, Product, RingColor
+from refbox_emulator.scoring import Award
 
 CYAN = Team.CYAN
 COSTS = {RingColor.BLUE: 2, RingColor.GREEN: 1, RingColor.ORANGE: 0, RingColor.YELLOW: 0}
@@ -136,3 +138,41 @@ def test_by_id_path_scores_in_window_only() -> None:
         desk.submit(DeliveryReport(CYAN, 150.0, order_id=99), 150.0).outcome
         is DeliveryOutcome.INVALID
     )
+
+
+def test_by_id_verdicts_in_full() -> None:
+    """The referee's by-id path: every field of each verdict (window inclusive at both ends)."""
+    product = Product(BaseColor.SILVER, (RingColor.BLUE, RingColor.YELLOW), CapColor.BLACK)
+    orders = OrderBook((OrderSpec(6, product, 1, 100, 200, 2, 0),))
+    orders.activate_due(0)
+    desk = DeliveryDesk(orders, COSTS)
+    unknown = DeliveryReport(CYAN, 150.0, order_id=99)
+    assert desk.submit(unknown, 150.0) == DeliveryVerdict(unknown, DeliveryOutcome.INVALID, 99)
+    early = DeliveryReport(CYAN, 99.0, order_id=6)
+    assert desk.submit(early, 99.0) == DeliveryVerdict(early, DeliveryOutcome.PENDING, 6)
+    desk.pending.clear()
+    at_end = DeliveryReport(CYAN, 200.0, order_id=6)
+    assert desk.submit(at_end, 200.0) == DeliveryVerdict(
+        at_end,
+        DeliveryOutcome.IN_WINDOW,
+        6,
+        (
+            Award(CYAN, 20, "Delivered item for order 6"),
+            Award(CYAN, 10, "Mounted cap for order 6"),
+            Award(CYAN, 4, "Mounted CC2 ring for order 6"),  # cost 2 x 2 points
+            Award(CYAN, 0, "Mounted CC0 ring for order 6"),
+            Award(CYAN, 0, "Mounted last ring for order 6"),
+        ),
+        True,
+    )
+    again = DeliveryReport(Team.MAGENTA, 150.0, order_id=6)
+    orders.orders[6].delivered[Team.MAGENTA] = 1
+    assert desk.submit(again, 150.0) == DeliveryVerdict(
+        again,
+        DeliveryOutcome.TOO_MANY,
+        6,
+        (Award(Team.MAGENTA, 1, "Delivered item for order 6 (too many)"),),
+        True,
+    )
+    late = DeliveryReport(CYAN, 200.5, order_id=6)
+    assert desk.submit(late, 200.5).outcome is DeliveryOutcome.PENDING

@@ -56,3 +56,33 @@ def test_each_team_list_holds_its_six_machines_and_six_empty_zones(seed: int) ->
         others = {z for n, z in zones.items() if machine_team(n) is not team}
         assert not others & set(listed)
         assert sum(zone_team(z) is not team for z in listed) == 2
+
+
+def test_report_awards_and_completion_in_full() -> None:
+    """rules-2016.md 4.3: the first type and the first zone each score once (+5/-4, +3/-2);
+    a machine is complete when both are scored, and is announced complete only once."""
+    book = ExplorationBook({"C-BS": 9, "C-RS1": 3}, {"BS": "BStype01", "RS1": "RStype01"})
+    first = book.report(CYAN, [ReportEntry("C-BS", "RStype01"), ReportEntry("C-RS1", None, 4)])
+    assert [(a.team, a.points, a.reason) for a in first.awards] == [
+        (CYAN, -4, "Wrong type reported for C-BS"),
+        (CYAN, -2, "Wrong zone reported for C-RS1"),
+    ]
+    assert first.completed == {}
+    second = book.report(
+        CYAN, [ReportEntry("C-BS", "BStype01", 9), ReportEntry("C-RS1", "RStype01", 3)]
+    )
+    assert [(a.points, a.reason) for a in second.awards] == [
+        (3, "Correct zone reported for C-BS"),
+        (5, "Correct type reported for C-RS1"),
+    ]
+    assert second.completed == {"C-BS": False, "C-RS1": False}
+    assert book.verdicts("C-BS") == (False, True) and book.verdicts("C-X") == (None, None)
+    third = book.report(CYAN, [ReportEntry("C-BS", "BStype01", 9)])
+    assert third.awards == [] and third.completed == {}
+    ok = ExplorationBook({"C-BS": 9}, {"BS": "BStype01"})
+    done = ok.report(CYAN, [ReportEntry("C-BS", "BStype01", 9)])
+    assert [(a.points, a.reason) for a in done.awards] == [
+        (5, "Correct type reported for C-BS"),
+        (3, "Correct zone reported for C-BS"),
+    ]
+    assert done.completed == {"C-BS": True}

@@ -80,6 +80,8 @@ def test_v2_frame_is_reproduced_and_decoded(vector: dict[str, Any]) -> None:
     iv = bytes.fromhex(vector["iv_hex"]) if vector["iv_hex"] else None
     frame = codec.encode(message, iv)
     assert frame.hex() == vector["frame_hex"]
+    if len(frame) <= 1024:  # the datagram path takes the same IV
+        assert codec.encode_datagram(message, iv).hex() == vector["frame_hex"]
     # Decoding ignores the uninitialised reserved bytes the C++ sender leaves in its frames.
     for wire in (vector["frame_hex"], vector.get("frame_hex_as_captured", vector["frame_hex"])):
         received = MessageCodec(crypto=crypto).decode(bytes.fromhex(wire))
