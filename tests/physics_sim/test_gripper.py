@@ -61,7 +61,7 @@ def _setup(offset: float = 0.0, lateral: float = 0.0) -> tuple[World, RobotId]:
 def test_pick_within_tolerance_succeeds() -> None:
     world, rid = _setup(offset=0.01)
     result = _grip(world, rid, GripperAction.PICK, OUTPUT)
-    assert result.outcome is GripOutcome.SUCCEEDED and not result.workpiece_fell
+    assert result.outcome is GripOutcome.SUCCEEDED and result.workpiece_fell is False
     assert result.holding is not None and result.holding.base is BaseColor.RED
     assert world.machines["C-BS"].contents[OUTPUT] is None
 
@@ -111,7 +111,7 @@ def test_place_on_an_occupied_point_keeps_the_workpiece() -> None:
     assert _grip(world, rid, GripperAction.PICK, OUTPUT).outcome is GripOutcome.SUCCEEDED
     world.put_workpiece("C-BS", OUTPUT, world.new_workpiece(BaseColor.BLACK))
     result = _grip(world, rid, GripperAction.PLACE, OUTPUT)
-    assert result.outcome is GripOutcome.POINT_OCCUPIED and not result.workpiece_fell
+    assert result.outcome is GripOutcome.POINT_OCCUPIED and result.workpiece_fell is False
     assert result.holding is not None
 
 
@@ -266,3 +266,17 @@ def test_a_workpiece_dropped_beside_the_machine_lands_where_the_gripper_is() -> 
     assert _drop_at(-(HX + 0.05), 0.2) == pytest.approx((-(HX + 0.05), 0.2), abs=2e-3)
     assert _drop_at(-(HX + 0.02), HY + 0.02) == pytest.approx((-(HX + 0.02), HY + 0.02), abs=2e-3)
     assert _drop_at(HX + 0.02, -(HY + 0.02)) == pytest.approx((HX + 0.02, -(HY + 0.02)), abs=2e-3)
+
+
+def test_place_on_the_ring_slide_feeds_the_station() -> None:
+    world = make_world()
+    pose = pose_in_front(world, "C-RS1", StationPoint.RING_SLIDE)
+    rid = world.add_robot(Team.CYAN, 1, pose=pose)
+    world.robot(rid).holding = world.new_workpiece(BaseColor.RED)
+    result = _grip(world, rid, GripperAction.PLACE, StationPoint.RING_SLIDE, "C-RS1")
+    assert (result.outcome, result.workpiece_fell, result.holding) == (
+        GripOutcome.SUCCEEDED,
+        False,
+        None,
+    )
+    assert world.robot(rid).holding is None and world.floor == []

@@ -34,7 +34,7 @@ def test_hello_then_commands_then_frames() -> None:
     scans = [f for f in frames if isinstance(f, D.SimSensorFrame) and f.has_scan]
     assert len(scans) == 6  # 10 Hz: at the first step, then at 0.1, 0.2, ... 0.5 s
     ranges = decode_ranges(scans[-1])
-    assert ranges.shape == (360,) and np.isfinite(ranges).any()
+    assert ranges.shape == (360,) and ranges.dtype == np.float32 and np.isfinite(ranges).any()
     assert all(f.IsInitialized() for f in frames)
     # The robot drove forward (+y from its start spot) and odometry followed.
     assert scans[-1].odometry.y > welcome.start_pose.y + 0.05

@@ -61,7 +61,7 @@ def test_drive_command() -> None:
     )
     for bad in ({"vx": math.inf}, {"vy": math.nan}, {"omega": -math.inf}):
         values = {"vx": 0.0, "vy": 0.0, "omega": 0.0} | bad
-        with pytest.raises(LinkProtocolError):
+        with pytest.raises(LinkProtocolError, match=r"^drive command with a non-finite velocity$"):
             command_from_message(L.SimDriveCommand(**values))
 
 
@@ -77,7 +77,7 @@ def test_gripper_command() -> None:
     release = L.SimGripperCommand(seq=9, action=L.SimGripperCommand.RELEASE)
     assert command_from_message(release) == Grip(9, GripperAction.RELEASE, None, None)
     for action in (L.SimGripperCommand.PICK, L.SimGripperCommand.PLACE):
-        with pytest.raises(LinkProtocolError):
+        with pytest.raises(LinkProtocolError, match=r"^PICK and PLACE need a station point$"):
             command_from_message(L.SimGripperCommand(seq=1, action=action))
 
 
@@ -163,12 +163,22 @@ def test_camera_image_message(jpeg: bool) -> None:
     assert not streamed.HasField("request_seq")
 
 
+def test_camera_image_uses_the_frame_jpeg_quality() -> None:
+    noisy = np.random.default_rng(3).integers(0, 256, (48, 64, 3), dtype=np.uint8)
+    sizes = [
+        len(camera_image_message(CameraFrame(CYAN1, 0, noisy, True, q)).data) for q in (20, 85, 98)
+    ]
+    assert sizes[0] < sizes[1] < sizes[2]
+
+
 def test_snapshot_message_carries_robots_machines_and_every_workpiece() -> None:
     world = make_world()
     rid = world.add_robot(Team.MAGENTA, 3, pose=Pose2D(-2.0, 3.0, 0.5))
     world.robot(rid).holding = Workpiece(90, BaseColor.SILVER, [RingColor.BLUE])
     world.set_lamps("C-BS", {Lamp.RED: LampState.BLINK, Lamp.GREEN: LampState.ON})
     world.put_workpiece("C-BS", StationPoint.CONVEYOR_OUTPUT, Workpiece(91, BaseColor.RED))
+    world.machines["C-BS"].refbox_state = "READY-AT-OUTPUT"
+    world.machines["C-BS"].slide_count = 2
     world.step()
     snap = world.snapshot()
     msg = snapshot_message(snap, b"picture")
@@ -184,7 +194,7 @@ def test_snapshot_message_carries_robots_machines_and_every_workpiece() -> None:
     bs = machines["C-BS"]
     truth_bs = next(m for m in snap.machines if m.name == "C-BS")
     assert pose_of(bs.pose) == pytest.approx(pose_tuple(truth_bs.pose), abs=1e-6)
-    assert (bs.state, bs.slide_count) == (truth_bs.refbox_state, truth_bs.slide_count)
+    assert (bs.state, bs.slide_count) == ("READY-AT-OUTPUT", 2)
     lights = [(li.color, li.state) for li in bs.lights]
     assert lights == sorted((int(k), int(v)) for k, v in truth_bs.lamps.items())
     assert (0, 2) in lights and (2, 1) in lights
@@ -206,6 +216,7 @@ def test_snapshot_lists_workpieces_in_process_and_on_the_floor() -> None:
     assert workpiece_of(floor.workpiece) == (5, 2, [], None)
     assert not floor.HasField("machine") and not floor.in_process
     assert (floor.floor_pose.x, floor.floor_pose.y) == pytest.approx((fallen.x, fallen.y))
+    assert floor.floor_pose.yaw == 0.0
     # A base put at a ring station's input and processed: it is inside the machine meanwhile.
     snap = world.snapshot()
     inside = Workpiece(6, BaseColor.RED)
@@ -223,11 +234,25 @@ def _fields(obj: object) -> dict[str, object]:
     return {name: getattr(obj, name) for name in obj.__slots__}  # type: ignore[attr-defined]
 
 
+def test_a_new_session_waits_for_its_hello() -> None:
+    world = make_world()
+    session = RobotSession(world)
+    assert (session.robot, session.team_name, session.acked_tick) == (None, "", None)
+    (welcome,) = session.receive(L.SimRobotHello(team_color=0, robot_number=2))
+    assert welcome.accepted and not welcome.lockstep  # type: ignore[attr-defined]
+    assert world.robot(session.robot).name == "cyan-2"  # type: ignore[arg-type]  # the default name
+    with pytest.raises(LinkProtocolError, match=r"^second SimRobotHello on one link$"):
+        session.receive(L.SimRobotHello(team_color=0, robot_number=3))
+    session.close()
+    session.close()  # closing twice is harmless
+    assert world.robots() == []
+
+
 def test_session_ticks_snapshots_and_misuse() -> None:
     world = make_world()
     session = RobotSession(world, lockstep=True)
-    with pytest.raises(LinkProtocolError):
-        session.receive(L.SimTickAck(tick=1))  # before the hello
+    with pytest.raises(LinkProtocolError, match=r"^SimTickAck before SimRobotHello$"):
+        session.receive(L.SimTickAck(tick=1))
     (welcome,) = session.receive(
         L.SimRobotHello(team_color=1, robot_number=4, team_name="Carologistics", robot_name="R4")
     )
@@ -249,14 +274,16 @@ def test_session_ticks_snapshots_and_misuse() -> None:
         session.receive(L.SimRobotWelcome(accepted=True))  # not a robot-to-simulator message
     session.close()
     assert world.robots() == []
-    with pytest.raises(LinkProtocolError):
+    with pytest.raises(LinkProtocolError, match=r"^message on a closed session$"):
         session.receive(L.SimTickAck(tick=18))
 
 
 def test_hello_with_robot_number_0_is_refused() -> None:
     world = make_world()
     (refused,) = RobotSession(world).receive(L.SimRobotHello(team_color=0, robot_number=0))
-    assert not refused.accepted and refused.reason  # type: ignore[attr-defined]
+    assert refused.IsInitialized() and not refused.accepted  # type: ignore[attr-defined]
+    reason = "team colour must be CYAN or MAGENTA and the robot number >= 1"
+    assert refused.reason == reason  # type: ignore[attr-defined]
     assert world.robots() == []
 
 
