@@ -104,9 +104,6 @@ class BeamPattern:
         self.increment = increment
         # A full circle wraps: beam B would coincide with beam 0.
         self.wraps = beams * increment >= _TWO_PI - 1e-9
-        k = np.arange(beams, dtype=np.float64)
-        self.cos = np.cos(angle_min + k * increment)
-        self.sin = np.sin(angle_min + k * increment)
         # Columns of the scatter buffer: a wrapping interval runs on past beam B - 1 into a
         # second copy of the circle that is folded back afterwards (no modulo per sample).
         self.columns = 2 * beams if self.wraps else beams

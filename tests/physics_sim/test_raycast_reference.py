@@ -250,3 +250,78 @@ def test_a_sight_line_ending_on_a_face_is_not_blocked_by_it() -> None:
         back = (np.array([[end, 0.0]]), np.array([[0.0, 0.0]]))
         assert not rc.blocked(*back, none, np.array([-1]))[0], end
     assert rc.blocked(np.array([[0.0, 0.0]]), np.array([[2.1, 0.0]]), none, np.array([-1]))[0]
+
+
+def _one_scan(rc: RayCaster, pattern: BeamPattern, circles: Circles, own: int, rmax: float):  # type: ignore[no-untyped-def]
+    return rc.scan(np.array([[0.0, 0.0]]), np.array([0.0]), pattern, circles, np.array([own]), rmax)
+
+
+@pytest.mark.parametrize("pattern", sorted(PATTERNS))
+def test_scenes_with_only_circles_or_only_segments(pattern: str) -> None:
+    beams, angle_min, inc = PATTERNS[pattern]
+    bp = BeamPattern(beams, angle_min, inc)
+    discs = [((0.0, 0.0), 0.23), ((1.5, 0.4), 0.23)]  # the scanner's own body, one other robot
+    walls: list[Seg] = [((-1.03, -2.01), (2.07, -1.97)), ((-2.02, -1.09), (-1.98, 1.53))]
+    for segs, circles, own in (([], discs, 0), ([], discs[1:], -1), (walls, [], -1)):
+        got = _one_scan(caster(segs, [], []), bp, as_circles(circles), own, 4.0)
+        expected = reference_scan(
+            (0.0, 0.0), 0.0, beams, angle_min, inc, segs, [], circles, own, 4.0
+        )
+        assert np.isfinite(expected).any() or pattern == "narrow across the wrap"
+        for g, e in zip(got[0].tolist(), expected, strict=True):
+            assert (math.isinf(g) and math.isinf(e)) or abs(g - e) < 1e-7
+
+
+def test_many_scanners_in_one_call() -> None:
+    walls, faces, owners, circles = scene(7)
+    rc = caster(walls, faces, owners)
+    rng = np.random.default_rng(9)
+    origins = np.column_stack([rng.uniform(-5, 5, 12), rng.uniform(0.5, 5.5, 12)])
+    headings = rng.uniform(-math.pi, math.pi, 12)
+    beams, angle_min, inc = PATTERNS["full circle"]
+    got = rc.scan(
+        origins, headings, BeamPattern(beams, angle_min, inc), as_circles(circles),
+        np.full(12, -1), 4.0,
+    )  # fmt: skip
+    for r in range(12):
+        expected = reference_scan(
+            tuple(origins[r]), headings[r], beams, angle_min, inc, walls, faces, circles, -1, 4.0
+        )
+        for g, e in zip(got[r].tolist(), expected, strict=True):
+            assert (math.isinf(g) and math.isinf(e)) or abs(g - e) < 1e-7
+
+
+def test_short_range_sees_a_wall_just_inside_it_and_ranges_can_change() -> None:
+    rc = caster([((0.615, -0.1), (0.615, 0.1)), ((3.0, -1.0), (3.0, 1.0))], [], [])
+    bp = BeamPattern(1, 0.0, 0.1)  # a single beam along +x
+    none = as_circles([])
+    assert _one_scan(rc, bp, none, -1, 0.62)[0, 0] == pytest.approx(0.615)
+    # The same caster with a longer range, then a shorter one again.
+    assert _one_scan(rc, bp, none, -1, 5.0)[0, 0] == pytest.approx(0.615)
+    far = caster([((3.5, -1.0), (3.5, 1.0))], [], [])
+    assert np.isinf(_one_scan(far, bp, none, -1, 2.0)[0, 0])
+    assert _one_scan(far, bp, none, -1, 5.0)[0, 0] == pytest.approx(3.5)
+    assert np.isinf(_one_scan(far, bp, none, -1, 2.0)[0, 0])
+
+
+def test_result_types_and_pattern_limits() -> None:
+    rc = caster([((2.0, -1.0), (2.0, 1.0))], [], [])
+    none = as_circles([])
+    empty = rc.scan(
+        np.zeros((0, 2)), np.zeros(0), BeamPattern(3, 0.0, 0.1), none, np.zeros(0, np.int64), 5.0
+    )
+    assert empty.shape == (0, 3) and empty.dtype == np.float64
+    lines = rc.blocked(np.zeros((0, 2)), np.zeros((0, 2)), none, np.zeros(0, np.int64))
+    assert lines.shape == (0,) and lines.dtype == np.bool_
+    for beams, inc in ((0, 0.1), (3, 0.0), (3, -0.1)):
+        with pytest.raises(ValueError, match="needs at least one beam and a positive increment"):
+            BeamPattern(beams, 0.0, inc)
+
+
+def test_short_sight_lines_past_a_robot() -> None:
+    # Lines shorter than a metre: a robot between the ends blocks, one beyond them does not.
+    disc = Circles(np.array([[0.3, 0.05]]), np.array([0.1]), np.array([1.0]))
+    rc = caster([], [], [])
+    origins = np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    targets = np.array([[0.6, 0.0], [0.15, 0.0], [0.3, 0.4]])
+    assert rc.blocked(origins, targets, disc, np.full(3, -1)).tolist() == [True, False, False]
