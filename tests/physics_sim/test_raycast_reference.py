@@ -279,10 +279,10 @@ def test_many_scanners_in_one_call() -> None:
     origins = np.column_stack([rng.uniform(-5, 5, 12), rng.uniform(0.5, 5.5, 12)])
     headings = rng.uniform(-math.pi, math.pi, 12)
     beams, angle_min, inc = PATTERNS["full circle"]
-    got = rc.scan(
-        origins, headings, BeamPattern(beams, angle_min, inc), as_circles(circles),
-        np.full(12, -1), 4.0,
-    )  # fmt: skip
+    pattern = BeamPattern(beams, angle_min, inc)
+    # One scanner first, then twelve: the pattern's cached tables must grow.
+    rc.scan(origins[:1], headings[:1], pattern, as_circles(circles), np.full(1, -1), 4.0)
+    got = rc.scan(origins, headings, pattern, as_circles(circles), np.full(12, -1), 4.0)
     for r in range(12):
         expected = reference_scan(
             tuple(origins[r]), headings[r], beams, angle_min, inc, walls, faces, circles, -1, 4.0
