@@ -26,6 +26,8 @@ settings.register_profile(
     "ci", max_examples=10_000, deadline=None, suppress_health_check=[HealthCheck.too_slow]
 )
 settings.register_profile("dev", max_examples=500, deadline=None)
+# tools/mutation.py: every mutant runs its tests, so property tests run few examples there.
+settings.register_profile("mutation", max_examples=50, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
 
 

@@ -163,7 +163,7 @@ def _run(work: Path, targets: list[Target], jobs: int, survivors: bool) -> None:
     _copy_tree(work)
     with (work / "pyproject.toml").open("a") as f:
         f.write(_mutmut_table(targets))
-    env = dict(os.environ, HYPOTHESIS_PROFILE="dev", PYTHONPATH="")
+    env = dict(os.environ, HYPOTHESIS_PROFILE="mutation", PYTHONPATH="")
     env.setdefault("RCLL_SHARED", str(ROOT.parent / "shared"))
     cmd = ["nice", "-n", "19", sys.executable, "-m", "mutmut", "run", "--max-children", str(jobs)]
     names = rerun or [g for t in targets for g in t.mutant_globs()]
