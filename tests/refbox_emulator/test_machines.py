@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from field_model import MachineType, Side, Team
-from refbox_emulator.lights import GREEN_BLINK, GREEN_ON, RED_ON
+from refbox_emulator.lights import GREEN_BLINK, GREEN_ON, GREEN_YELLOW_ON, RED_ON
 from refbox_emulator.machines import (
     BsInstruction,
     CsInstruction,
@@ -191,3 +191,39 @@ def test_a_broken_machine_records_why_and_when_and_recovers_30_s_later() -> None
         assert m.state is S.BROKEN, cause  # exactly 30 s: not yet
         m.tick(70.1, fx)
         assert m.state is S.IDLE, cause
+
+
+def test_a_new_machine_is_idle_empty_and_green() -> None:
+    m = rs()
+    assert (m.state, m.since, m.lights, m.instruction) == (S.IDLE, 0.0, GREEN_ON, None)
+    assert (m.holds_cap, m.loaded, m.deferred, m.broken_reason) == (False, 0, [], "")
+    assert m.ds_last_gate is None and m.state_before_down is None
+
+
+def _down_and_back(rerun: bool, prepared: bool) -> tuple[Machine, MachineEffects]:
+    m, fx = rs(DownPeriod(100.0, 130.0)), MachineEffects()
+    m.rerun_entry_after_down = rerun
+    m.prepare(RsInstruction(RingColor.ORANGE), 90.0, fx)
+    if not prepared:
+        m.mps_event(MpsEvent.AVAILABLE, 95.0, fx)  # PROCESSING when the down time starts
+    m.tick(100.0, fx)
+    m.tick(130.0, fx)
+    return m, fx
+
+
+def test_leaving_down_restores_state_lights_and_reports_why() -> None:
+    """rules-2016.md 5.4: after DOWN the machine is back in its state; a PREPARED machine shows
+    steady green (its 3 s of blinking are over); the change is reported 'down time over'."""
+    for rerun in (True, False):
+        m, fx = _down_and_back(rerun, prepared=True)
+        change = fx.changes[-1]
+        assert (change.machine, change.game_time, change.old, change.new) == (
+            "C-RS1", 130.0, S.DOWN, S.PREPARED
+        ), rerun  # fmt: skip
+        assert change.reason == "down time over"
+        assert m.state is S.PREPARED and m.state_before_down is None
+    m, _ = _down_and_back(rerun=False, prepared=True)
+    assert m.lights == GREEN_ON
+    m, fx = _down_and_back(rerun=False, prepared=False)
+    assert (m.state, m.lights) == (S.PROCESSING, GREEN_YELLOW_ON)
+    assert fx.changes[-1].reason == "down time over"

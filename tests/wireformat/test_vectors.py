@@ -23,6 +23,7 @@ from wireformat.errors import (
     FrameTooLarge,
     LengthMismatch,
     MessageParseError,
+    MissingRequiredFields,
     ProtocolError,
     TruncatedFrame,
     UnknownMessageType,
@@ -36,7 +37,7 @@ from wireformat.frame import (
     encode_frame_v1,
 )
 from wireformat.msgs.llsf_msgs import AttentionMessage_pb2
-from wireformat.registry import default_registry
+from wireformat.registry import MessageRegistry, default_registry
 
 VECTORS = json.loads((SPEC / "wire-vectors.json").read_text())
 FRAMES = VECTORS["vectors"]
@@ -313,3 +314,33 @@ def test_comp_id_and_msg_type_must_fit_16_bits() -> None:
             encode_frame(comp_id, msg_type, b"")
         with pytest.raises(UsageError):
             encode_frame_v1(comp_id, msg_type, b"")
+
+
+@pytest.mark.parametrize("vector", V2, ids=lambda v: v["id"])
+def test_a_codec_with_an_empty_registry_still_sends_every_vector(vector: dict[str, Any]) -> None:
+    # Message types the registry does not know are sent by their CompType enum (the slow path).
+    cipher = Cipher(vector["cipher_id"])
+    crypto = CryptoSettings(vector["key_string"], cipher) if cipher else None
+    iv = bytes.fromhex(vector["iv_hex"]) if vector["iv_hex"] else None
+    codec = MessageCodec(MessageRegistry(), crypto=crypto)
+    assert codec.encode(message_of(vector), iv).hex() == vector["frame_hex"]
+
+
+def test_a_message_without_its_required_fields_is_refused_on_both_paths() -> None:
+    for registry in (REGISTRY, MessageRegistry()):
+        with pytest.raises(MissingRequiredFields):
+            MessageCodec(registry).encode(AttentionMessage_pb2.AttentionMessage())
+
+
+@pytest.mark.parametrize("crypto", [None, CryptoSettings(KEY, Cipher.AES_128_CBC)])
+def test_a_known_type_with_a_malformed_payload_raises(crypto: CryptoSettings | None) -> None:
+    # The fast path must not hand back anything for bytes that do not parse.
+    codec = MessageCodec(crypto=crypto)
+    good = codec.encode(AttentionMessage_pb2.AttentionMessage(message="x"))
+    comp_id, msg_type = REGISTRY.key_of(AttentionMessage_pb2.AttentionMessage())
+    encryptor = Encryptor(KEY, Cipher.AES_128_CBC) if crypto else None
+    for payload in (b"\x0a\x05ab", b"\xff\xff\xff", b""):  # truncated, bad tag, missing field
+        frame = encode_frame(comp_id, msg_type, payload, encryptor)
+        with pytest.raises(MessageParseError):
+            codec.decode(frame)
+    assert codec.decode(good) == AttentionMessage_pb2.AttentionMessage(message="x")
