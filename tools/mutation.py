@@ -39,9 +39,19 @@ PACKAGES = (
 )
 #: Tests that judge the mutants (each mutant runs only the tests that reach its function).
 TEST_DIRS = ("tests/wireformat", "tests/refbox_emulator", "tests/physics_sim")
-#: Network tests repeat the unit tests' rules through sockets and subprocess tests do not see
-#: the mutants; leaving them out keeps a run short and its verdicts free of timing.
-PYTEST_ARGS = ("-m", "not network and not e2e", "-p", "no:cacheprovider", "-q")
+#: Network tests repeat the unit tests' rules through sockets, and tests that start the CLI as a
+#: subprocess do not see the mutants; leaving them out keeps a run short and its verdicts free of
+#: timing on a loaded machine.
+PYTEST_ARGS = (
+    "-m",
+    "not network and not e2e",
+    "--ignore=tests/refbox_emulator/test_referee_cli.py",
+    "--deselect=tests/wireformat/test_cli.py::test_module_and_rcll_entry_points",
+    "--deselect=tests/wireformat/test_cli.py::test_sniff_prints_udp_and_tcp_messages",
+    "-p",
+    "no:cacheprovider",
+    "-q",
+)
 #: Verdicts that mean the tests noticed the mutant. A timeout is mutmut's CPU-time limit (15x
 #: the tests' own time): the mutant made a test loop or hang, which a test run would report.
 DETECTED = frozenset({"killed", "timeout", "segfault"})
