@@ -154,3 +154,26 @@ def test_a_last_byte_outside_1_to_16_is_rejected(cipher: Cipher, last: int) -> N
     padded = bytes((last,)) * 32
     with pytest.raises(DecryptionError):
         Decryptor("randomkey").decrypt(cipher, raw_body(cipher.value, "randomkey", padded))
+
+
+def test_decryption_errors_say_what_is_wrong() -> None:
+    d = Decryptor("randomkey")
+    cbc = Encryptor("randomkey").encrypt(b"hello")
+    cases = [
+        (9, cbc, "unknown cipher id 9"),
+        (0, cbc, "cipher id 0 is not encrypted"),
+        (2, cbc[:-1], "CBC body is not an IV plus a whole number of blocks"),
+        (2, cbc[:16], "CBC body is not an IV plus a whole number of blocks"),
+        (1, b"", "ciphertext is not a whole number of blocks"),
+        (1, bytes(17), "ciphertext is not a whole number of blocks"),
+        (
+            2,
+            cbc[:16] + raw_body(2, "randomkey", bytes(16))[16:],
+            r"bad PKCS#7 padding \(wrong key\?\)",
+        ),
+    ]
+    for cipher_id, body, text in cases:
+        with pytest.raises(DecryptionError, match=f"^{text}$"):
+            d.decrypt(cipher_id, body)
+    with pytest.raises(UnknownCipher, match=r"^a CBC IV has 16 bytes, got 5$"):
+        Encryptor("k").encrypt(b"x", iv=b"short")
