@@ -91,8 +91,10 @@ def test_every_frame_is_standard_aes(
 
 def test_random_ivs_differ_and_counter_ivs_follow_the_cpp_scheme() -> None:
     encryptor = Encryptor("randomkey", Cipher.AES_128_CBC)
-    ivs = {encryptor.encrypt(b"same plaintext")[:16] for _ in range(300)}
-    assert len(ivs) == 300  # crosses the IV pool refill too
+    decryptor = Decryptor("randomkey")
+    bodies = [encryptor.encrypt(b"same plaintext") for _ in range(600)]
+    assert len({body[:16] for body in bodies}) == 600  # crosses the IV pool refills too
+    assert all(decryptor.decrypt(2, body) == b"same plaintext" for body in bodies)
     counted = Encryptor("randomkey", Cipher.AES_128_CBC, counter_seed=41)
     assert counted.encrypt(b"x")[:16] == iv_from_counter(42)
     assert counted.encrypt(b"x")[:16] == iv_from_counter(43)
