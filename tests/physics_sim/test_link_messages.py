@@ -244,8 +244,12 @@ def test_a_new_session_waits_for_its_hello() -> None:
     with pytest.raises(LinkProtocolError, match=r"^second SimRobotHello on one link$"):
         session.receive(L.SimRobotHello(team_color=0, robot_number=3))
     session.close()
-    session.close()  # closing twice is harmless
     assert world.robots() == []
+    # The same robot reconnects on a new link; a late second close of the old link is harmless.
+    again = RobotSession(world)
+    again.receive(L.SimRobotHello(team_color=0, robot_number=2))
+    session.close()
+    assert world.robots() == [again.robot]
 
 
 def test_session_ticks_snapshots_and_misuse() -> None:
