@@ -314,7 +314,9 @@ def test_result_types_and_pattern_limits() -> None:
     lines = rc.blocked(np.zeros((0, 2)), np.zeros((0, 2)), none, np.zeros(0, np.int64))
     assert lines.shape == (0,) and lines.dtype == np.bool_
     for beams, inc in ((0, 0.1), (3, 0.0), (3, -0.1)):
-        with pytest.raises(ValueError, match="needs at least one beam and a positive increment"):
+        with pytest.raises(
+            ValueError, match="^a lidar needs at least one beam and a positive increment$"
+        ):
             BeamPattern(beams, 0.0, inc)
 
 
