@@ -315,7 +315,7 @@ def test_result_types_and_pattern_limits() -> None:
     assert lines.shape == (0,) and lines.dtype == np.bool_
     for beams, inc in ((0, 0.1), (3, 0.0), (3, -0.1)):
         with pytest.raises(
-            ValueError, match="^a lidar needs at least one beam and a positive increment$"
+            ValueError, match=r"^a lidar needs at least one beam and a positive increment$"
         ):
             BeamPattern(beams, 0.0, inc)
 
