@@ -124,9 +124,11 @@ def test_misuse_is_a_usage_error() -> None:
         Encryptor("k", Cipher.NONE)
     # Names are case-sensitive, as in protobuf_comm; the error lists the names that work.
     known = "known: none, aes-128-ecb, aes-128-cbc, aes-256-ecb, aes-256-cbc"
-    with pytest.raises(UnknownCipher, match=f"unknown cipher 'AES-128-CBC'; {known}$"):
+    with pytest.raises(UnknownCipher, match=f"^unknown cipher 'AES-128-CBC'; {known}$"):
         Cipher.from_name("AES-128-CBC")
-    with pytest.raises(UnknownCipher, match="random IVs; give counter_seed for C"):
+    with pytest.raises(
+        UnknownCipher, match=r"^this encryptor uses random IVs; give counter_seed for C\+\+ IVs$"
+    ):
         Encryptor("k").next_iv()
     with pytest.raises(UnknownCipher):
         Encryptor("k").encrypt(b"x", iv=b"short")

@@ -310,7 +310,9 @@ def test_comp_id_and_msg_type_must_fit_16_bits() -> None:
     assert decode_datagram(encode_frame(0xFFFF, 0, b"")).key == (0xFFFF, 0)
     assert decode_datagram(encode_frame(0, 0xFFFF, b"")).key == (0, 0xFFFF)
     for comp_id, msg_type in ((0x10000, 1), (1, 0x10000), (-1, 1), (1, -1)):
-        with pytest.raises(UsageError, match=f"must fit 16 bits, got {comp_id}:{msg_type}"):
+        with pytest.raises(
+            UsageError, match=f"^COMP_ID and MSG_TYPE must fit 16 bits, got {comp_id}:{msg_type}$"
+        ):
             encode_frame(comp_id, msg_type, b"")
         with pytest.raises(UsageError):
             encode_frame_v1(comp_id, msg_type, b"")
