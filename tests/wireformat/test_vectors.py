@@ -345,4 +345,8 @@ def test_a_known_type_with_a_malformed_payload_raises(crypto: CryptoSettings | N
         frame = encode_frame(comp_id, msg_type, payload, encryptor)
         with pytest.raises(MessageParseError):
             codec.decode(frame)
+    # SimTickAck (tick = field 1): "08 08 | 08 08 | 08" is truncated, while its tail from the
+    # second byte would parse as a valid message: no part of the payload may be decoded alone.
+    with pytest.raises(MessageParseError):
+        codec.decode(encode_frame(5010, 31, b"\x08" * 5, encryptor))
     assert codec.decode(good) == AttentionMessage_pb2.AttentionMessage(message="x")
