@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from field_model import MachineType, Side, Team
-from refbox_emulator.lights import GREEN_BLINK, GREEN_ON, RED_ON
+from refbox_emulator.lights import GREEN_BLINK, GREEN_ON, GREEN_YELLOW_ON, RED_ON
 from refbox_emulator.machines import (
     BsInstruction,
     CsInstruction,
@@ -166,3 +166,64 @@ def test_delivery_gate_is_last_processed_then_prepared_then_wildcard() -> None:
     assert ds.consume_gate() == 3
     assert ds.consume_gate() == 1  # the prepared one
     assert ds.consume_gate() == 0
+
+
+def _broken_by(cause: str) -> tuple[Machine, MachineEffects]:
+    m, fx = rs(), MachineEffects()
+    if cause == "rule":
+        m.break_down("C-RS1: prepared with a foreign ring", 40.0, fx)
+    else:
+        for t in (10.0, 20.0, 30.0):
+            m.add_base(t, fx)
+        m.add_base(40.0, fx)  # a fourth base with three loaded: too many
+    return m, fx
+
+
+def test_a_broken_machine_records_why_and_when_and_recovers_30_s_later() -> None:
+    """rules-2016.md 5.4: BROKEN for 30 s, then IDLE; the reason goes to the team as attention."""
+    for cause, reason in (("rule", "C-RS1: prepared with a foreign ring"), ("slide", "too many")):
+        m, fx = _broken_by(cause)
+        change = fx.changes[-1]
+        assert (change.game_time, change.old, change.new) == (40.0, S.IDLE, S.BROKEN), cause
+        assert reason in change.reason and reason in m.broken_reason
+        assert fx.attentions[-1][0] is Team.CYAN and reason in fx.attentions[-1][1]
+        m.tick(70.0, fx)
+        assert m.state is S.BROKEN, cause  # exactly 30 s: not yet
+        m.tick(70.1, fx)
+        assert m.state is S.IDLE, cause
+
+
+def test_a_new_machine_is_idle_empty_and_green() -> None:
+    m = rs()
+    assert (m.state, m.since, m.lights, m.instruction) == (S.IDLE, 0.0, GREEN_ON, None)
+    assert (m.holds_cap, m.loaded, m.deferred, m.broken_reason) == (False, 0, [], "")
+    assert m.ds_last_gate is None and m.state_before_down is None
+
+
+def _down_and_back(rerun: bool, prepared: bool) -> tuple[Machine, MachineEffects]:
+    m, fx = rs(DownPeriod(100.0, 130.0)), MachineEffects()
+    m.rerun_entry_after_down = rerun
+    m.prepare(RsInstruction(RingColor.ORANGE), 90.0, fx)
+    if not prepared:
+        m.mps_event(MpsEvent.AVAILABLE, 95.0, fx)  # PROCESSING when the down time starts
+    m.tick(100.0, fx)
+    m.tick(130.0, fx)
+    return m, fx
+
+
+def test_leaving_down_restores_state_lights_and_reports_why() -> None:
+    """rules-2016.md 5.4: after DOWN the machine is back in its state; a PREPARED machine shows
+    steady green (its 3 s of blinking are over); the change is reported 'down time over'."""
+    for rerun in (True, False):
+        m, fx = _down_and_back(rerun, prepared=True)
+        change = fx.changes[-1]
+        assert (change.machine, change.game_time, change.old, change.new) == (
+            "C-RS1", 130.0, S.DOWN, S.PREPARED
+        ), rerun  # fmt: skip
+        assert change.reason == "down time over"
+        assert m.state is S.PREPARED and m.state_before_down is None
+    m, _ = _down_and_back(rerun=False, prepared=True)
+    assert m.lights == GREEN_ON
+    m, fx = _down_and_back(rerun=False, prepared=False)
+    assert (m.state, m.lights) == (S.PROCESSING, GREEN_YELLOW_ON)
+    assert fx.changes[-1].reason == "down time over"

@@ -16,20 +16,28 @@ from google.protobuf.message import Message
 
 from tests.conftest import SPEC
 from wireformat.codec import CryptoSettings, MessageCodec
-from wireformat.crypto import Cipher, derive_key, iv_from_counter
+from wireformat.crypto import Cipher, Encryptor, derive_key, iv_from_counter
 from wireformat.errors import (
     CryptoModeMismatch,
     DecryptionError,
     FrameTooLarge,
     LengthMismatch,
     MessageParseError,
+    MissingRequiredFields,
     ProtocolError,
     TruncatedFrame,
     UnknownMessageType,
+    UsageError,
 )
-from wireformat.frame import StreamDecoder, decode_datagram_v1, encode_frame_v1
+from wireformat.frame import (
+    StreamDecoder,
+    decode_datagram,
+    decode_datagram_v1,
+    encode_frame,
+    encode_frame_v1,
+)
 from wireformat.msgs.llsf_msgs import AttentionMessage_pb2
-from wireformat.registry import default_registry
+from wireformat.registry import MessageRegistry, default_registry
 
 VECTORS = json.loads((SPEC / "wire-vectors.json").read_text())
 FRAMES = VECTORS["vectors"]
@@ -73,6 +81,8 @@ def test_v2_frame_is_reproduced_and_decoded(vector: dict[str, Any]) -> None:
     iv = bytes.fromhex(vector["iv_hex"]) if vector["iv_hex"] else None
     frame = codec.encode(message, iv)
     assert frame.hex() == vector["frame_hex"]
+    if len(frame) <= 1024:  # the datagram path takes the same IV
+        assert codec.encode_datagram(message, iv).hex() == vector["frame_hex"]
     # Decoding ignores the uninitialised reserved bytes the C++ sender leaves in its frames.
     for wire in (vector["frame_hex"], vector.get("frame_hex_as_captured", vector["frame_hex"])):
         received = MessageCodec(crypto=crypto).decode(bytes.fromhex(wire))
@@ -283,3 +293,60 @@ def test_every_receiver_case_is_covered() -> None:
         }
     )
     assert {c["case"] for c in CASES} <= covered
+
+
+@pytest.mark.parametrize("vector", V2, ids=lambda v: v["id"])
+def test_frame_layer_alone_reproduces_every_v2_vector(vector: dict[str, Any]) -> None:
+    # wireformat.frame.encode_frame without the codec's fast path: same bytes as the C++ peer.
+    cipher = Cipher(vector["cipher_id"])
+    encryptor = Encryptor(vector["key_string"], cipher) if cipher else None
+    iv = bytes.fromhex(vector["iv_hex"]) if vector["iv_hex"] else None
+    payload = bytes.fromhex(vector["payload_hex"])
+    frame = encode_frame(vector["comp_id"], vector["msg_type"], payload, encryptor, iv)
+    assert frame.hex() == vector["frame_hex"]
+
+
+def test_comp_id_and_msg_type_must_fit_16_bits() -> None:
+    assert decode_datagram(encode_frame(0xFFFF, 0, b"")).key == (0xFFFF, 0)
+    assert decode_datagram(encode_frame(0, 0xFFFF, b"")).key == (0, 0xFFFF)
+    for comp_id, msg_type in ((0x10000, 1), (1, 0x10000), (-1, 1), (1, -1)):
+        with pytest.raises(
+            UsageError, match=f"^COMP_ID and MSG_TYPE must fit 16 bits, got {comp_id}:{msg_type}$"
+        ):
+            encode_frame(comp_id, msg_type, b"")
+        with pytest.raises(UsageError):
+            encode_frame_v1(comp_id, msg_type, b"")
+
+
+@pytest.mark.parametrize("vector", V2, ids=lambda v: v["id"])
+def test_a_codec_with_an_empty_registry_still_sends_every_vector(vector: dict[str, Any]) -> None:
+    # Message types the registry does not know are sent by their CompType enum (the slow path).
+    cipher = Cipher(vector["cipher_id"])
+    crypto = CryptoSettings(vector["key_string"], cipher) if cipher else None
+    iv = bytes.fromhex(vector["iv_hex"]) if vector["iv_hex"] else None
+    codec = MessageCodec(MessageRegistry(), crypto=crypto)
+    assert codec.encode(message_of(vector), iv).hex() == vector["frame_hex"]
+
+
+def test_a_message_without_its_required_fields_is_refused_on_both_paths() -> None:
+    for registry in (REGISTRY, MessageRegistry()):
+        with pytest.raises(MissingRequiredFields):
+            MessageCodec(registry).encode(AttentionMessage_pb2.AttentionMessage())
+
+
+@pytest.mark.parametrize("crypto", [None, CryptoSettings(KEY, Cipher.AES_128_CBC)])
+def test_a_known_type_with_a_malformed_payload_raises(crypto: CryptoSettings | None) -> None:
+    # The fast path must not hand back anything for bytes that do not parse.
+    codec = MessageCodec(crypto=crypto)
+    good = codec.encode(AttentionMessage_pb2.AttentionMessage(message="x"))
+    comp_id, msg_type = REGISTRY.key_of(AttentionMessage_pb2.AttentionMessage())
+    encryptor = Encryptor(KEY, Cipher.AES_128_CBC) if crypto else None
+    for payload in (b"\x0a\x05ab", b"\xff\xff\xff", b""):  # truncated, bad tag, missing field
+        frame = encode_frame(comp_id, msg_type, payload, encryptor)
+        with pytest.raises(MessageParseError):
+            codec.decode(frame)
+    # SimTickAck (tick = field 1): "08 08 | 08 08 | 08" is truncated, while its tail from the
+    # second byte would parse as a valid message: no part of the payload may be decoded alone.
+    with pytest.raises(MessageParseError):
+        codec.decode(encode_frame(5010, 31, b"\x08" * 5, encryptor))
+    assert codec.decode(good) == AttentionMessage_pb2.AttentionMessage(message="x")
