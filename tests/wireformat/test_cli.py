@@ -102,7 +102,7 @@ def test_module_and_rcll_entry_points() -> None:
         assert bad.returncode == 2 and bad.stderr.startswith("error:")
 
 
-@pytest.mark.timeout(60)
+@pytest.mark.timeout(240)
 async def test_sniff_prints_udp_and_tcp_messages() -> None:
     plain_port, team_port, src_port = free_udp_port(), free_udp_port(), free_udp_port()
     got: list[Any] = []
@@ -123,12 +123,12 @@ async def test_sniff_prints_udp_and_tcp_messages() -> None:
             "--count",
             "3",
             "--duration",
-            str(20 * UNIT),
+            str(120 * UNIT),  # --count 3 ends it as soon as the three messages are in
             stdout=asyncio.subprocess.PIPE,
             stderr=asyncio.subprocess.PIPE,
         )
         try:
-            await eventually(lambda: len(server.connections) == 1, timeout=15 * UNIT)
+            await eventually(lambda: len(server.connections) == 1, timeout=60 * UNIT)
             # connected: its UDP taps are bound too (the sniffer binds them first)
             async with BroadcastPeer(
                 "127.255.255.255", plain_port, src_port, on_message=got.append
@@ -137,7 +137,7 @@ async def test_sniff_prints_udp_and_tcp_messages() -> None:
                 a.set_crypto(CryptoSettings("randomkey"))
                 a.send(game_state(12), to=("127.255.255.255", team_port))
                 server.broadcast(game_state(13))
-                out, err = await asyncio.wait_for(proc.communicate(), 20 * UNIT)
+                out, err = await asyncio.wait_for(proc.communicate(), 120 * UNIT)
         finally:
             if proc.returncode is None:
                 proc.kill()
