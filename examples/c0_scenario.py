@@ -31,7 +31,6 @@ from examples.robot_client import (
     LAMPS,
     ExampleRobot,
     Pose,
-    ReactionTiming,
     RobotSettings,
     compose,
     invert,
@@ -122,7 +121,6 @@ class Outcome:
     reported: tuple[str, str, int] | None = None  # name, type string, zone
     delivered: bool = False
     log: list[str] = field(default_factory=list)
-    timing: ReactionTiming = field(default_factory=ReactionTiming)  # the robot's latencies
 
 
 ROBOT_LEAD_STEPS = 6  # paced: the simulator's lead over the robot, 6 physics steps = 0.1 s
@@ -350,7 +348,6 @@ async def run_demo(
         finally:
             await robot.close()
             await referee.close()
-    out.timing = robot.timing
     report = env.report()
     if report is None:
         raise RuntimeError("the emulator wrote no game report")

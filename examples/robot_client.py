@@ -90,17 +90,6 @@ class _Waiter:
     task: asyncio.Task[Any] | None  # the script task that waits
 
 
-@dataclass
-class ReactionTiming:
-    """When sensor frames arrived and how fast the robot acted on them (wall seconds on the
-    event loop's clock). In a paced run an action lands ``speed`` times its wall latency
-    later in game time than the frame it reacted to; tests bound robot-caused times by it."""
-
-    frames: list[tuple[float, float]] = field(default_factory=list)  # (sim time, arrival)
-    actions: list[tuple[str, float, float]] = field(default_factory=list)
-    """(what, sim time of the frame acted on, wall seconds from that frame's arrival)."""
-
-
 # Lockstep: at most this many event-loop rounds for the woken scripts to reach their next wait
 # (a script that waits for something else than the robot, e.g. wall time, is not waited for).
 MAX_SCRIPT_ROUNDS = 1000
@@ -122,7 +111,6 @@ class ExampleRobot:
     images: dict[int, sensors.SimCameraImage] = field(default_factory=dict)
     grip_results: dict[int, link.SimGripperResult] = field(default_factory=dict)
     snapshots: list[sensors.SimWorldSnapshot] = field(default_factory=list)
-    timing: ReactionTiming = field(default_factory=ReactionTiming)
 
     def __post_init__(self) -> None:
         s = self.settings
@@ -144,7 +132,6 @@ class ExampleRobot:
         self._last_beacon = -math.inf
         self._script_active = False
         self._outbox: list[Any] = []
-        self._frame_arrival = 0.0  # wall time the latest sensor frame arrived
         self._woken: list[asyncio.Task[Any]] = []  # scripts woken since the last paced ack
 
     # -- lifecycle -------------------------------------------------------------------------
@@ -284,7 +271,6 @@ class ExampleRobot:
             cmd.point = point  # type: ignore[assignment]
         if machine is not None:
             cmd.machine = machine
-        self._acted(f"grip {action}")
         self._send(cmd)
         await self.wait_for(lambda: seq in self.grip_results, timeout)
         return self.grip_results.pop(seq)
@@ -320,7 +306,6 @@ class ExampleRobot:
             msg.instruction_cs.operation = instruction["cs"]
         if "rs" in instruction:
             msg.instruction_rs.ring_color = instruction["rs"]
-        self._acted(f"prepare {machine}")
         self._team.send(msg)
 
     def report(self, name: str, type_string: str | None = None, zone: int | None = None) -> None:
@@ -331,14 +316,9 @@ class ExampleRobot:
             entry.type = type_string
         if zone is not None:
             entry.zone = zone  # type: ignore[assignment]
-        self._acted(f"report {name}")
         self._team.send(msg)
 
     # -- links -----------------------------------------------------------------------------
-    def _acted(self, what: str) -> None:
-        latency = asyncio.get_running_loop().time() - self._frame_arrival
-        self.timing.actions.append((what, self.sim_time, latency))
-
     def _send(self, message: Any) -> None:
         # In lockstep, commands wait for the tick's acknowledgement, so they apply at the tick
         # they were decided in; otherwise they go out at once.
@@ -354,8 +334,6 @@ class ExampleRobot:
             self._welcomed.set()
         elif isinstance(msg, sensors.SimSensorFrame):
             self.frame = msg
-            self._frame_arrival = asyncio.get_running_loop().time()
-            self.timing.frames.append((self.sim_time, self._frame_arrival))
             if msg.has_tags:
                 self.detections = list(msg.tags)
             if msg.has_scan:

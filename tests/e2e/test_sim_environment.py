@@ -25,7 +25,7 @@ from typing import Any
 import pytest
 
 from examples.c0_scenario import ROBOT_LEAD_STEPS, Outcome, run_demo
-from tests.e2e.timing import allowed_lateness, compare_times, latency_bound, transitions
+from tests.e2e.timing import allowed_lateness, compare_times, transitions
 
 # F16 light codes (rules-2016.md 8.0): BS Y, DS R+Y+G, RS1 G+Y, RS2 R, CS1 R+G, CS2 R+Y
 F16_LAMPS = {
@@ -111,13 +111,13 @@ def assert_times_allowed(
 ) -> None:
     """Robot-caused transitions within what the robot lead bound allows; every other one
     after the same duration as in lockstep (tests/e2e/timing.py)."""
-    report, outcome = paced
+    report, _outcome = paced
     a, b = transitions(lockstep), transitions(report)
     worst = max((abs(x[3] - y[3]) for x, y in zip(a, b, strict=True)), default=0.0)
     print(
-        f"{latency_bound(outcome.timing, speed)}; robot-caused times may be "
-        f"{allowed_lateness(ROBOT_LEAD_STEPS):.3f} s later than in lockstep with a lead of "
-        f"{ROBOT_LEAD_STEPS} steps; largest difference to lockstep {worst:.3f} s"
+        f"{speed:g}x with a robot lead of {ROBOT_LEAD_STEPS} steps: robot-caused times may be "
+        f"up to {allowed_lateness(ROBOT_LEAD_STEPS):.3f} s later than in lockstep; largest "
+        f"difference {worst:.3f} s"
     )
     assert compare_times(a, b, ROBOT_LEAD_STEPS) == []
 
