@@ -1,9 +1,9 @@
 """The teamserver's time: the referee box's game time, made continuous across phases.
 
-The referee box's GameState carries the game time of the current phase (reset at every phase)
-once a second. :class:`MatchClock` turns that into one monotonic clock: it advances by the game
-time that passed between GameStates (a new phase adds its own time from its start), and between
-GameStates it extrapolates with the wall clock at the observed rate of game time per wall second,
+The referee box's GameState carries its game time once a second, reset on entering EXPLORATION
+and PRODUCTION only. :class:`MatchClock` turns that into one monotonic clock: it advances by the
+game time that passed between GameStates (those two phases add their own time from their start),
+and between GameStates it extrapolates with the wall clock at the observed rate of game time per wall second,
 never by more than ``max_extrapolation`` game seconds. A paused game stops the clock. Everything
 that decides on time (robot timeouts, re-sends, schedulers) reads this clock, so the teamserver
 plays the same at any simulation speed. The clock starts at 0 with the first GameState it sees.
@@ -13,6 +13,10 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+
+from wireformat.msgs.llsf_msgs import GameState_pb2
+
+_RESETTING_PHASES = (GameState_pb2.GameState.EXPLORATION, GameState_pb2.GameState.PRODUCTION)
 
 RATE_WINDOW = 2.0
 """Wall seconds over which the speed of game time is measured."""
@@ -40,7 +44,10 @@ class MatchClock:
         """A GameState arrived; returns the clock's time."""
         wall = self._wall()
         if self._phase is not None:
-            advance = phase_time - self._phase_time if phase == self._phase else phase_time
+            # Only entering EXPLORATION or PRODUCTION resets the game time (rules-2016 4.2);
+            # POST_GAME, for one, goes on from the production time.
+            resets = phase != self._phase and phase in _RESETTING_PHASES
+            advance = phase_time if resets else phase_time - self._phase_time
             if advance > 0:
                 self._base += advance
         if running and self._running and self._ref is not None:

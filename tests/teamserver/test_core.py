@@ -306,6 +306,20 @@ def test_a_resend_before_the_commit_is_acknowledged_only_with_the_commit() -> No
     assert acks() == ([9, 9], [task.taskId, task.taskId])
 
 
+def test_match_clock_goes_on_from_production_into_post_game() -> None:
+    """The referee box resets the game time only on entering EXPLORATION or PRODUCTION: at
+    POST_GAME it keeps the production time, which must not be counted twice."""
+    wall = [0.0]
+    clock = MatchClock(wall=lambda: wall[0], rate=1.0, max_extrapolation=2.0)
+    clock.update(GS.EXPLORATION, 0.0, True)
+    wall[0] = 1.0
+    clock.update(GS.PRODUCTION, 0.0, True)
+    wall[0] = 901.0
+    assert clock.update(GS.PRODUCTION, 900.0, True) == 900.0
+    wall[0] = 901.5
+    assert clock.update(GS.POST_GAME, 900.5, False) == 900.5
+
+
 def test_match_clock_learns_the_speed_of_game_time() -> None:
     wall = [0.0]
     clock = MatchClock(wall=lambda: wall[0], rate=1.0, max_extrapolation=2.0)
