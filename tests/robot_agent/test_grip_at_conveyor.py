@@ -137,10 +137,9 @@ def test_place_onto_an_empty_conveyor_input_succeeds(trial: int) -> None:
 def test_a_start_with_the_tag_out_of_view_fails_before_the_gripper_acts() -> None:
     """The known limit behind the few failures of the benchmark (3 of 600 with `--trials 300`,
     PICK and PLACE): the start offset (here 0.2 rad askew, 0.1 m off) leaves the input tag 0.7
-    degrees outside the tag
-    camera's 70 degree view, the machine is never verified and the first stage fails after
-    ``lost_limit``. The plans meet it earlier: ``alignment`` tests ``facing_machine`` at the
-    way-point before it aligns."""
+    degrees outside the tag camera's 70 degree view, the machine is never verified and the
+    first stage fails after ``lost_limit``. The plans meet it earlier: ``alignment`` tests
+    ``facing_machine`` at the way-point before it aligns."""
     state = _grip_trial(201, StationPoint.CONVEYOR_INPUT, GripAction.PLACE)
     assert state is not None and state.status is SkillStatus.FAIL
     assert state.reason is not None and "no tag visible" in state.reason
