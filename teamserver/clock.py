@@ -4,9 +4,10 @@ The referee box's GameState carries its game time once a second, reset on enteri
 and PRODUCTION only. :class:`MatchClock` turns that into one monotonic clock: it advances by the
 game time that passed between GameStates (those two phases add their own time from their start),
 and between GameStates it extrapolates with the wall clock at the observed rate of game time per
-wall second, never by more than ``max_extrapolation`` game seconds. A paused game stops the clock. Everything
-that decides on time (robot timeouts, re-sends, schedulers) reads this clock, so the teamserver
-plays the same at any simulation speed. The clock starts at 0 with the first GameState it sees.
+wall second, never by more than ``max_extrapolation`` game seconds. A paused game stops the
+clock. Everything that decides on time (robot timeouts, re-sends, schedulers) reads this clock,
+so the teamserver plays the same at any simulation speed. The clock starts at 0 with the first
+GameState it sees.
 """
 
 from __future__ import annotations
