@@ -201,6 +201,10 @@ class RefboxService:
                 )
                 return
             self._sim_clients.add(client)
+            # Every datagram that arrived before this sync belongs before its tick (a robot's
+            # prepare sent before it acknowledged the step the simulator now announces).
+            for peer in self.peers.values():
+                peer.drain()
             first = self._last_tick == float("-inf")
             moved = self.clock.follow_simulator(_seconds(message.sim_time))
             self._feed(message, TcpClient(client))

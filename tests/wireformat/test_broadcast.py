@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import socket
+
 import pytest
 
 from tests.wireformat.netutil import eventually, free_udp_port
-from wireformat.codec import CryptoSettings
+from wireformat.codec import CryptoSettings, MessageCodec
 from wireformat.crypto import Cipher
 from wireformat.errors import CryptoModeMismatch, FrameTooLarge, ProtocolError
 from wireformat.msgs.llsf_msgs import AttentionMessage_pb2, GameState_pb2
@@ -135,3 +137,20 @@ async def test_three_programs_of_one_team_on_one_host_all_receive_a_broadcast() 
 
 def test_local_addresses_include_loopback() -> None:
     assert "127.0.0.1" in local_ipv4_addresses()
+
+
+@pytest.mark.asyncio(loop_factories=["asyncio"])
+async def test_drain_takes_in_every_waiting_datagram_at_once_in_order() -> None:
+    """The event loop hands a datagram socket one datagram per round; ``drain`` takes in all
+    that are waiting, before the loop runs again (the referee box does this before a tick)."""
+    port = free_udp_port()
+    inbox = Inbox()
+    codec = MessageCodec()
+    async with inbox.peer("127.0.0.1", free_udp_port(), port) as peer:
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as raw:
+            for sec in (1, 2, 3):  # on loopback, sendto queues at the receiver at once
+                raw.sendto(codec.encode(game_state(sec)), ("127.0.0.1", port))
+            raw.sendto(b"garbage", ("127.0.0.1", port))
+            assert peer.drain() == 4  # no await in between: the loop has not run
+        assert [r.message for r in inbox.messages] == [game_state(s) for s in (1, 2, 3)]
+        assert len(inbox.errors) == 1 and peer.drain() == 0

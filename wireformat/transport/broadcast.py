@@ -92,6 +92,7 @@ class BroadcastPeer(asyncio.DatagramProtocol):
         self.stats = TransportStats()
         self._own: frozenset[tuple[str, int]] = frozenset()
         self._transport: asyncio.DatagramTransport | None = None
+        self._sock: socket.socket | None = None
 
     # -- lifecycle -------------------------------------------------------------------------
     async def start(self) -> None:
@@ -111,11 +112,33 @@ class BroadcastPeer(asyncio.DatagramProtocol):
         self._own = frozenset((addr, self.recv_port) for addr in local_ipv4_addresses())
         loop = asyncio.get_running_loop()
         await loop.create_datagram_endpoint(lambda: self, sock=sock)
+        self._sock = sock
 
     def close(self) -> None:
         if self._transport is not None:
             self._transport.close()
             self._transport = None
+        self._sock = None
+
+    def drain(self, limit: int = 1000) -> int:
+        """Take in now every datagram already waiting in the socket (at most ``limit``), as if
+        the event loop had delivered them; returns how many. The event loop hands a datagram
+        socket one datagram per round, so without this two datagrams that arrived before a
+        message on another socket may be handled one before and one after it."""
+        if self._sock is None or self._transport is None:
+            return 0
+        taken = 0
+        while taken < limit:
+            try:
+                data, addr = self._sock.recvfrom(65536)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError as exc:  # e.g. ICMP port unreachable reported on this socket
+                self.error_received(exc)
+                break
+            taken += 1
+            self.datagram_received(data, addr)
+        return taken
 
     async def __aenter__(self) -> BroadcastPeer:
         await self.start()
