@@ -121,6 +121,7 @@ class SimulationHub:
         self._pacer = _Pacer(self.config.speed)
         self.tick = 0
         self._tick_open = False  # lockstep: SimTick sent, waiting for acks
+        self._tick_held = False  # lockstep: tick stepped, its SimTick waits for the refbox
         self._sync_schedule = TimeSyncSchedule(
             TimeSyncPolicy(self.config.time_sync_hz, self.config.time_sync_wall_hz),
             world.clock.rate_hz,
@@ -350,6 +351,13 @@ class SimulationHub:
         needed = self.config.expected_robots if self.tick == 0 else 1
         if not active or len(active) < needed:
             return  # the start waits for the expected robots; later, for anyone at all
+        if self._tick_held:
+            # The robots hear of a tick only once the referee box has taken its sync: what they
+            # send it in reply then always lands after that sync and before the next one.
+            if self.waiting_for_refbox:
+                return
+            self._send_tick()
+            return
         if self._tick_open:
             if any(s.acked_tick != self.tick for s in active) or self.waiting_for_refbox:
                 return
@@ -361,12 +369,20 @@ class SimulationHub:
         self.tick += 1
         self.stats.ticks += 1
         self._flush(now)
+        if self.waiting_for_refbox:
+            self._tick_held = True
+            return
+        self._send_tick()
+
+    def _send_tick(self) -> None:
+        """Lockstep: the SimTick of the tick just stepped; the robots' acks open the next."""
         tick_msg = SimRobotLink_pb2.SimTick(tick=self.tick)
         t = self.world.time_ns
         tick_msg.sim_time.sec, tick_msg.sim_time.nsec = t // NS_PER_S, t % NS_PER_S
         for sid, s in sorted(self._sessions.items()):
             if s.state is SessionState.ACTIVE:
                 self._out.append((sid, tick_msg))
+        self._tick_held = False
         self._tick_open = True
 
     def _apply_inputs(self) -> None:

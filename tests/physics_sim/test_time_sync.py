@@ -99,15 +99,21 @@ def test_lockstep_with_the_emulator_syncs_every_tick_and_waits_for_its_echo() ->
     hub, now = _opened_hub(ClockMode.LOCKSTEP, acked=True, steps_per_tick=1, time_sync_hz=60.0)
     sid = hub.connect()
     hub.receive(sid, L.SimRobotHello(team_color=0, robot_number=1))
+    hub.drain_robot_messages()  # the welcome
     for tick in range(1, 50):
         hub.poll(now)  # all at one wall instant: no wall limit with acknowledgements
         (sync,) = hub.drain_refbox_messages()
         assert isinstance(sync, SimTimeSync_pb2.SimTimeSync)
         assert _sync_ns(sync) == hub.world.clock.time_ns and hub.tick == tick
-        hub.receive(sid, L.SimTickAck(tick=tick))
+        # the robots hear of the tick only once the referee box took its sync
+        assert not any(isinstance(m, L.SimTick) for _s, m in hub.drain_robot_messages())
         hub.poll(now)
-        assert hub.tick == tick  # the barrier: no echo yet
+        assert hub.tick == tick and hub.drain_refbox_messages() == []  # the barrier
         hub.on_refbox_time(_sync_ns(sync))
+        hub.poll(now)
+        ticks = [m.tick for _s, m in hub.drain_robot_messages() if isinstance(m, L.SimTick)]
+        assert ticks == [tick] and hub.tick == tick
+        hub.receive(sid, L.SimTickAck(tick=tick))
 
 
 @settings(max_examples=1000)  # a scheduler, not a codec: 1,000 examples also in CI
