@@ -9,8 +9,9 @@ there under ``nice`` and prints the score of each target. A surviving mutant mus
 test or explained, one line each, in docs/mutation-survivors.md; the command exits 1 while a
 survivor is neither. Needs the dev extras (``pip install -e ".[dev]"``).
 
-To add a module (the team layer's knowledge base, schedulers and executive will join): append a
-``Target`` with its file and, if only part of the file holds rules, the functions to mutate.
+To add a module: append a ``Target`` with its file, the test folders that judge it and, if only
+part of the file holds rules, the functions to mutate. A run uses the test folders of the targets
+it mutates (the team layer's tests are not run for a mutant of the wire format, and back).
 """
 
 from __future__ import annotations
@@ -36,16 +37,22 @@ PACKAGES = (
     "physics_sim",
     "rcll_cli",
     "match_runner",
+    "teamserver",
+    "robot_agent",
 )
-#: Tests that judge the mutants (each mutant runs only the tests that reach its function).
-TEST_DIRS = ("tests/wireformat", "tests/refbox_emulator", "tests/physics_sim")
-#: Network tests repeat the unit tests' rules through sockets, and tests that start the CLI as a
+WIRE, REFBOX, SIM = ("tests/wireformat",), ("tests/refbox_emulator",), ("tests/physics_sim",)
+TEAMSERVER, AGENT = ("tests/teamserver",), ("tests/robot_agent",)
+#: Network tests repeat the unit tests' rules through sockets, and tests that start a program as a
 #: subprocess do not see the mutants; leaving them out keeps a run short and its verdicts free of
-#: timing on a loaded machine.
+#: timing on a loaded machine. The light classifier's held-out image tests judge a trained model,
+#: not a rule a one-line mutant could break (the executive's and schedulers' tests do not reach it).
 PYTEST_ARGS = (
     "-m",
     "not network and not e2e",
     "--ignore=tests/refbox_emulator/test_referee_cli.py",
+    "--ignore=tests/teamserver/test_settings_cli.py",
+    "--ignore=tests/robot_agent/test_agent_process.py",
+    "--ignore=tests/robot_agent/vision",
     "--deselect=tests/wireformat/test_cli.py::test_module_and_rcll_entry_points",
     "--deselect=tests/wireformat/test_cli.py::test_sniff_prints_udp_and_tcp_messages",
     "-p",
@@ -59,9 +66,12 @@ DETECTED = frozenset({"killed", "timeout", "segfault"})
 
 @dataclass(frozen=True)
 class Target:
-    """A source file to mutate; ``functions`` limits it (``Class.method`` or ``function``)."""
+    """A source file to mutate, the test folders that judge its mutants (each mutant runs only
+    the tests there that reach its function); ``functions`` limits it (``Class.method`` or
+    ``function``)."""
 
     path: str
+    tests: tuple[str, ...]
     functions: tuple[str, ...] = ()
 
     @property
@@ -85,20 +95,30 @@ class Target:
 
 
 TARGETS = (
-    Target("wireformat/codec.py"),
-    Target("wireformat/crypto.py"),
-    Target("wireformat/frame.py"),
-    Target("refbox_emulator/scoring.py"),
-    Target("refbox_emulator/delivery.py"),
-    Target("refbox_emulator/exploration.py"),
-    Target("refbox_emulator/machines.py"),
+    Target("wireformat/codec.py", WIRE),
+    Target("wireformat/crypto.py", WIRE),
+    Target("wireformat/frame.py", WIRE),
+    Target("refbox_emulator/scoring.py", REFBOX),
+    Target("refbox_emulator/delivery.py", REFBOX),
+    Target("refbox_emulator/exploration.py", REFBOX),
+    Target("refbox_emulator/machines.py", REFBOX),
     # The gripper rules live in the world: which point, tolerance, outcome, where a workpiece falls.
     Target(
         "physics_sim/world.py",
+        SIM,
         ("World._target", "World._finish_grip", "World._drop", "World._grip_result"),
     ),
-    Target("physics_sim/lidar.py"),
-    Target("physics_sim/link.py"),
+    Target("physics_sim/lidar.py", SIM),
+    Target("physics_sim/link.py", SIM),
+    # The team layer's rules: the knowledge base, the schedulers, the plan executive.
+    Target("teamserver/knowledge.py", TEAMSERVER),
+    Target("teamserver/schedulers/exploration.py", TEAMSERVER),
+    Target("teamserver/schedulers/random_baseline.py", TEAMSERVER),
+    Target("teamserver/schedulers/production.py", TEAMSERVER),
+    Target("robot_agent/executive/kernel.py", AGENT),
+    Target("robot_agent/executive/goals.py", AGENT),
+    Target("robot_agent/executive/steps.py", AGENT),
+    Target("robot_agent/executive/plans.py", AGENT),
 )
 
 
@@ -124,13 +144,18 @@ def _toml_list(items: list[str] | tuple[str, ...]) -> str:
     return "[" + ", ".join(json.dumps(i) for i in items) + "]"
 
 
+def _test_dirs(targets: list[Target]) -> list[str]:
+    """The test folders of the chosen targets, each once, in their order."""
+    return list(dict.fromkeys(d for t in targets for d in t.tests))
+
+
 def _mutmut_table(targets: list[Target]) -> str:
     return (
         "\n[tool.mutmut]\n"
         f"source_paths = {_toml_list(PACKAGES)}\n"
         f"only_mutate = {_toml_list([t.path for t in targets])}\n"
         f"pytest_add_cli_args = {_toml_list(PYTEST_ARGS)}\n"
-        f"pytest_add_cli_args_test_selection = {_toml_list(TEST_DIRS)}\n"
+        f"pytest_add_cli_args_test_selection = {_toml_list(_test_dirs(targets))}\n"
         "use_git_change_detection = false\n"
     )
 
