@@ -5,7 +5,6 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import math
-import signal
 import sys
 from pathlib import Path
 
@@ -18,6 +17,7 @@ from physics_sim.refbox_gate import GateConfig
 from physics_sim.service import SimService, SimServiceSettings
 from physics_sim.world import World
 from rcll_cli.logs import configure_logging, log_options
+from rcll_cli.shutdown import stop_on_signals
 from wireformat.cli_params import EndpointParam
 
 
@@ -220,9 +220,7 @@ async def _run(hub: SimulationHub, settings: SimServiceSettings) -> str | None:
     service = SimService(hub, settings)
     await service.start()
     stop = asyncio.Event()
-    loop = asyncio.get_running_loop()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        loop.add_signal_handler(sig, stop.set)
+    stop_on_signals(stop)
     waiters = [asyncio.ensure_future(stop.wait()), asyncio.ensure_future(service.refused.wait())]
     await asyncio.wait(waiters, return_when=asyncio.FIRST_COMPLETED)
     for waiter in waiters:

@@ -11,6 +11,7 @@ from pathlib import Path
 import click
 
 from rcll_cli.logs import configure_logging, log_options
+from rcll_cli.shutdown import stop_on_signals
 from refbox_emulator.config import EmulatorConfig, MachineDriver, load_config, load_fixture
 from refbox_emulator.engine import RefereeBox
 from refbox_emulator.service import RefboxService
@@ -203,8 +204,7 @@ async def _run(engine: RefereeBox, settings: RefboxSettings) -> None:
     await service.start()
     loop = asyncio.get_running_loop()
     stop = asyncio.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        loop.add_signal_handler(sig, stop.set)
+    stop_on_signals(stop)
     with contextlib.suppress(NotImplementedError, AttributeError):
         loop.add_signal_handler(signal.SIGUSR1, service.write_report)
     waiters = [asyncio.ensure_future(stop.wait())]

@@ -7,13 +7,13 @@ command runs, and OpenCV only off the event loop after the simulator welcomed th
 from __future__ import annotations
 
 import asyncio
-import signal
 import sys
 from pathlib import Path
 
 import click
 
 from rcll_cli.logs import configure_logging, log_options
+from rcll_cli.shutdown import stop_on_signals
 
 
 def _parse(parse: object, text: str | None, what: str) -> object:
@@ -90,8 +90,7 @@ async def _run_agent(settings: object) -> int:
     service = AgentService(settings)
     loop = asyncio.get_running_loop()
     stop = asyncio.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        loop.add_signal_handler(sig, stop.set)
+    stop_on_signals(stop)
     code = 0
     try:
         await service.start()

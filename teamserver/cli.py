@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import asyncio
-import signal
 import sys
 from pathlib import Path
 from typing import Any
@@ -12,6 +11,7 @@ import click
 from pydantic import ValidationError
 
 from rcll_cli.logs import configure_logging, log_options
+from rcll_cli.shutdown import stop_on_signals
 
 
 def _pair(text: str | None, what: str) -> tuple[int, int] | None:
@@ -85,9 +85,7 @@ async def _run(settings: Any) -> None:
     service = TeamserverService(settings)
     await service.start()
     stop = asyncio.Event()
-    loop = asyncio.get_running_loop()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        loop.add_signal_handler(sig, stop.set)
+    stop_on_signals(stop)
     try:
         await stop.wait()
     finally:

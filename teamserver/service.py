@@ -96,7 +96,12 @@ class TeamserverService:
             self._task = None
         self.refbox.close()
         await self.robots.close()
-        await self.store.close()
+        await self.store.close()  # commits every row still queued
+        w = self.store.writer.stats
+        log.info(
+            "teamserver stopped", rows=w.rows, batches=w.batches, failures=w.failures,
+            pending=self.store.writer.pending,
+        )  # fmt: skip
 
     async def __aenter__(self) -> TeamserverService:
         await self.start()

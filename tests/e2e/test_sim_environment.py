@@ -25,7 +25,13 @@ from typing import Any
 import pytest
 
 from examples.c0_scenario import ROBOT_LEAD_STEPS, Outcome, run_demo
+from tests.conftest import UNIT
 from tests.e2e.timing import allowed_lateness, compare_times, transitions
+
+#: Liveness bounds (wall seconds), never verdicts: one game of the module's fixture, and the
+#: first test's wait for all five games. A loaded or slow machine raises RCLL_TEST_UNIT.
+GAME_LIVENESS = 600 * UNIT
+MODULE_LIVENESS = 5 * GAME_LIVENESS
 
 # F16 light codes (rules-2016.md 8.0): BS Y, DS R+Y+G, RS1 G+Y, RS2 R, CS1 R+G, CS2 R+Y
 F16_LAMPS = {
@@ -128,18 +134,18 @@ def games(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[dict[str,
     results = {}
     for mode in ("lockstep", "lockstep-again", "fast", "realtime", "plain-link"):
         run_dir = tmp_path_factory.mktemp(f"run-{mode}")
-        results[mode] = asyncio.run(asyncio.wait_for(run_game(mode, run_dir), 600))
+        results[mode] = asyncio.run(asyncio.wait_for(run_game(mode, run_dir), GAME_LIVENESS))
     return results
 
 
-@pytest.mark.timeout(1500)
+@pytest.mark.timeout(MODULE_LIVENESS)
 @pytest.mark.parametrize("mode", ["lockstep", "lockstep-again", "fast", "realtime", "plain-link"])
 def test_c0_game_end_to_end(games: dict[str, tuple[dict[str, Any], Outcome]], mode: str) -> None:
     report, outcome = games[mode]
     check_game(report, outcome)
 
 
-@pytest.mark.timeout(1500)
+@pytest.mark.timeout(MODULE_LIVENESS)
 @pytest.mark.parametrize("mode", ["lockstep-again", "fast", "realtime", "plain-link"])
 def test_same_game_at_every_speed(
     games: dict[str, tuple[dict[str, Any], Outcome]], mode: str
@@ -147,7 +153,7 @@ def test_same_game_at_every_speed(
     assert_same_game(games["lockstep"][0], games[mode][0])
 
 
-@pytest.mark.timeout(1500)
+@pytest.mark.timeout(MODULE_LIVENESS)
 def test_lockstep_is_reproducible(games: dict[str, tuple[dict[str, Any], Outcome]]) -> None:
     """Two lockstep games are the same game to the last game time."""
     a, b = games["lockstep"][0], games["lockstep-again"][0]
@@ -162,7 +168,7 @@ def test_lockstep_is_reproducible(games: dict[str, tuple[dict[str, Any], Outcome
     ]
 
 
-@pytest.mark.timeout(1500)
+@pytest.mark.timeout(MODULE_LIVENESS)
 @pytest.mark.parametrize("mode", ["fast", "realtime"])
 def test_machine_state_times_at_every_speed(
     games: dict[str, tuple[dict[str, Any], Outcome]], mode: str
