@@ -1,7 +1,8 @@
 """The command lines of a match's team programs: one teamserver per team and one robot agent per
-robot, all on loopback, every UDP channel sent to the loopback broadcast address so that every
-program of a team hears the referee box. Ports mirror the referee box's pairs (it sends the
-public channel to 4444 and listens on 4445, so a team program listens on 4444 and sends to 4445).
+robot, all on loopback, every UDP channel sent to a broadcast address (``udp_host``, by default
+the loopback one) so that every program of a team hears the referee box. Ports mirror the
+referee box's pairs (it sends the public channel to 4444 and listens on 4445, so a team program
+listens on 4444 and sends to 4445).
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
-from match_runner.match_settings import LOOPBACK_BROADCAST, MatchSettings, TeamEntry
+from match_runner.match_settings import MatchSettings, TeamEntry
 from match_runner.processes import python_module
 from match_runner.sim_env import Ports
 
@@ -48,7 +49,7 @@ def teamserver_args(settings: MatchSettings, team: TeamEntry) -> list[str]:
         "--scheduler", team.scheduler, "--k", str(team.k), "--o-min", str(team.o_min),
         "--production" if "production" in settings.phases else "--no-production",
         "--seed", str(settings.seed),
-        "--refbox-host", LOOPBACK_BROADCAST,
+        "--refbox-host", settings.udp_host,
         "--public", _mirrored(p.public), "--team", _mirrored(team_channel(p, team.color)),
         "--robot-port", str(robot_server_port(p, team.color)),
         "--game-speed", str(_first_speed(settings)),
@@ -66,7 +67,7 @@ def agent_args(settings: MatchSettings, team: TeamEntry, number: int) -> list[st
         "--key", team.key,
         "--sim", f"{HOST}:{p.robots}",
         "--teamserver", f"{HOST}:{robot_server_port(p, team.color)}",
-        "--refbox-host", LOOPBACK_BROADCAST,
+        "--refbox-host", settings.udp_host,
         "--public", _mirrored(p.public), "--team", _mirrored(team_channel(p, team.color)),
         "--log-level", settings.log_level,
         "--log-file", str(run / f"agent-{team.color}-{number}.log.jsonl"),

@@ -28,8 +28,9 @@ from match_runner.commands import (
     store_path,
     teamserver_args,
 )
-from match_runner.match_settings import LOOPBACK_BROADCAST, MatchSettings
+from match_runner.match_settings import MatchSettings
 from match_runner.match_summary import build_summary
+from match_runner.observed_summary import observed_summary
 from match_runner.ports import PortInUse, check_free
 from match_runner.processes import Child
 from match_runner.progress import MatchProgress
@@ -39,6 +40,8 @@ from match_runner.team_logs import TeamLog
 
 POLL = 0.25  # wall seconds between looks at the game and the children
 STALL = 120.0  # wall seconds a running game's clock may stand still before the match fails
+SETTLE = 10.0  # wall seconds to wait for the referee box's messages after game over
+REPORT_WAIT = 10.0  # wall seconds to wait for an external emulator's game report
 
 
 class MatchError(RuntimeError):
@@ -56,30 +59,24 @@ class Match:
     ) -> None:
         self.settings = s = settings
         self.run_dir = s.run_dir
-        names = {t.color: t.name for t in s.teams}
-        self.env = SimEnvironment(
-            SimEnvSettings(
-                run_dir=s.run_dir, seed=s.seed, fixture=s.fixture, speed=s.speed,
-                lockstep=s.lockstep, expected_robots=s.robots, ports=s.ports,
-                cyan=names.get("cyan"), magenta=names.get("magenta"),
-                team_keys=tuple((t.name, t.key) for t in s.teams),
-                processing_time_scale=s.processing_time_scale, udp_host=LOOPBACK_BROADCAST,
-                startup_timeout=s.startup_timeout,
-            )
-        )  # fmt: skip
+        self.env = None if s.referee_only else SimEnvironment(self._env_settings())
+        starts = not s.referee_only
         self.teamservers = {
             t.color: Child(f"teamserver-{t.color}", teamserver_args(s, t), self._out(t.color))
             for t in s.teams
+            if starts
         }
         self.agents = [
             Child(name, agent_args(s, t, n), s.run_dir / f"{name}.out")
             for t in s.teams
             for n, name in enumerate(t.robot_names(), start=1)
+            if starts
         ]
         self.team_logs: dict[str, TeamLog] = {
             t.color: TeamLog(s.run_dir / f"teamserver-{t.color}.log.jsonl") for t in s.teams
         }
-        self.referee = Referee("127.0.0.1", s.ports.refbox_tcp)
+        host, port = s.refbox or ("127.0.0.1", s.ports.refbox_tcp)
+        self.referee = Referee(host, port)
         self.progress = MatchProgress(s, self.referee.view, self.team_logs)
         self._on_progress = on_progress
         self._stop = stop or asyncio.Event()
@@ -87,13 +84,33 @@ class Match:
         self._requested: str | None = None  # the phase change last asked of the referee box
         self.summary: dict[str, Any] | None = None
 
+    def _env_settings(self) -> SimEnvSettings:
+        """The emulator and the simulator; with an external referee box, the simulator only,
+        following it as a real refbox (the referee names the teams there)."""
+        s = self.settings
+        external = s.refbox is not None
+        names = {} if external else {t.color: t.name for t in s.teams}
+        return SimEnvSettings(
+            run_dir=s.run_dir, seed=s.seed, fixture=s.fixture, speed=s.speed,
+            lockstep=s.lockstep, expected_robots=s.robots, ports=s.ports,
+            cyan=names.get("cyan"), magenta=names.get("magenta"),
+            team_keys=tuple((t.name, t.key) for t in s.teams),
+            processing_time_scale=s.processing_time_scale, udp_host=s.udp_host,
+            startup_timeout=s.startup_timeout, external_refbox=external,
+            host=s.refbox[0] if s.refbox else "127.0.0.1",
+        )  # fmt: skip
+
     def _out(self, color: str) -> Path:
         return self.run_dir / f"teamserver-{color}.out"
 
     @property
     def children(self) -> list[Child]:
-        """Every process of the match, in start order."""
-        return [self.env.refbox, self.env.simulator, *self.teamservers.values(), *self.agents]
+        """Every process the match starts, in start order."""
+        env: list[Child] = []
+        if self.env is not None:
+            own_refbox = [] if self.settings.refbox else [self.env.refbox]
+            env = [*own_refbox, self.env.simulator]
+        return [*env, *self.teamservers.values(), *self.agents]
 
     # -- the match -------------------------------------------------------------------------
     async def play(self) -> dict[str, Any]:
@@ -115,6 +132,34 @@ class Match:
 
     async def _start(self) -> None:
         s = self.settings
+        if s.refbox is not None:
+            await self._meet_the_referee_box()
+        if not s.referee_only:
+            await self._start_processes()
+        await self._wait_for_robots()
+        if s.refbox is None:
+            await self.referee.start(s.startup_timeout)
+        else:  # the emulator was given the names at its start; an external one is named now
+            for team in s.teams:
+                self.referee.name_team(team.color, team.name)
+        self.referee.start_game()
+        self.referee.set_phase(s.phases[0])
+
+    async def _meet_the_referee_box(self) -> None:
+        """An external referee box must answer and not have played yet, before anything
+        starts (a game it played already would mix into this match's points)."""
+        await self.referee.start(self.settings.startup_timeout)
+        await self.referee.first_game_state(self.settings.startup_timeout)
+        view = self.referee.view
+        if view.phase != "PRE_GAME":
+            raise MatchError(
+                f"the referee box at {self.referee.address} is in {view.phase} "
+                f"({view.state}), not PRE_GAME: restart it for a new match"
+            )
+
+    async def _start_processes(self) -> None:
+        s = self.settings
+        assert self.env is not None  # not referee-only
         if s.robots:
             missing = agent_program_missing(s.agent_module)
             if missing:
@@ -129,10 +174,6 @@ class Match:
             await start_child(child, log, "teamserver ready", s.startup_timeout, s.ports)
         for agent in self.agents:
             await agent.start()
-        await self._wait_for_robots()
-        await self.referee.start(s.startup_timeout)
-        self.referee.start_game()
-        self.referee.set_phase(s.phases[0])
 
     async def _wait_for_robots(self) -> None:
         """Until every teamserver attached all its robots (they beacon on the team link)."""
@@ -174,6 +215,8 @@ class Match:
             if self._on_progress is not None:
                 self._on_progress(self.progress)
             if view.phase == "POST_GAME":
+                if self.settings.refbox is not None:
+                    await self._settle()
                 return "game over"
             self._referee_decides()
             if view.game_time != last_time or view.state != "RUNNING":
@@ -182,6 +225,17 @@ class Match:
                 raise MatchError(f"the game clock stood still for {STALL:g} s at {last_time:.1f}")
             await asyncio.sleep(POLL)
         return "interrupted"
+
+    async def _settle(self) -> None:
+        """After game over, one more GameState and MachineInfo: the ones that carry the last
+        awards and verdicts (a GameState lags an award by a tick). A liveness bound only."""
+        record = self.referee.record
+        seen = (record.game_states, record.machine_infos)
+        deadline = time.monotonic() + SETTLE
+        while time.monotonic() < deadline and not self._stop.is_set():
+            if record.game_states > seen[0] and record.machine_infos > seen[1]:
+                return
+            await asyncio.sleep(0.05)
 
     def _referee_decides(self) -> None:
         """Phase changes the match's settings ask for, as a referee would make them."""
@@ -209,9 +263,11 @@ class Match:
         for group in (self.agents, list(self.teamservers.values())):
             results = await asyncio.gather(*(c.stop() for c in group))
             codes.update({c.name: r for c, r in zip(group, results, strict=True)})
-        await self.env.stop()
-        codes["simulator"] = self.env.simulator.returncode
-        codes["refbox"] = self.env.refbox.returncode
+        if self.env is not None:
+            await self.env.stop()
+            codes["simulator"] = self.env.simulator.returncode
+            if self.settings.refbox is None:
+                codes["refbox"] = self.env.refbox.returncode
         outcome = {
             **outcome,
             "wall_seconds": round(time.time() - self._started, 3),
@@ -220,7 +276,40 @@ class Match:
         stores: dict[str, Path] = {
             t.color: store_path(self.run_dir, t.color) for t in self.settings.teams
         }
-        summary = build_summary(self.settings, self.env.report(), stores, outcome)
+        summary = await self._summary(stores, outcome)
         (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
         self.summary = summary
         return summary
+
+    async def _summary(self, stores: dict[str, Path], outcome: dict[str, Any]) -> dict[str, Any]:
+        """From the emulator's game report (ours, or an external emulator's ``refbox_report``
+        once written), else from what the referee saw over TCP."""
+        s = self.settings
+        report: dict[str, Any] | None = None
+        if s.refbox is None and self.env is not None:
+            report = self.env.report()
+        elif s.refbox_report is not None:
+            report = await fresh_report(s.refbox_report, self._started, REPORT_WAIT)
+            if report is None:
+                outcome = {**outcome, "report_missing": str(s.refbox_report)}
+        if report is None and s.refbox is not None:
+            view, record = self.referee.view, self.referee.record
+            return observed_summary(s, view, record, stores, outcome)
+        return {**build_summary(s, report, stores, outcome), "source": "referee box report"}
+
+
+async def fresh_report(path: Path, since: float, wait: float) -> dict[str, Any] | None:
+    """The game report at ``path`` once it is of this game (written after ``since``, a
+    finished game), waiting up to ``wait`` wall seconds; None if none came."""
+    deadline = time.monotonic() + wait
+    while True:
+        try:
+            if path.stat().st_mtime >= since:
+                report = json.loads(path.read_text())
+                if isinstance(report, dict) and report.get("phase") == "POST_GAME":
+                    return report
+        except (OSError, ValueError):
+            pass
+        if time.monotonic() > deadline:
+            return None
+        await asyncio.sleep(0.2)

@@ -12,12 +12,50 @@ from typing import Any
 import click
 
 from match_runner.match import Match, MatchError
-from match_runner.match_settings import PHASES, Color, MatchSettings, TeamEntry
+from match_runner.match_settings import (
+    LOOPBACK_BROADCAST,
+    PHASES,
+    Color,
+    MatchSettings,
+    TeamEntry,
+)
 from match_runner.match_summary import summary_table
 from match_runner.progress import MatchProgress
 from match_runner.sim_env import Ports
+from wireformat.cli_params import ENDPOINT
 
 EXIT_NOT_PLAYED, EXIT_INTERRUPTED = 1, 130
+#: a real refbox's local setup (its config's comm/*-peer send-port/recv-port)
+REFBOX_CHANNELS = {"public": (4444, 4445), "cyan": (4441, 4446), "magenta": (4442, 4447)}
+
+
+def channel_pair(text: str | None, what: str) -> tuple[int, int] | None:
+    """``SEND/RECV`` (the referee box's own ports) -> ``(send, recv)``."""
+    if text is None:
+        return None
+    send, sep, recv = text.partition("/")
+    if not sep or not send.isdigit() or not recv.isdigit():
+        raise click.BadParameter(f"{what} wants SEND/RECV ports, e.g. 4441/4446, got {text!r}")
+    return int(send), int(recv)
+
+
+def match_ports(
+    port_base: int, refbox: tuple[str, int] | None, channels: dict[str, str | None]
+) -> Ports:
+    """The match's ports: every one from ``--port-base``; with an external referee box, its
+    TCP port and channel pairs from ``--refbox`` and ``--refbox-public/cyan/magenta``."""
+    pairs = {name: channel_pair(text, f"--refbox-{name}") for name, text in channels.items()}
+    if refbox is None:
+        given = [f"--refbox-{name}" for name, pair in pairs.items() if pair is not None]
+        if given:
+            raise click.BadParameter(f"{', '.join(given)} only with --refbox HOST:PORT")
+        return Ports.offset(port_base)
+    own = Ports.offset(port_base)
+    chosen = {name: pairs[name] or REFBOX_CHANNELS[name] for name in REFBOX_CHANNELS}
+    return Ports(
+        refbox_tcp=refbox[1], public=chosen["public"], cyan=chosen["cyan"],
+        magenta=chosen["magenta"], robots=own.robots, teamservers=own.teamservers,
+    )  # fmt: skip
 
 
 def per_team(values: tuple[str, ...], what: str) -> dict[str, str]:
@@ -93,6 +131,27 @@ def _teams(
 @click.option("--port-base", type=int, default=4440, show_default=True,
               help="Shift every port (4440: refbox 4444, 4441-4447; simulator 4450; "
               "teamservers 4460/4461).")  # fmt: skip
+@click.option("--refbox", type=ENDPOINT,
+              help="Play against this running referee box (a real 2016-1 refbox) instead of "
+              "starting the emulator; give its team names and keys with --name, --key.")  # fmt: skip
+@click.option("--refbox-udp-host", "udp_host", default=LOOPBACK_BROADCAST, show_default=True,
+              help="Where the team programs send the referee box's UDP channels (and the "
+              "emulator sends them): a broadcast address, so that every program of a team "
+              "hears it; a real refbox must send its peers there too.")  # fmt: skip
+@click.option("--refbox-public", help="With --refbox: its public channel's SEND/RECV ports "
+              "(its config's public-peer send-port/recv-port) [4444/4445].")  # fmt: skip
+@click.option("--refbox-cyan", help="With --refbox: its cyan channel's SEND/RECV ports "
+              "[4441/4446].")  # fmt: skip
+@click.option("--refbox-magenta", help="With --refbox: its magenta channel's SEND/RECV ports "
+              "[4442/4447].")  # fmt: skip
+@click.option("--referee-only", is_flag=True,
+              help="With --refbox: start nothing, only play the referee and write the summary; "
+              "the simulator, teamservers and agents run already and log into --run-dir "
+              "(docker-compose.yml's referee service).")  # fmt: skip
+@click.option("--refbox-report", type=click.Path(dir_okay=False, path_type=Path),
+              help="With --refbox: our emulator's JSON game report (its --report), read at "
+              "the end for the summary; without it the summary is what the runner saw over "
+              "TCP.")  # fmt: skip
 @click.option("--agent-module", default="robot_agent", show_default=True,
               help="Robot program, run as python -m MODULE with the agent's options.")  # fmt: skip
 @click.option("--processing-time-scale", type=float, default=1.0, show_default=True,
@@ -100,10 +159,12 @@ def _teams(
 @click.option("--startup-timeout", type=float, default=60.0, show_default=True,
               help="Wall seconds each start step may take.")  # fmt: skip
 @click.option("--log-level", type=click.Choice(["debug", "info", "warning", "error"]),
-              default="info", show_default=True)  # fmt: skip
+              default="info", show_default=True, help="Log level of every process.")  # fmt: skip
 def match(team_count: int, names: tuple[str, ...], keys: tuple[str, ...], robots: tuple[str, ...],
           scheduler: tuple[str, ...], k_values: tuple[str, ...], o_min_values: tuple[str, ...],
-          phases: str, run_dir: Path | None, port_base: int, **options: Any) -> None:  # fmt: skip
+          phases: str, run_dir: Path | None, port_base: int, refbox: tuple[str, int] | None,
+          refbox_public: str | None, refbox_cyan: str | None, refbox_magenta: str | None,
+          **options: Any) -> None:  # fmt: skip
     chosen = tuple(p.strip() for p in phases.split(",") if p.strip())
     if any(p not in PHASES for p in chosen):
         raise click.BadParameter(f"phases are among {', '.join(PHASES)}: {phases!r}")
@@ -116,10 +177,12 @@ def match(team_count: int, names: tuple[str, ...], keys: tuple[str, ...], robots
         k=per_team(k_values, "--k"), o_min=per_team(o_min_values, "--o-min"),
     )  # fmt: skip
     run_dir = run_dir or Path("runs") / f"match-{datetime.datetime.now():%Y%m%d-%H%M%S}"
+    channels = {"public": refbox_public, "cyan": refbox_cyan, "magenta": refbox_magenta}
+    ports = match_ports(port_base, refbox, channels)
     try:
         settings = MatchSettings(
             run_dir=run_dir, teams=teams, phases=chosen,  # type: ignore[arg-type]
-            ports=Ports.offset(port_base), **options,
+            ports=ports, refbox=refbox, **options,
         )  # fmt: skip
     except ValueError as error:
         raise click.BadParameter(str(error)) from None
@@ -145,8 +208,15 @@ async def run_match(settings: MatchSettings) -> int:
     teams = ", ".join(
         f"{t.color} {t.name} ({t.robots} robots, {t.scheduler})" for t in settings.teams
     )
+    refbox = (
+        f"referee box {settings.refbox_address()}"
+        + (" (referee only)" if settings.referee_only else "")
+        + "; "
+        if settings.refbox
+        else ""
+    )
     click.echo(
-        f"match folder {settings.run_dir}; {settings.clock()}; {teams}; "
+        f"match folder {settings.run_dir}; {refbox}{settings.clock()}; {teams}; "
         f"phases {'+'.join(settings.phases)}; Ctrl-C stops"
     )
     game = Match(settings, on_progress=progress, stop=stop)

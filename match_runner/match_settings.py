@@ -64,6 +64,18 @@ class MatchSettings:
     attach_timeout: float | None = None
     """Wall seconds for every robot to attach to its teamserver (None: ``startup_timeout``)."""
     log_level: str = "info"
+    refbox: tuple[str, int] | None = None
+    """An external referee box's TCP (host, port): the runner starts no emulator and speaks to
+    it only as a referee does (None: the runner starts the emulator)."""
+    referee_only: bool = False
+    """With ``refbox``: start nothing, only play the referee; the simulator, teamservers and
+    agents run already (e.g. compose services) and write their logs into ``run_dir``."""
+    refbox_report: Path | None = None
+    """With ``refbox``: the referee box's JSON game report (our emulator's ``--report``) to
+    build the summary from; None: the summary is what the runner saw over TCP."""
+    udp_host: str = LOOPBACK_BROADCAST
+    """Where the team programs send the referee box's UDP channels (and, with the emulator,
+    where it sends them): a broadcast address, so that every program of a team hears it."""
 
     def __post_init__(self) -> None:
         colors = [t.color for t in self.teams]
@@ -75,6 +87,15 @@ class MatchSettings:
             raise ValueError(f"phases are a non-empty selection of {PHASES}")
         if any(t.robots < 0 for t in self.teams):
             raise ValueError("robots per team must be 0 or more")
+        if self.refbox is None and (self.referee_only or self.refbox_report is not None):
+            raise ValueError("--referee-only and --refbox-report need --refbox HOST:PORT")
+        if self.refbox is not None and self.refbox[1] != self.ports.refbox_tcp:
+            raise ValueError("an external referee box's port is ports.refbox_tcp as well")
+
+    def refbox_address(self) -> str:
+        """HOST:PORT of the referee box the runner plays the referee at."""
+        host, port = self.refbox or ("127.0.0.1", self.ports.refbox_tcp)
+        return f"{host}:{port}"
 
     @property
     def robots(self) -> int:

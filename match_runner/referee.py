@@ -5,8 +5,11 @@ reaches a team: the teams hear the referee box only on their UDP channels."""
 
 from __future__ import annotations
 
+import asyncio
+import time
 from dataclasses import dataclass, field
 
+from match_runner.tcp_record import TcpRecord
 from wireformat.msgs.llsf_msgs import (
     GameInfo_pb2,
     GameState_pb2,
@@ -79,12 +82,26 @@ class Referee:
 
     def __init__(self, host: str, port: int) -> None:
         self.view = RefereeView()
+        self.record = TcpRecord()
+        self.address = f"{host}:{port}"
         self._client = StreamClient(host, port, on_message=self._on_message)
 
     async def start(self, timeout: float) -> None:
         """Connect (raises ``TimeoutError`` if the referee box does not answer in time)."""
         await self._client.start()
-        await self._client.wait_connected(timeout)
+        try:
+            await self._client.wait_connected(timeout)
+        except TimeoutError:
+            raise TimeoutError(f"no referee box answers at {self.address}") from None
+
+    async def first_game_state(self, timeout: float) -> None:
+        """Until the referee box's first GameState (it sends one a second); raises
+        ``TimeoutError`` naming the address."""
+        deadline = time.monotonic() + timeout
+        while self.view.game_states == 0:
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"no GameState from the referee box at {self.address}")
+            await asyncio.sleep(0.05)
 
     async def close(self) -> None:
         await self._client.close()
@@ -95,6 +112,7 @@ class Referee:
 
     def _on_message(self, received: Received) -> None:
         self.view.update(received.message)
+        self.record.take(received.message, self.view)
 
     def name_team(self, color: str, name: str) -> None:
         """SetTeamName: the referee box then names the team in GameState."""

@@ -78,6 +78,9 @@ class SimEnvSettings:
     team_keys: tuple[tuple[str, str], ...] = ()  # (team name, key); default Carologistics
     processing_time_scale: float = 1.0
     sim_link_extensions: bool = True  # False: the emulator's simulator link as a real refbox's
+    external_refbox: bool = False
+    """A referee box runs already at ``host``:``ports.refbox_tcp`` (a real 2016-1 refbox): only
+    the simulator is started, following it as README's "Attaching a real referee box" says."""
     host: str = "127.0.0.1"
     udp_host: str | None = None
     """Where the referee box sends its UDP channels (default ``host``): a broadcast address
@@ -156,6 +159,26 @@ class SimEnvironment:
             "--picture", str(self.run_dir / "field.png"),
             "--log-file", str(self.run_dir / "simulator.log.jsonl"),
             "--processing-time-scale", str(s.processing_time_scale),
+        ]  # fmt: skip
+        if s.external_refbox:
+            # a real refbox: the simulator's defaults (25 syncs per simulated and per wall
+            # second), its GameState read before the first sync, and no echo to wait for
+            args.append("--refbox-does-not-echo")
+        else:
+            args += self._emulator_link_args()
+        # the clock starts when the expected robots are there, in every mode
+        args += ["--expected-robots", str(s.expected_robots)]
+        if s.lockstep:
+            # one physics step per tick: robots react one step after what they saw, as when
+            # paced, so a lockstep run plays the same game as a paced one
+            args += ["--lockstep", "--steps-per-tick", "1"]
+        elif s.robot_lead_steps:
+            args += ["--robot-lead-steps", str(s.robot_lead_steps)]
+        return python_module("physics_sim", *args)
+
+    def _emulator_link_args(self) -> list[str]:
+        s = self.settings
+        return [
             # a sync every physics step: the referee box then acts within one step of the
             # simulator's events, whatever the speed (lockstep, 1x and 10x play the same game);
             # no wall limit: that protects a real refbox, our emulator keeps up (it acknowledges
@@ -167,26 +190,23 @@ class SimEnvironment:
             "--fresh-refbox",
             "--refbox-echoes" if s.sim_link_extensions else "--refbox-does-not-echo",
         ]  # fmt: skip
-        # the clock starts when the expected robots are there, in every mode
-        args += ["--expected-robots", str(s.expected_robots)]
-        if s.lockstep:
-            # one physics step per tick: robots react one step after what they saw, as when
-            # paced, so a lockstep run plays the same game as a paced one
-            args += ["--lockstep", "--steps-per-tick", "1"]
-        elif s.robot_lead_steps:
-            args += ["--robot-lead-steps", str(s.robot_lead_steps)]
-        return python_module("physics_sim", *args)
 
     # -- lifecycle -------------------------------------------------------------------------
     async def start(self) -> None:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self._started_at = time.time()
         p = self.settings.ports
+        ours = {p.robots: "simulator robot links"}
+        if not self.settings.external_refbox:
+            ours[p.refbox_tcp] = "referee box TCP"
         try:
-            check_free({p.refbox_tcp: "referee box TCP", p.robots: "simulator robot links"})
+            check_free(ours)
         except PortInUse as error:
             raise EnvironmentError_(str(error)) from None
-        await self._start_child(self.refbox, self.run_dir / "refbox.log.jsonl", "refbox started")
+        if not self.settings.external_refbox:
+            await self._start_child(
+                self.refbox, self.run_dir / "refbox.log.jsonl", "refbox started"
+            )
         await self._start_child(
             self.simulator, self.run_dir / "simulator.log.jsonl", "simulator started"
         )

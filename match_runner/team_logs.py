@@ -52,8 +52,10 @@ class TeamActivity:
     def take(self, entry: dict[str, Any]) -> None:
         """Apply one log entry."""
         event, robot = entry.get("event"), entry.get("robot")
-        if event == "teamserver ready":
+        if event == "teamserver ready":  # a (re)started teamserver has no robots yet
             self.ready = True
+            self.attached.clear()
+            self.doing.clear()
         elif event == "robot attached" and isinstance(robot, int):
             self.attached.add(robot)
             self.doing.setdefault(robot, "idle")
