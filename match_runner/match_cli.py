@@ -133,7 +133,7 @@ def _teams(
               "teamservers 4460/4461).")  # fmt: skip
 @click.option("--refbox", type=ENDPOINT,
               help="Play against this running referee box (a real 2016-1 refbox) instead of "
-              "starting the emulator; give its team names and keys with --name, --key.")  # fmt: skip
+              "starting the emulator (its team names and keys: --name, --key).")  # fmt: skip
 @click.option("--refbox-udp-host", "udp_host", default=LOOPBACK_BROADCAST, show_default=True,
               help="Where the team programs send the referee box's UDP channels (and the "
               "emulator sends them): a broadcast address, so that every program of a team "
