@@ -93,7 +93,9 @@ def summary_table(summary: dict[str, Any]) -> str:
         parts = []
         for color, t in order["teams"].items():
             deliveries = ", ".join(
-                f"{d['outcome']} {d['points']:+d} at {_num(d['game_time'])}"
+                f"{d['outcome']}"
+                + (f" {d['points']:+d}" if d["points"] is not None else "")
+                + f" at {_num(d['game_time'])}"
                 for d in t["deliveries"]
             )
             parts.append(
@@ -102,6 +104,11 @@ def summary_table(summary: dict[str, Any]) -> str:
                 + (f"; {deliveries}" if deliveries else "")
             )
         lines.append(head + ("  " + "; ".join(parts) if parts else ""))
+    if summary.get("not_available"):
+        lines.append(
+            f"(from the {summary.get('source')} messages, no game report: each delivery's "
+            "points and judgement are not available; summary.json lists what is not)"
+        )
     for name, code in summary.get("exit_codes", {}).items():
         if code not in (0, None):
             lines.append(f"{name} exited with code {code}")

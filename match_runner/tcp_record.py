@@ -135,15 +135,16 @@ class TcpRecord:
                 self.delivered[(order.id, color)] = max(before, count)
 
     def points_by_phase(self, color: str) -> dict[str, int]:
-        """Each played phase's points of ``color``: its total at the phase's end less the
-        total at the end of the phase before."""
+        """The points of ``color`` in exploration and production, as far as they were played:
+        the total at the phase's end less the total at the end of the phase before."""
         out: dict[str, int] = {}
         before = 0
         for phase in PLAYED:
             if phase not in self.phase_end_points:
                 continue
             total = self.phase_end_points[phase].get(color, 0)
-            out[phase.lower()] = total - before
+            if phase != "SETUP":  # nothing scores in setup
+                out[phase.lower()] = total - before
             before = total
         return out
 

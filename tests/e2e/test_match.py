@@ -7,12 +7,18 @@ a product chosen from the orders, built and delivered for points); each test pri
 
 from __future__ import annotations
 
+import asyncio
 import json
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 from typing import Any
 
 import pytest
 
+from match_runner.criteria import exploration_criteria
 from match_runner.match import Match
 from match_runner.match_settings import MatchSettings, Phase, TeamEntry
 from match_runner.match_summary import summary_table
@@ -81,3 +87,85 @@ async def test_a_production_run_builds_and_delivers_a_product_chosen_from_the_or
     steps = order["teams"]["cyan"]["steps_done"]
     assert "base" in steps and "capping" in steps and "deliver" in steps
     assert any(d["points"] > 0 for d in order["teams"]["cyan"]["deliveries"])
+
+
+def _other_port_base(taken: int) -> int:
+    """A free port base whose ports (base .. base+21) do not meet ``taken``'s."""
+    for _ in range(50):
+        base = free_port_base()
+        if abs(base - taken) >= 40:
+            return base
+    raise RuntimeError("no second free port base")
+
+
+async def test_a_match_against_an_external_referee_box_uses_only_what_a_real_one_offers(
+    tmp_path: Path,
+) -> None:
+    """``rcll match --refbox`` against our emulator in a real refbox's role (its own process,
+    port base and channels, its own clock until the simulator's sync comes;
+    ``--no-sim-link-extensions``: no echo, no pushed MachineInfo): the
+    runner starts no emulator, names the team over TCP, and builds the summary from what it saw
+    there. Paced at 3x: checks are on what does not depend on load, plus the equality of the
+    observed summary with the report this emulator writes (the same game seen twice)."""
+    refbox_base = free_port_base()
+    p = Ports.offset(refbox_base)
+    refbox_dir = tmp_path / "refbox"
+    refbox_dir.mkdir()
+    emulator = subprocess.Popen(
+        [sys.executable, "-m", "refbox_emulator", "--tcp-port", str(p.refbox_tcp),
+         "--public", f"{p.public[0]}/{p.public[1]}", "--cyan", f"{p.cyan[0]}/{p.cyan[1]}",
+         "--magenta", f"{p.magenta[0]}/{p.magenta[1]}", "--host", "127.255.255.255",
+         "--no-sim-link-extensions", "--machines", "simulator",
+         "--seed", "1", "--team-key", "Carologistics=randomkey",
+         "--report", str(refbox_dir / "report.json"),
+         "--log-file", str(refbox_dir / "refbox.log.jsonl")],
+        stdout=(refbox_dir / "refbox.out").open("wb"), stderr=subprocess.STDOUT,
+    )  # fmt: skip
+    run = tmp_path / "match"
+    try:
+        deadline = time.monotonic() + 30 * UNIT
+        log = refbox_dir / "refbox.log.jsonl"
+        while not (log.exists() and "refbox started" in log.read_text()):
+            assert emulator.poll() is None and time.monotonic() < deadline, "emulator down"
+            await asyncio.sleep(0.1)
+        started = time.monotonic()
+        runner = await asyncio.create_subprocess_exec(
+            sys.executable, "-m", "match_runner", "match",
+             "--refbox", f"127.0.0.1:{p.refbox_tcp}",
+             "--refbox-public", f"{p.public[0]}/{p.public[1]}",
+             "--refbox-cyan", f"{p.cyan[0]}/{p.cyan[1]}",
+             "--refbox-magenta", f"{p.magenta[0]}/{p.magenta[1]}",
+             "--port-base", str(_other_port_base(refbox_base)),
+             "--teams", "1", "--robots", "3", "--seed", "1", "--speed", "3",
+             "--phases", "exploration", "--exploration-time", "45",
+             "--startup-timeout", str(60 * UNIT), "--run-dir", str(run),
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT,
+        )  # fmt: skip
+        out, err = (x.decode() for x in await asyncio.wait_for(runner.communicate(), 300 * UNIT))
+        wall = time.monotonic() - started
+    finally:
+        emulator.send_signal(signal.SIGINT)
+        emulator.wait(30 * UNIT)
+    print(out[-3000:], err[-3000:], f"wall {wall:.1f} s", sep="\n")
+    assert runner.returncode == 0, err[-2000:]
+    summary = json.loads((run / "summary.json").read_text())
+    report = json.loads((refbox_dir / "report.json").read_text())
+    assert summary["played"] and summary["source"] == "referee box TCP"
+    assert summary["not_available"] and summary["refbox"] == f"127.0.0.1:{p.refbox_tcp}"
+    assert "refbox" not in summary["exit_codes"]  # no emulator of its own
+    assert not (run / "refbox.out").exists() and not (run / "refbox-report.json").exists()
+    assert all(code == 0 for code in summary["exit_codes"].values()), summary["exit_codes"]
+    assert len(summary["exit_codes"]) == 1 + 1 + 3  # simulator, teamserver, agents
+    assert report["teams"]["CYAN"] == "Carologistics"  # named by the runner over TCP
+    assert report["phase"] == "POST_GAME"
+    team = summary["teams"]["cyan"]
+    ex = team["exploration"]
+    print(json.dumps({"points": team["points"], **ex}))
+    assert ex["Rz"] + ex["Rl"] > 0  # machines reported and judged by the external refbox
+    # what the runner saw over TCP is what the referee box recorded, exactly
+    judged = exploration_criteria(report, "CYAN").to_dict()
+    assert team["points"] == report["score"]["CYAN"]
+    assert team["points_by_phase"] == {"exploration": report["phase_totals"]["CYAN"]["EXPLORATION"]}
+    assert {k: ex[k] for k in ("Zr", "Zw", "Lr", "Lw")} == {
+        k: judged[k] for k in ("Zr", "Zw", "Lr", "Lw")
+    }
