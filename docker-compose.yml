@@ -1,67 +1,218 @@
-# The RCLL simulation environment in containers: the referee-box emulator and the simulator,
-# one image built from the project's Dockerfile.
+# A whole match as services, the same match as `rcll match` with its defaults (docs/match.md,
+# "In containers"): our referee-box emulator, the simulator, a teamserver per team (cyan
+# Carologistics, magenta GRIPS) and three robot agents per team, each its own container of one
+# image built from the project's Dockerfile, and a referee service that plays the referee's
+# part as `rcll match` does (team names, start, phase changes, game over) and writes
+# summary.json. Every process writes into the match folder, a volume at /match
+# (./runs/compose-match on the host, or $RCLL_MATCH_DIR):
 #
-#   docker compose up --build            # then attach robots and team software (README)
+#   docker compose up --build --abort-on-container-exit --exit-code-from referee
+#
+# The environment alone (emulator and simulator, to attach your own robots as with `rcll sim`):
+#
+#   docker compose --profile env up --build env-simulator
 #   docker compose run --rm refbox-shell referee teams --cyan Carologistics
 #
-# Host networking: the containers share the host's loopback and interfaces, so the referee
-# box's UDP broadcasts (local mode: 127.0.0.1, the refbox's port pairs) reach programs on the
-# host and in other host-network containers, exactly as with `rcll sim`. Run folder: ./runs.
-name: rcll-sim
+# Networking: host networking. Every container shares the host's loopback, so the referee box's
+# UDP broadcasts to the loopback broadcast address 127.255.255.255 reach every program of a team
+# (its teamserver and its three agents listen on the same ports; a unicast datagram would reach
+# only one of them), exactly as `rcll match` runs on one host (match_settings.LOOPBACK_BROADCAST),
+# and TCP endpoints stay 127.0.0.1:<port>. A bridge network would do as well with its broadcast
+# address, but needs a fixed subnet here and service names in every TCP endpoint, so that the
+# command lines would differ from `rcll match`'s; tests/test_docker_compose.py checks that they
+# do not. Host networking needs a Linux Docker engine (or Docker Desktop with host networking).
+#
+# Start order (depends_on): refbox (TCP 4444 answers) -> simulator (robot links on 4450) and
+# teamservers (robot servers 4460/4461) -> agents -> referee. The referee waits until each
+# teamserver's log in /match says all its robots attached, checks that the referee box has not
+# played yet, then plays. Keys and names: Carologistics=randomkey, GRIPS=grips-key.
+name: rcll-match
 
-x-image: &image
+x-rcll: &rcll
   build:
     context: .
     dockerfile: Dockerfile
   image: rcll-fleet:latest
   network_mode: host
+  init: true  # a small init forwards the stop signal and reaps
+  stop_signal: SIGINT  # every process writes its report, store, picture on SIGINT
+
+x-match-service: &match-service
+  <<: *rcll
   volumes:
-    - ./runs:/runs
+    - ${RCLL_MATCH_DIR:-./runs/compose-match}:/match
 
 services:
   refbox:
-    <<: *image
-    command:
-      - refbox
-      - --wait-for-simulator
-      - --machines
-      - simulator
-      - --team
-      - Carologistics
-      - --team-key
-      - Carologistics=randomkey
-      - --report
-      - /runs/refbox-report.json
-      - --log-file
-      - /runs/refbox.log.jsonl
-    stop_signal: SIGINT
+    <<: *match-service
+    command: [refbox, --tcp-port, "4444", --public, "4444/4445", --cyan, "4441/4446", --magenta,
+              "4442/4447", --host, "127.255.255.255", --report, /match/refbox-report.json,
+              --log-file, /match/refbox.log.jsonl, --wait-for-simulator, --machines, simulator,
+              --seed, "0", --team-key, Carologistics=randomkey, --team-key, GRIPS=grips-key,
+              --team, Carologistics, --team, GRIPS]
     healthcheck:
-      test: ["CMD", "python", "-c", "import socket; socket.create_connection(('127.0.0.1', 4444), 2)"]
-      interval: 2s
-      retries: 15
+      test: ["CMD", "python", "-c", "import socket; socket.create_connection(('127.0.0.1', 4444), 2).close()"]
+      interval: 5s
+      start_period: 120s
+      start_interval: 1s
+      retries: 10
 
   simulator:
-    <<: *image
-    command:
-      - simulator
-      - --refbox
-      - 127.0.0.1:4444
-      - --robot-port
-      - "4450"
-      - --speed
-      - "1"
-      - --fresh-refbox  # the refbox service is this compose file's own emulator ...
-      - --refbox-echoes  # ... with its simulator-link extensions on
-      - --picture
-      - /runs/field.png
-      - --log-file
-      - /runs/simulator.log.jsonl
-    stop_signal: SIGINT
+    <<: *match-service
+    command: [simulator, --refbox, "127.0.0.1:4444", --robot-port, "4450", --seed, "0", --speed,
+              "1.0", --picture, /match/field.png, --log-file, /match/simulator.log.jsonl,
+              --processing-time-scale, "1.0", --time-sync-hz, "60", --time-sync-wall-hz, "0",
+              --fresh-refbox, --refbox-echoes, --expected-robots, "6"]
+    healthcheck:
+      test: ["CMD", "python", "-c", "import socket; socket.create_connection(('127.0.0.1', 4450), 2).close()"]
+      interval: 5s
+      start_period: 120s
+      start_interval: 1s
+      retries: 10
     depends_on:
-      refbox:
-        condition: service_healthy
+      refbox: {condition: service_healthy}
+
+  teamserver-cyan:
+    <<: *match-service
+    command: [teamserver, --team-name, Carologistics, --color, cyan, --key, randomkey, --store-url,
+              "sqlite+aiosqlite:////match/teamserver-cyan.sqlite", --new-match, --scheduler,
+              exploration, --k, "0.5", --o-min, "25.0", --production, --seed, "0", --refbox-host,
+              "127.255.255.255", --public, "4445/4444", --team, "4446/4441", --robot-port, "4460",
+              --game-speed, "1.0", --log-level, info, --log-file, /match/teamserver-cyan.log.jsonl]
+    healthcheck:
+      test: ["CMD", "python", "-c", "import socket; socket.create_connection(('127.0.0.1', 4460), 2).close()"]
+      interval: 5s
+      start_period: 120s
+      start_interval: 1s
+      retries: 10
+    depends_on:
+      refbox: {condition: service_healthy}
+
+  teamserver-magenta:
+    <<: *match-service
+    command: [teamserver, --team-name, GRIPS, --color, magenta, --key, grips-key, --store-url,
+              "sqlite+aiosqlite:////match/teamserver-magenta.sqlite", --new-match, --scheduler,
+              exploration, --k, "0.5", --o-min, "25.0", --production, --seed, "0", --refbox-host,
+              "127.255.255.255", --public, "4445/4444", --team, "4447/4442", --robot-port, "4461",
+              --game-speed, "1.0", --log-level, info, --log-file,
+              /match/teamserver-magenta.log.jsonl]
+    healthcheck:
+      test: ["CMD", "python", "-c", "import socket; socket.create_connection(('127.0.0.1', 4461), 2).close()"]
+      interval: 5s
+      start_period: 120s
+      start_interval: 1s
+      retries: 10
+    depends_on:
+      refbox: {condition: service_healthy}
+
+  agent-cyan-1:
+    <<: *match-service
+    command: [agent, --team-name, Carologistics, --color, cyan, --number, "1", --key, randomkey,
+              --sim, "127.0.0.1:4450", --teamserver, "127.0.0.1:4460", --refbox-host,
+              "127.255.255.255", --public, "4445/4444", --team, "4446/4441", --log-level, info,
+              --log-file, /match/agent-cyan-1.log.jsonl]
+    depends_on:
+      simulator: {condition: service_healthy}
+      teamserver-cyan: {condition: service_healthy}
+
+  agent-cyan-2:
+    <<: *match-service
+    command: [agent, --team-name, Carologistics, --color, cyan, --number, "2", --key, randomkey,
+              --sim, "127.0.0.1:4450", --teamserver, "127.0.0.1:4460", --refbox-host,
+              "127.255.255.255", --public, "4445/4444", --team, "4446/4441", --log-level, info,
+              --log-file, /match/agent-cyan-2.log.jsonl]
+    depends_on:
+      simulator: {condition: service_healthy}
+      teamserver-cyan: {condition: service_healthy}
+
+  agent-cyan-3:
+    <<: *match-service
+    command: [agent, --team-name, Carologistics, --color, cyan, --number, "3", --key, randomkey,
+              --sim, "127.0.0.1:4450", --teamserver, "127.0.0.1:4460", --refbox-host,
+              "127.255.255.255", --public, "4445/4444", --team, "4446/4441", --log-level, info,
+              --log-file, /match/agent-cyan-3.log.jsonl]
+    depends_on:
+      simulator: {condition: service_healthy}
+      teamserver-cyan: {condition: service_healthy}
+
+  agent-magenta-1:
+    <<: *match-service
+    command: [agent, --team-name, GRIPS, --color, magenta, --number, "1", --key, grips-key, --sim,
+              "127.0.0.1:4450", --teamserver, "127.0.0.1:4461", --refbox-host, "127.255.255.255",
+              --public, "4445/4444", --team, "4447/4442", --log-level, info, --log-file,
+              /match/agent-magenta-1.log.jsonl]
+    depends_on:
+      simulator: {condition: service_healthy}
+      teamserver-magenta: {condition: service_healthy}
+
+  agent-magenta-2:
+    <<: *match-service
+    command: [agent, --team-name, GRIPS, --color, magenta, --number, "2", --key, grips-key, --sim,
+              "127.0.0.1:4450", --teamserver, "127.0.0.1:4461", --refbox-host, "127.255.255.255",
+              --public, "4445/4444", --team, "4447/4442", --log-level, info, --log-file,
+              /match/agent-magenta-2.log.jsonl]
+    depends_on:
+      simulator: {condition: service_healthy}
+      teamserver-magenta: {condition: service_healthy}
+
+  agent-magenta-3:
+    <<: *match-service
+    command: [agent, --team-name, GRIPS, --color, magenta, --number, "3", --key, grips-key, --sim,
+              "127.0.0.1:4450", --teamserver, "127.0.0.1:4461", --refbox-host, "127.255.255.255",
+              --public, "4445/4444", --team, "4447/4442", --log-level, info, --log-file,
+              /match/agent-magenta-3.log.jsonl]
+    depends_on:
+      simulator: {condition: service_healthy}
+      teamserver-magenta: {condition: service_healthy}
+
+  referee:
+    <<: *match-service
+    command: [match, --refbox, "127.0.0.1:4444", --referee-only,
+              --refbox-report, /match/refbox-report.json, --run-dir, /match,
+              --name, cyan=Carologistics, --name, magenta=GRIPS,
+              --key, cyan=randomkey, --key, magenta=grips-key, --robots, "3", --seed, "0",
+              --phases, "exploration,production", --startup-timeout, "300"]
+    depends_on:
+      refbox: {condition: service_healthy}
+      simulator: {condition: service_healthy}
+      teamserver-cyan: {condition: service_healthy}
+      teamserver-magenta: {condition: service_healthy}
+      agent-cyan-1: {condition: service_started}
+      agent-cyan-2: {condition: service_started}
+      agent-cyan-3: {condition: service_started}
+      agent-magenta-1: {condition: service_started}
+      agent-magenta-2: {condition: service_started}
+      agent-magenta-3: {condition: service_started}
+
+  # -- the environment alone (profile env): emulator and simulator, run folder ./runs ---------
+  env-refbox:
+    <<: *rcll
+    profiles: ["env"]
+    volumes:
+      - ./runs:/runs
+    command: [refbox, --wait-for-simulator, --machines, simulator, --team, Carologistics,
+              --team-key, Carologistics=randomkey, --report, /runs/refbox-report.json,
+              --log-file, /runs/refbox.log.jsonl]
+    healthcheck:
+      test: ["CMD", "python", "-c", "import socket; socket.create_connection(('127.0.0.1', 4444), 2).close()"]
+      interval: 5s
+      start_period: 120s
+      start_interval: 1s
+      retries: 10
+
+  env-simulator:
+    <<: *rcll
+    profiles: ["env"]
+    volumes:
+      - ./runs:/runs
+    command: [simulator, --refbox, "127.0.0.1:4444", --robot-port, "4450", --speed, "1",
+              --fresh-refbox,  # env-refbox is this file's own emulator ...
+              --refbox-echoes,  # ... with its simulator-link extensions on
+              --picture, /runs/field.png, --log-file, /runs/simulator.log.jsonl]
+    depends_on:
+      env-refbox: {condition: service_healthy}
 
   refbox-shell:
-    <<: *image
+    <<: *rcll
     profiles: ["tools"]
-    command: ["referee", "status"]
+    command: [referee, status]
