@@ -10,6 +10,11 @@ also when one of them dies or the caller is interrupted. The folder it leaves:
     teamserver-<colour>.out/.log.jsonl/.sqlite           each teamserver and its store
     agent-<colour>-<n>.out/.log.jsonl                    each robot agent
     summary.json                                         points, criteria, orders, outcome
+
+With ``settings.refbox`` (an external referee box, a real 2016-1 refbox) the emulator is not
+started: the simulator follows that referee box, the referee names the teams there, and the
+summary is what the referee saw over TCP (``observed_summary``). With ``referee_only`` as well
+nothing is started: the referee plays against services that run already (docker-compose.yml).
 """
 
 from __future__ import annotations
