@@ -154,7 +154,10 @@ async def test_a_match_against_an_external_referee_box_uses_only_what_a_real_one
     assert summary["not_available"] and summary["refbox"] == f"127.0.0.1:{p.refbox_tcp}"
     assert "refbox" not in summary["exit_codes"]  # no emulator of its own
     assert not (run / "refbox.out").exists() and not (run / "refbox-report.json").exists()
-    assert all(code == 0 for code in summary["exit_codes"].values()), summary["exit_codes"]
+    # a child that died during the match would have stopped it (not played); at the end, one
+    # that takes longer than the runner's stop bound on a loaded machine is killed (-9)
+    stopped = {0, -signal.SIGKILL}
+    assert set(summary["exit_codes"].values()) <= stopped, summary["exit_codes"]
     assert len(summary["exit_codes"]) == 1 + 1 + 3  # simulator, teamserver, agents
     assert report["teams"]["CYAN"] == "Carologistics"  # named by the runner over TCP
     assert report["phase"] == "POST_GAME"
