@@ -22,6 +22,10 @@ NOT_AVAILABLE = [
     "orders[].teams[].points",
     "game.overtime as the referee box decided it (inferred from production game time > 900 s)",
 ]
+NO_VERDICTS = (
+    "teams.*.exploration Zr ... acc_L, all_reported_at: exploration scored, but this referee "
+    "box's MachineInfo carried no exploration verdicts (the zeros there are not counts)"
+)
 PRODUCTION_TIME = 900.0  # the rules' production phase before any overtime
 
 
@@ -98,10 +102,14 @@ def observed_summary(
             "exploration": _criteria(view, record, t.color),
             "products_delivered": record.products_delivered(t.color),
         }
+    missing = list(NOT_AVAILABLE)
+    scored = any(t["points_by_phase"].get("exploration", 0) for t in teams.values())
+    if scored and not any(zone or kind for _, zone, kind in view.reports.values()):
+        missing.append(NO_VERDICTS)
     return {
         **outcome,
         "source": SOURCE,
-        "not_available": NOT_AVAILABLE,
+        "not_available": missing,
         "run_dir": str(settings.run_dir),
         "clock": settings.clock(),
         "seed": settings.seed,

@@ -123,6 +123,19 @@ def test_the_observed_summary_has_the_report_summary_s_shape_and_says_what_is_mi
     assert summary["game"] == {"phase": "POST_GAME", "game_time": 901.0, "overtime": False}
     table = summary_table(summary)
     assert "not available" in table and "delivered at 0.10" in table
+    assert not any("verdicts" in n for n in summary["not_available"])
+
+
+def test_points_without_any_verdict_in_machine_info_mark_the_criteria_unavailable(
+    tmp_path: Path,
+) -> None:
+    g = Game()
+    g.state(GS.EXPLORATION, 20.0, 8)
+    g.verdicts([(0, 0)] * 6)  # a referee box that fills no exploration_*_state
+    g.state(GS.POST_GAME, 30.0, 8)
+    settings = MatchSettings(run_dir=tmp_path, refbox=("127.0.0.1", 4444))
+    summary = observed_summary(settings, g.view, g.record, {}, {})
+    assert any("no exploration verdicts" in n for n in summary["not_available"])
 
 
 def test_an_external_refbox_s_ports_come_from_its_options_and_ours_from_the_base() -> None:
