@@ -12,6 +12,7 @@ from pathlib import Path
 import click
 
 from match_runner.match_cli import match
+from match_runner.relay_cli import relay
 from match_runner.sim_env import EnvironmentError_, GameView, Ports, SimEnvironment, SimEnvSettings
 from wireformat.cli_params import TEAM_KEY
 
@@ -178,6 +179,7 @@ def main_group() -> None:
 
 main_group.add_command(sim)
 main_group.add_command(match)
+main_group.add_command(relay)
 
 
 def main() -> None:
