@@ -11,6 +11,7 @@ from pathlib import Path
 
 import click
 
+from match_runner.drill_cli import drill
 from match_runner.match_cli import match
 from match_runner.relay_cli import relay
 from match_runner.sim_env import EnvironmentError_, GameView, Ports, SimEnvironment, SimEnvSettings
@@ -180,6 +181,7 @@ def main_group() -> None:
 main_group.add_command(sim)
 main_group.add_command(match)
 main_group.add_command(relay)
+main_group.add_command(drill)
 
 
 def main() -> None:

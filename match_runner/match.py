@@ -22,9 +22,9 @@ from __future__ import annotations
 import asyncio
 import json
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from match_runner.commands import (
     agent_args,
@@ -49,6 +49,12 @@ SETTLE = 10.0  # wall seconds to wait for the referee box's messages after game 
 REPORT_WAIT = 10.0  # wall seconds to wait for an external emulator's game report
 
 
+class MatchHook(Protocol):
+    """Something that acts on a running match at each look at it (a drill's fault)."""
+
+    async def poll(self, match: Match) -> None: ...
+
+
 class MatchError(RuntimeError):
     """The match could not be played (a program is missing, would not start, or died)."""
 
@@ -61,6 +67,7 @@ class Match:
         settings: MatchSettings,
         on_progress: Callable[[MatchProgress], None] | None = None,
         stop: asyncio.Event | None = None,
+        hooks: Sequence[MatchHook] = (),
     ) -> None:
         self.settings = s = settings
         self.run_dir = s.run_dir
@@ -88,6 +95,9 @@ class Match:
         self._started = 0.0
         self._requested: str | None = None  # the phase change last asked of the referee box
         self.summary: dict[str, Any] | None = None
+        self._hooks = tuple(hooks)
+        #: children a hook (a drill's fault) stopped on purpose: not a reason to end the match
+        self.down: set[str] = set()
 
     def _env_settings(self) -> SimEnvSettings:
         """The emulator and the simulator; with an external referee box, the simulator only,
@@ -201,8 +211,31 @@ class Match:
                 )
             await asyncio.sleep(0.1)
 
+    def child(self, name: str) -> Child:
+        """The child process called ``name`` (``agent-cyan-1``, ``teamserver-cyan``, ...)."""
+        for child in self.children:
+            if child.name == name:
+                return child
+        raise KeyError(f"no process {name!r} in this match")
+
+    async def crash(self, name: str) -> None:
+        """SIGKILL a child as a crash would end it; the match goes on without it."""
+        self.down.add(name)
+        await self.child(name).kill()
+
+    async def restart(self, name: str) -> None:
+        """Start a crashed child again with its command line; a teamserver resumes its match
+        from its store (without ``--new-match``)."""
+        child = self.child(name)
+        if name.startswith("teamserver-"):
+            child.args = [a for a in child.args if a != "--new-match"]
+        await child.start(append=True)
+        self.down.discard(name)
+
     def _check_children(self) -> None:
         for child in self.children:
+            if child.name in self.down:
+                continue
             if child.process is not None and not child.running:
                 raise MatchError(
                     f"{child.name} exited with code {child.returncode} "
@@ -219,6 +252,8 @@ class Match:
                 log.poll()
             if self._on_progress is not None:
                 self._on_progress(self.progress)
+            for hook in self._hooks:
+                await hook.poll(self)
             if view.phase == "POST_GAME":
                 if self.settings.refbox is not None:
                     await self._settle()

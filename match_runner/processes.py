@@ -21,9 +21,12 @@ class Child:
     process: asyncio.subprocess.Process | None = None
     _log: IO[bytes] | None = field(default=None, repr=False)
 
-    async def start(self) -> None:
+    async def start(self, append: bool = False) -> None:
+        """Start the process (again, with ``append``: after its output so far)."""
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
-        self._log = self.log_path.open("wb")
+        if self._log is not None:
+            self._log.close()
+        self._log = self.log_path.open("ab" if append else "wb")
         # Its own session: a Ctrl-C in the terminal reaches only the runner, which then stops
         # its children in order, each with one SIGINT (a second one means "exit at once").
         self.process = await asyncio.create_subprocess_exec(
@@ -55,6 +58,15 @@ class Child:
             self._log.close()
             self._log = None
         return self.process.returncode
+
+    async def kill(self) -> int | None:
+        """SIGKILL, as a crash: nothing is flushed."""
+        if self.process is None:
+            return None
+        if self.process.returncode is None:
+            with contextlib.suppress(ProcessLookupError):
+                self.process.kill()
+        return await self.process.wait()
 
     def tail(self, lines: int = 15) -> str:
         """The last lines of the child's output, for error messages."""

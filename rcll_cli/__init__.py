@@ -18,6 +18,7 @@ SUBCOMMANDS: dict[str, str] = {
     "simulator": "physics_sim.cli:simulator",
     "sim": "match_runner.cli:sim",
     "match": "match_runner.match_cli:match",
+    "drill": "match_runner.drill_cli:drill",
     "relay": "match_runner.relay_cli:relay",
     "teamserver": "teamserver.cli:teamserver",
     "agent": "robot_agent.cli:agent",
