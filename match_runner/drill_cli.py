@@ -5,14 +5,19 @@ from __future__ import annotations
 import asyncio
 import datetime
 import json
+import signal
 import sys
 from pathlib import Path
+from typing import Any
 
 import click
 
-from match_runner.drills import DRILLS, run_drill, table
+from match_runner.drill_rows import table
+from match_runner.drill_specs import DRILLS, DrillSpec
+from match_runner.drills import run_drill
 from match_runner.match import MatchError
 from match_runner.match_settings import MatchSettings, Phase, TeamEntry
+from match_runner.progress import MatchProgress
 from match_runner.sim_env import Ports
 
 NAMES = sorted(DRILLS)
@@ -56,7 +61,7 @@ def drill(
     for drill_name in NAMES if name == "all" else [name]:
         spec = DRILLS[drill_name]
         phases: tuple[Phase, ...] = (
-            ("exploration",) if spec.fault.phase == "exploration" else ("exploration", "production")
+            ("exploration",) if spec.phase == "exploration" else ("exploration", "production")
         )
         settings = MatchSettings(
             run_dir=root / drill_name if name == "all" else root,
@@ -68,7 +73,7 @@ def drill(
         )  # fmt: skip
         click.echo(f"drill {drill_name}: {spec.what}; folder {settings.run_dir}", err=True)
         try:
-            row = asyncio.run(run_drill(spec, settings))
+            row = asyncio.run(_run(spec, settings))
         except MatchError as error:
             click.echo(f"drill {drill_name}: a match could not be played: {error}", err=True)
             failed = True
@@ -79,3 +84,20 @@ def drill(
         click.echo(table(rows))
         (root / "drills.json").write_text(json.dumps(rows, indent=2))
     sys.exit(1 if failed else 0)
+
+
+async def _run(spec: DrillSpec, settings: MatchSettings) -> dict[str, Any]:
+    """One drill with a status line every 10 s and Ctrl-C handling."""
+    last = [float("-inf")]
+
+    def progress(label: str, view: MatchProgress) -> None:
+        now = asyncio.get_running_loop().time()
+        if now - last[0] >= 10.0:
+            last[0] = now
+            click.echo(f"  {spec.name} {label}: {view.line()}", err=True)
+
+    stop = asyncio.Event()  # Ctrl-C: the match stops its processes (as rcll match does)
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        loop.add_signal_handler(sig, stop.set)
+    return await run_drill(spec, settings, on_progress=progress, stop=stop)

@@ -107,7 +107,7 @@ class Match:
         names = {} if external else {t.color: t.name for t in s.teams}
         return SimEnvSettings(
             run_dir=s.run_dir, seed=s.seed, fixture=s.fixture, speed=s.speed,
-            lockstep=s.lockstep, expected_robots=s.robots, ports=s.ports,
+            lockstep=s.lockstep, expected_robots=s.robots, ports=s.emulator_ports or s.ports,
             cyan=names.get("cyan"), magenta=names.get("magenta"),
             team_keys=tuple((t.name, t.key) for t in s.teams),
             processing_time_scale=s.processing_time_scale, udp_host=s.udp_host,

@@ -76,6 +76,9 @@ class MatchSettings:
     udp_host: str = LOOPBACK_BROADCAST
     """Where the team programs send the referee box's UDP channels (and, with the emulator,
     where it sends them): a broadcast address, so that every program of a team hears it."""
+    emulator_ports: Ports | None = None
+    """The emulator's own UDP ports when they differ from what the teams use (``ports``): a
+    drill's loss relays sit in between (None: the same)."""
 
     def __post_init__(self) -> None:
         colors = [t.color for t in self.teams]

@@ -170,11 +170,16 @@ class SimulationHub:
             self.stats.protocol_errors += 1
             self.stats.errors.append(f"session {sid}: {exc}")
             return
+        joined = session.robot is not None and session.robot not in self._by_robot
         if session.robot is not None:
-            if session.robot not in self._by_robot:
+            if joined:
                 session.welcomed_tick = self.tick  # a paced lead bound counts from here
             self._by_robot[session.robot] = sid
         self._out += [(sid, r) for r in replies]
+        if joined and self.lockstep and self._tick_open:
+            # A robot that joins a running game (a restarted agent) gets the open tick, whose
+            # ack the barrier now waits for, as every other robot did.
+            self._out.append((sid, self._tick_message()))
 
     def disconnect(self, sid: int) -> None:
         session = self._sessions.pop(sid, None)
@@ -376,14 +381,18 @@ class SimulationHub:
 
     def _send_tick(self) -> None:
         """Lockstep: the SimTick of the tick just stepped; the robots' acks open the next."""
-        tick_msg = SimRobotLink_pb2.SimTick(tick=self.tick)
-        t = self.world.time_ns
-        tick_msg.sim_time.sec, tick_msg.sim_time.nsec = t // NS_PER_S, t % NS_PER_S
+        tick_msg = self._tick_message()
         for sid, s in sorted(self._sessions.items()):
             if s.state is SessionState.ACTIVE:
                 self._out.append((sid, tick_msg))
         self._tick_held = False
         self._tick_open = True
+
+    def _tick_message(self) -> SimRobotLink_pb2.SimTick:
+        tick_msg = SimRobotLink_pb2.SimTick(tick=self.tick)
+        t = self.world.time_ns
+        tick_msg.sim_time.sec, tick_msg.sim_time.nsec = t // NS_PER_S, t % NS_PER_S
+        return tick_msg
 
     def _apply_inputs(self) -> None:
         clock = self.world.clock

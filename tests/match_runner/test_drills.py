@@ -9,13 +9,13 @@ from typing import Any
 
 import pytest
 
-from match_runner.drills import (
-    DRILLS,
-    FaultHook,
+from match_runner.drill_rows import (
     robot_crash_row,
     table,
     teamserver_crash_row,
 )
+from match_runner.drill_specs import DRILLS
+from match_runner.faults import CrashHook
 from match_runner.referee import RefereeView
 
 
@@ -36,7 +36,7 @@ class _Match:
 @pytest.mark.asyncio
 async def test_the_hook_crashes_at_the_phase_time_and_restarts_after_the_delay() -> None:
     spec = DRILLS["robot-crash-production"]  # production +60, restart 30 s later
-    hook, match = FaultHook(spec.fault), _Match()
+    hook, match = CrashHook(spec.fault), _Match()
     view = match.referee.view
     view.state = "RUNNING"
     for phase, t in [("EXPLORATION", 100.0), ("PRODUCTION", 240.0), ("PRODUCTION", 299.9)]:
@@ -82,7 +82,7 @@ def _task(robot: int, sent: float, finished: float | None) -> dict[str, Any]:
 
 def test_a_robot_crash_row_times_detection_requeue_and_rejoin() -> None:
     spec = DRILLS["robot-crash"]
-    hook = FaultHook(spec.fault, phase_started=0.0, crashed_at=40.0, restarted_at=70.0)
+    hook = CrashHook(spec.fault, phase_started=0.0, crashed_at=40.0, restarted_at=70.0)
     log = [
         {"event": "robot link down", "robot": 1, "game_time": 40.05},
         {"event": "robot lost", "robot": 1, "game_time": 42.0},
@@ -126,7 +126,7 @@ def test_a_teamserver_crash_row_checks_resume_reattach_and_nothing_done_twice(
     tmp_path: Path,
 ) -> None:
     spec = DRILLS["teamserver-crash"]
-    hook = FaultHook(spec.fault, phase_started=0.0, crashed_at=60.0, restarted_at=60.0)
+    hook = CrashHook(spec.fault, phase_started=0.0, crashed_at=60.0, restarted_at=60.0)
     log = [
         {"event": "teamserver ready", "resumed": False},
         {"event": "teamserver ready", "resumed": True},

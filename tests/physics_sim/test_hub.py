@@ -61,6 +61,33 @@ def test_lockstep_waits_for_every_robot() -> None:
     assert hub.tick == 3
 
 
+def test_a_robot_that_joins_a_running_lockstep_game_gets_the_open_tick() -> None:
+    hub = _hub(ClockMode.LOCKSTEP, expected_robots=2)
+    a, b = hub.connect(), hub.connect()
+    hub.receive(a, L.SimRobotHello(team_color=0, robot_number=1))
+    hub.receive(b, L.SimRobotHello(team_color=0, robot_number=2))
+    hub.poll(0.0)
+    for sid in (a, b):
+        hub.receive(sid, L.SimTickAck(tick=1))
+    hub.poll(0.0)
+    assert hub.tick == 2
+    hub.drain_robot_messages()
+    hub.disconnect(b)  # robot 2 crashed during tick 2; its agent comes back
+    c = hub.connect()
+    hub.receive(c, L.SimRobotHello(team_color=0, robot_number=2))
+    to_c = [m for sid, m in hub.drain_robot_messages() if sid == c]
+    assert isinstance(to_c[0], L.SimRobotWelcome) and isinstance(to_c[-1], L.SimTick)
+    assert to_c[-1].tick == 2 and to_c[-1].sim_time.sec * 10**9 + to_c[-1].sim_time.nsec == (
+        hub.world.time_ns
+    )
+    hub.receive(a, L.SimTickAck(tick=2))
+    hub.poll(0.0)
+    assert hub.tick == 2  # the barrier waits for the robot that joined
+    hub.receive(c, L.SimTickAck(tick=2))
+    hub.poll(0.0)
+    assert hub.tick == 3
+
+
 def test_lockstep_runs_are_bit_identical() -> None:
     first = _lockstep_run(40, [0, 1])
     second = _lockstep_run(40, [1, 0])

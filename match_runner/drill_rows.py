@@ -1,0 +1,256 @@
+"""What a drill's match showed, read from the teamserver's JSON log and store and from both
+summaries: the row of the drill table (fault, when, detection and recovery time in game seconds,
+points with and without the fault, what was lost, the drill's checks), and the table.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from match_runner.drill_specs import DrillSpec
+from match_runner.faults import CrashHook
+from match_runner.relay import RelayStats
+
+
+def log_entries(path: Path) -> list[dict[str, Any]]:
+    """A process's JSON log (lines that are not JSON are skipped: a crash may cut the last)."""
+    entries = []
+    for line in path.read_text(errors="replace").splitlines() if path.exists() else []:
+        try:
+            entries.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
+    return entries
+
+
+def decisions(store: Path) -> list[dict[str, Any]]:
+    """The teamserver's decisions (kind, robot, task, game time), in order."""
+    with sqlite3.connect(store) as db:
+        rows = db.execute(
+            "SELECT game_time, kind, robot_id, task_id, reason FROM decisions ORDER BY id"
+        ).fetchall()
+    keys = ("game_time", "kind", "robot", "task", "reason")
+    return [dict(zip(keys, row, strict=True)) for row in rows]
+
+
+def tasks(store: Path) -> list[dict[str, Any]]:
+    """The tasks the teamserver sent: robot, when sent, status, when finished."""
+    with sqlite3.connect(store) as db:
+        rows = db.execute(
+            "SELECT task_id, robot_id, sent_at_game, status, finished_at_game FROM tasks"
+        ).fetchall()
+    keys = ("task", "robot", "sent_at", "status", "finished_at")
+    return [dict(zip(keys, row, strict=True)) for row in rows]
+
+
+def _first(entries: Iterable[Mapping[str, Any]], after: float, **match: object) -> float | None:
+    times = [
+        float(e["game_time"])
+        for e in entries
+        if all(e.get(k) == v for k, v in match.items())
+        and e.get("game_time") is not None
+        and float(e["game_time"]) >= after
+    ]
+    return min(times) if times else None
+
+
+def _since(t: float | None, start: float | None) -> float | None:
+    return None if t is None or start is None else round(t - start, 3)
+
+
+def _team(summary: Mapping[str, Any], color: str) -> Mapping[str, Any]:
+    return summary.get("teams", {}).get(color, {})  # type: ignore[no-any-return]
+
+
+def _within(value: float | None, bound: float | None) -> bool:
+    return value is not None and (bound is None or value <= bound)
+
+
+def robot_crash_row(
+    spec: DrillSpec,
+    hook: CrashHook,
+    team_log: list[dict[str, Any]],
+    team_decisions: list[dict[str, Any]],
+    team_tasks: list[dict[str, Any]],
+    faulted: Mapping[str, Any],
+    baseline: Mapping[str, Any],
+) -> dict[str, Any]:
+    """The table row of a robot crash (``agent-<colour>-<n>``)."""
+    _, color, number = hook.fault.target.split("-")
+    robot = int(number)
+    t0 = hook.crashed_at
+    after = t0 if t0 is not None else float("inf")
+    detected = min(
+        (
+            t
+            for t in (
+                _first(team_log, after, event="robot link down", robot=robot),
+                _first(team_log, after, event="robot lost", robot=robot),
+            )
+            if t is not None
+        ),
+        default=None,
+    )
+    requeued = _first(team_decisions, after, kind="requeue", robot=robot)
+    held = _held_task(team_tasks, robot, after)
+    rejoin_after = hook.restarted_at if hook.restarted_at is not None else float("inf")
+    attached = _first(team_log, rejoin_after, event="robot attached", robot=robot)
+    work = _first(team_log, attached if attached is not None else float("inf"), event="task",
+                  robot=robot)  # fmt: skip
+    row = _common_row(spec, hook, faulted, baseline, color)
+    recovery = _since(requeued, t0) if held else None
+    row.update(
+        detection=_since(detected, t0),
+        recovery=recovery,
+        task_held=held,
+        rejoined=_since(attached, hook.restarted_at),
+        work_after_rejoin=_since(work, hook.restarted_at),
+    )
+    checks = {
+        "detected": detected is not None,
+        "re-queued in bound": not held or _within(recovery, spec.recovery_bound),
+        "re-joined and got work": hook.restarted_at is None or work is not None,
+    }
+    if hook.fault.phase == "exploration":
+        checks["all six machines reported"] = (
+            _team(faulted, color).get("exploration", {}).get("Rz") == 6
+        )
+    row["checks"] = checks
+    return row
+
+
+def _held_task(team_tasks: list[dict[str, Any]], robot: int, at: float) -> bool:
+    """Whether ``robot`` was doing a task when it crashed at ``at``: one sent to it before and
+    not finished before (a re-queue finishes it after)."""
+    return any(
+        t["robot"] == robot
+        and t["sent_at"] <= at
+        and (t["finished_at"] is None or t["finished_at"] >= at)
+        for t in team_tasks
+    )
+
+
+def _common_row(
+    spec: DrillSpec,
+    hook: CrashHook | None,
+    faulted: Mapping[str, Any],
+    baseline: Mapping[str, Any],
+    color: str,
+) -> dict[str, Any]:
+    with_fault, without = _team(faulted, color), _team(baseline, color)
+    lost = {
+        key: without.get("exploration", {}).get(key, 0)
+        - with_fault.get("exploration", {}).get(key, 0)
+        for key in ("Rz", "Rl", "Zr", "Lr")
+    }
+    lost["delivered"] = without.get("products_delivered", 0) - with_fault.get(
+        "products_delivered", 0
+    )
+    return {
+        "drill": spec.name,
+        "fault": spec.fault.describe(),
+        "when": None if hook is None else hook.crashed_at,
+        "restarted": None if hook is None else hook.restarted_at,
+        "points_with_fault": with_fault.get("points"),
+        "points_without": without.get("points"),
+        "lost": {k: v for k, v in lost.items() if v},
+    }
+
+
+def teamserver_crash_row(
+    spec: DrillSpec,
+    hook: CrashHook,
+    team_log: list[dict[str, Any]],
+    store: Path,
+    faulted: Mapping[str, Any],
+    baseline: Mapping[str, Any],
+    robots: int,
+) -> dict[str, Any]:
+    """The table row of a teamserver crash: resumed on its store, robots re-attached, no
+    machine reported twice and no product prepared twice (from the store)."""
+    color = spec.color
+    restart = hook.restarted_at if hook.restarted_at is not None else float("inf")
+    attached = [
+        _first(team_log, restart, event="robot attached", robot=n) for n in range(1, robots + 1)
+    ]
+    resumed = [e for e in team_log if e.get("event") == "teamserver ready" and e.get("resumed")]
+    with sqlite3.connect(store) as db:
+        twice_reported = db.execute(
+            # a field of a machine decided twice (re-sends of one entry are one row)
+            "SELECT count(*) FROM (SELECT 1 FROM machine_reports GROUP BY match_id, machine "
+            "HAVING count(zone) > 1 OR count(type) > 1)"
+        ).fetchone()[0]
+        twice_prepared = db.execute(
+            "SELECT count(*) FROM (SELECT 1 FROM prepares WHERE task_id IS NOT NULL "
+            "GROUP BY match_id, task_id, machine HAVING count(*) > 1)"
+        ).fetchone()[0]
+    reattach = (
+        None
+        if any(t is None for t in attached)
+        else max(_since(t, restart) or 0.0 for t in attached)
+    )
+    row = _common_row(spec, hook, faulted, baseline, color)
+    row.update(detection=None, recovery=reattach, resumed=bool(resumed))
+    row["checks"] = {
+        "resumed its match": bool(resumed),
+        "robots re-attached in bound": _within(reattach, spec.recovery_bound),
+        "no machine reported twice": twice_reported == 0,
+        "no product prepared twice": twice_prepared == 0,
+    }
+    return row
+
+
+def lossy_row(
+    spec: DrillSpec,
+    store: Path,
+    faulted: Mapping[str, Any],
+    baseline: Mapping[str, Any],
+    relays: Mapping[str, RelayStats],
+) -> dict[str, Any]:
+    """The table row of a lossy channel: exploration completed (all six machines reported)
+    and every prepare took effect (the store's prepares, each with the machine state that
+    showed it took)."""
+    with sqlite3.connect(store) as db:
+        prepares, took = db.execute("SELECT count(*), count(took_state) FROM prepares").fetchone()
+    row = _common_row(spec, None, faulted, baseline, spec.color)
+    exploration = _team(faulted, spec.color).get("exploration", {})
+    row.update(
+        detection=None,
+        recovery=None,
+        prepares=prepares,
+        prepares_took=took,
+        relays={name: vars(stats) for name, stats in relays.items()},
+    )
+    row["checks"] = {
+        "datagrams dropped each way": all(r.dropped > 0 for r in relays.values() if r.received),
+        "exploration completed (six machines reported)": exploration.get("Rz") == 6,
+        "every prepare took effect": took == prepares,
+        "some product step prepared": prepares > 0,
+    }
+    return row
+
+
+def table(rows: list[dict[str, Any]]) -> str:
+    """The drill table as text."""
+    head = (
+        f"{'drill':24} {'fault':58} {'when':>7} {'detect':>7} {'recover':>7} {'pts':>9}"
+        "  lost / checks"
+    )
+    lines = [head]
+    for r in rows:
+        pts = f"{r['points_with_fault']}/{r['points_without']}"
+        failed = [k for k, ok in r["checks"].items() if not ok]
+        verdict = "all checks hold" if not failed else "FAILED: " + ", ".join(failed)
+        lines.append(
+            f"{r['drill']:24} {r['fault']:58} {_num(r['when']):>7} {_num(r['detection']):>7} "
+            f"{_num(r['recovery']):>7} {pts:>9}  {r['lost'] or 'nothing'}; {verdict}"
+        )
+    return "\n".join(lines)
+
+
+def _num(value: float | None) -> str:
+    return "-" if value is None else f"{value:.2f}"

@@ -1,0 +1,58 @@
+"""The drills ``rcll drill`` knows: each a fault and the bound its recovery must keep."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from match_runner.faults import Crash, Fault, Loss
+from match_runner.match_settings import Color, Phase
+
+
+@dataclass(frozen=True)
+class DrillSpec:
+    name: str
+    what: str
+    fault: Fault
+    #: the bound on its recovery (game seconds), as the drill's acceptance states it
+    recovery_bound: float | None
+    #: the team that suffers it (the drills play one team, cyan)
+    color: Color = "cyan"
+
+    @property
+    def phase(self) -> Phase:
+        """The last phase its match must play."""
+        if isinstance(self.fault, Crash):
+            return self.fault.phase
+        return "production"  # a lossy channel: exploration and the production's prepares
+
+
+DRILLS: dict[str, DrillSpec] = {
+    "robot-crash": DrillSpec(
+        "robot-crash",
+        "a robot agent killed mid-exploration: its task is re-queued, the team still reports "
+        "all six machines, the restarted agent re-joins and gets work",
+        Crash("agent-cyan-1", "exploration", at=40.0, restart_after=30.0),
+        recovery_bound=3.0,
+    ),
+    "robot-crash-production": DrillSpec(
+        "robot-crash-production",
+        "a robot agent killed mid-production: its task is re-queued, the restarted agent "
+        "re-joins and gets work",
+        Crash("agent-cyan-1", "production", at=60.0, restart_after=30.0),
+        recovery_bound=3.0,
+    ),
+    "teamserver-crash": DrillSpec(
+        "teamserver-crash",
+        "the teamserver killed mid-exploration and restarted on its store: it resumes, no "
+        "machine is reported twice, no product prepared twice, robots re-attach",
+        Crash("teamserver-cyan", "exploration", at=60.0, restart_after=0.0),
+        recovery_bound=5.0,
+    ),
+}
+DRILLS["lossy-channel"] = DrillSpec(
+    "lossy-channel",
+    "20 % of the UDP datagrams dropped each way between referee box and team: exploration "
+    "still completes and every prepare takes effect",
+    Loss(drop=0.2, seed=1),
+    recovery_bound=None,
+)
