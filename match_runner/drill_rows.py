@@ -5,6 +5,7 @@ points with and without the fault, what was lost, the drill's checks), and the t
 
 from __future__ import annotations
 
+import datetime
 import json
 import sqlite3
 from collections.abc import Iterable, Mapping
@@ -47,15 +48,29 @@ def tasks(store: Path) -> list[dict[str, Any]]:
     return [dict(zip(keys, row, strict=True)) for row in rows]
 
 
-def _first(entries: Iterable[Mapping[str, Any]], after: float, **match: object) -> float | None:
-    times = [
-        float(e["game_time"])
-        for e in entries
-        if all(e.get(k) == v for k, v in match.items())
-        and e.get("game_time") is not None
-        and float(e["game_time"]) >= after
-    ]
-    return min(times) if times else None
+def after(entries: Iterable[Mapping[str, Any]], wall: float | None) -> list[Mapping[str, Any]]:
+    """The log entries written at or after the wall time ``wall`` (None: none)."""
+    if wall is None:
+        return []
+    return [e for e in entries if "timestamp" in e and _wall(e["timestamp"]) >= wall]
+
+
+def _wall(stamp: str) -> float:
+    return datetime.datetime.fromisoformat(stamp).timestamp()
+
+
+def _first(entries: Iterable[Mapping[str, Any]], **match: object) -> float | None:
+    """The game time of the first entry with these fields (in log order)."""
+    for e in entries:
+        if all(e.get(k) == v for k, v in match.items()) and e.get("game_time") is not None:
+            return float(e["game_time"])
+    return None
+
+
+def _clock_at(entries: list[Mapping[str, Any]]) -> float | None:
+    """The teamserver's game time at the first of ``entries`` that has one: its clock at a
+    fault, when ``entries`` start at the fault (a crash it notices at once, by the link)."""
+    return _first(entries)
 
 
 def _since(t: float | None, start: float | None) -> float | None:
@@ -79,36 +94,43 @@ def robot_crash_row(
     faulted: Mapping[str, Any],
     baseline: Mapping[str, Any],
 ) -> dict[str, Any]:
-    """The table row of a robot crash (``agent-<colour>-<n>``)."""
+    """The table row of a robot crash (``agent-<colour>-<n>``). Times are game seconds of the
+    teamserver's clock, from its clock at the crash (its first log entry after the kill's wall
+    time; the killed robot's link closes at once, so that entry is the link going down)."""
     _, color, number = hook.fault.target.split("-")
     robot = int(number)
-    t0 = hook.crashed_at
-    after = t0 if t0 is not None else float("inf")
-    detected = min(
-        (
-            t
-            for t in (
-                _first(team_log, after, event="robot link down", robot=robot),
-                _first(team_log, after, event="robot lost", robot=robot),
-            )
-            if t is not None
-        ),
-        default=None,
-    )
-    requeued = _first(team_decisions, after, kind="requeue", robot=robot)
-    held = _held_task(team_tasks, robot, after)
-    rejoin_after = hook.restarted_at if hook.restarted_at is not None else float("inf")
-    attached = _first(team_log, rejoin_after, event="robot attached", robot=robot)
-    work = _first(team_log, attached if attached is not None else float("inf"), event="task",
-                  robot=robot)  # fmt: skip
+    since_crash = after(team_log, hook.crashed_wall)
+    t0 = _clock_at(since_crash)
+    detections = [
+        t
+        for t in (
+            _first(since_crash, event="robot link down", robot=robot),
+            _first(since_crash, event="robot lost", robot=robot),
+        )
+        if t is not None
+    ]
+    detected = min(detections, default=None)
+    start = t0 if t0 is not None else float("inf")
+    requeued = next(
+        (d["game_time"] for d in team_decisions
+         if d["kind"] == "requeue" and d["robot"] == robot and d["game_time"] >= start),
+        None,
+    )  # fmt: skip
+    held = t0 is not None and _held_task(team_tasks, robot, t0)
+    since_restart = after(team_log, hook.restarted_wall)
+    t_restart = _clock_at(since_restart)
+    attached = _first(since_restart, event="robot attached", robot=robot)
+    rejoined = [e for e in since_restart if e.get("game_time") is not None
+                and attached is not None and e["game_time"] >= attached]  # fmt: skip
+    work = _first(rejoined, event="task", robot=robot)
     row = _common_row(spec, hook, faulted, baseline, color)
     recovery = _since(requeued, t0) if held else None
     row.update(
         detection=_since(detected, t0),
         recovery=recovery,
         task_held=held,
-        rejoined=_since(attached, hook.restarted_at),
-        work_after_rejoin=_since(work, hook.restarted_at),
+        rejoined=_since(attached, t_restart),
+        work_after_rejoin=_since(work, t_restart),
     )
     checks = {
         "detected": detected is not None,
@@ -173,9 +195,10 @@ def teamserver_crash_row(
     """The table row of a teamserver crash: resumed on its store, robots re-attached, no
     machine reported twice and no product prepared twice (from the store)."""
     color = spec.color
-    restart = hook.restarted_at if hook.restarted_at is not None else float("inf")
+    since_restart = after(team_log, hook.restarted_wall)
+    restart = _clock_at(since_restart)  # the restarted teamserver's clock at its start
     attached = [
-        _first(team_log, restart, event="robot attached", robot=n) for n in range(1, robots + 1)
+        _first(since_restart, event="robot attached", robot=n) for n in range(1, robots + 1)
     ]
     resumed = [e for e in team_log if e.get("event") == "teamserver ready" and e.get("resumed")]
     with sqlite3.connect(store) as db:

@@ -8,7 +8,7 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from match_runner.drill_rows import (
@@ -31,17 +31,20 @@ async def run_drill(
     settings: MatchSettings,
     on_progress: Callable[[str, MatchProgress], None] | None = None,
     stop: asyncio.Event | None = None,
+    baseline: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Play the match without and with the fault (same seed, folders ``baseline`` and
     ``fault`` in ``settings.run_dir``); the drill's table row. ``on_progress`` gets the
-    match's label and progress at each look; ``stop`` ends a match early."""
+    match's label and progress at each look; ``stop`` ends a match early; ``baseline``, the
+    summary of the same match played before without a fault, saves playing it again."""
 
     def shown(label: str) -> Callable[[MatchProgress], None] | None:
         return None if on_progress is None else lambda p: on_progress(label, p)
 
     base_settings = dataclasses.replace(settings, run_dir=settings.run_dir / "baseline")
     fault_settings = dataclasses.replace(settings, run_dir=settings.run_dir / "fault")
-    baseline = await Match(base_settings, on_progress=shown("baseline"), stop=stop).play()
+    if baseline is None:
+        baseline = await Match(base_settings, on_progress=shown("baseline"), stop=stop).play()
     hooks: list[MatchHook] = []
     fault = spec.fault
     lossy: LossyChannels | None = None

@@ -7,6 +7,7 @@ and gives the ports the referee box and the team programs then use.
 from __future__ import annotations
 
 import dataclasses
+import time
 from dataclasses import dataclass
 
 from match_runner.match import Match
@@ -53,6 +54,9 @@ class CrashHook:
     phase_started: float | None = None
     crashed_at: float | None = None
     restarted_at: float | None = None
+    #: wall times (``time.time()``) of the same, to find what the processes logged after them
+    crashed_wall: float | None = None
+    restarted_wall: float | None = None
 
     async def poll(self, match: Match) -> None:
         view, f = match.referee.view, self.fault
@@ -62,6 +66,7 @@ class CrashHook:
             self.phase_started = view.game_time
         since = view.game_time - self.phase_started
         if self.crashed_at is None and since >= f.at:
+            self.crashed_wall = time.time()
             await match.crash(f.target)
             self.crashed_at = view.game_time
         elif (
@@ -70,6 +75,7 @@ class CrashHook:
             and f.restart_after is not None
             and view.game_time >= self.crashed_at + f.restart_after
         ):
+            self.restarted_wall = time.time()
             await match.restart(f.target)
             self.restarted_at = view.game_time
 

@@ -3,6 +3,7 @@ stores (the drills against real processes: tests/e2e/test_drills.py)."""
 
 from __future__ import annotations
 
+import datetime
 import sqlite3
 from pathlib import Path
 from typing import Any
@@ -80,22 +81,34 @@ def _task(robot: int, sent: float, finished: float | None) -> dict[str, Any]:
     return {"task": 1, "robot": robot, "sent_at": sent, "status": "", "finished_at": finished}
 
 
+def _at(wall: float, **fields: Any) -> dict[str, Any]:
+    """A teamserver log entry written at wall second ``wall`` of a day."""
+    stamp = datetime.datetime.fromtimestamp(DAY + wall, datetime.UTC).isoformat()
+    return {"timestamp": stamp.replace("+00:00", "Z"), **fields}
+
+
+DAY = 1_800_000_000.0
+
+
 def test_a_robot_crash_row_times_detection_requeue_and_rejoin() -> None:
     spec = DRILLS["robot-crash"]
-    hook = CrashHook(spec.fault, phase_started=0.0, crashed_at=40.0, restarted_at=70.0)
+    # the referee's view said 40.9 at the kill; the teamserver's clock said 40.0 (it lags)
+    hook = CrashHook(spec.fault, phase_started=0.0, crashed_at=40.9, restarted_at=70.0,
+                     crashed_wall=DAY + 100.0, restarted_wall=DAY + 130.0)  # fmt: skip
     log = [
-        {"event": "robot link down", "robot": 1, "game_time": 40.05},
-        {"event": "robot lost", "robot": 1, "game_time": 42.0},
-        {"event": "robot link down", "robot": 2, "game_time": 41.0},  # another robot
-        {"event": "robot attached", "robot": 1, "game_time": 12.0},  # before the crash
-        {"event": "robot attached", "robot": 1, "game_time": 72.5},
-        {"event": "task", "robot": 1, "game_time": 73.0},
+        _at(90.0, event="robot attached", robot=1, game_time=12.0),  # before the crash
+        _at(100.01, event="robot link down", robot=1, game_time=40.0),
+        _at(101.0, event="robot link down", robot=2, game_time=41.0),  # another robot
+        _at(102.0, event="robot lost", robot=1, game_time=42.0),
+        _at(130.5, event="task", robot=2, game_time=70.5),
+        _at(132.0, event="robot attached", robot=1, game_time=72.5),
+        _at(132.5, event="task", robot=1, game_time=73.0),
     ]
     decisions = [_decision(30.0, "task", 1), _decision(42.0, "requeue", 1)]
     held = [_task(1, 30.0, 42.0), _task(2, 20.0, None), _task(1, 10.0, 25.0)]
     row = robot_crash_row(spec, hook, log, decisions, held, _summary(40, 6, 5), _summary(48, 6, 6))
-    assert (row["detection"], row["recovery"]) == (0.05, 2.0)
-    assert (row["rejoined"], row["work_after_rejoin"]) == (2.5, 3.0)
+    assert (row["detection"], row["recovery"]) == (0.0, 2.0)
+    assert (row["rejoined"], row["work_after_rejoin"]) == (2.0, 2.5)
     assert row["lost"] == {"Rl": 1, "Lr": 1}
     assert (row["points_with_fault"], row["points_without"]) == (40, 48)
     assert all(row["checks"].values()), row["checks"]
@@ -110,6 +123,10 @@ def test_a_robot_crash_row_times_detection_requeue_and_rejoin() -> None:
     row = robot_crash_row(spec, hook, log, [], done, _summary(48, 6, 6), _summary(48, 6, 6))
     assert row["task_held"] is False and row["recovery"] is None
     assert row["checks"]["re-queued in bound"] is True
+    # never noticed
+    quiet = [e for e in log if e.get("robot") != 1 or e["game_time"] < 40]
+    row = robot_crash_row(spec, hook, quiet, [], held, _summary(48, 6, 6), _summary(48, 6, 6))
+    assert row["checks"]["detected"] is False and row["checks"]["re-joined and got work"] is False
 
 
 def _store(path: Path, reports: list[tuple[str, int | None, str | None]],
@@ -126,11 +143,14 @@ def test_a_teamserver_crash_row_checks_resume_reattach_and_nothing_done_twice(
     tmp_path: Path,
 ) -> None:
     spec = DRILLS["teamserver-crash"]
-    hook = CrashHook(spec.fault, phase_started=0.0, crashed_at=60.0, restarted_at=60.0)
+    hook = CrashHook(spec.fault, phase_started=0.0, crashed_at=60.0, restarted_at=60.0,
+                     crashed_wall=DAY + 200.0, restarted_wall=DAY + 200.5)  # fmt: skip
     log = [
-        {"event": "teamserver ready", "resumed": False},
-        {"event": "teamserver ready", "resumed": True},
-        *({"event": "robot attached", "robot": n, "game_time": 61.0 + n} for n in (1, 2, 3)),
+        _at(10.0, event="teamserver ready", resumed=False),
+        _at(150.0, event="robot attached", robot=1, game_time=30.0),  # before the crash
+        _at(205.0, event="teamserver ready", resumed=True),
+        _at(206.0, event="phase", game_time=61.0),
+        *(_at(206.0 + n, event="robot attached", robot=n, game_time=61.0 + n) for n in (1, 2, 3)),
     ]
     once = _store(
         tmp_path / "a.sqlite",
@@ -138,11 +158,11 @@ def test_a_teamserver_crash_row_checks_resume_reattach_and_nothing_done_twice(
         [(4, "C-BS"), (5, "C-BS")],
     )
     row = teamserver_crash_row(spec, hook, log, once, _summary(48, 6, 6), _summary(48, 6, 6), 3)
-    assert row["recovery"] == 4.0 and all(row["checks"].values()), row["checks"]
+    assert row["recovery"] == 3.0 and all(row["checks"].values()), row["checks"]
     twice = _store(
         tmp_path / "b.sqlite", [("C-BS", 3, None), ("C-BS", 4, None)], [(4, "C-BS"), (4, "C-BS")]
     )
-    row = teamserver_crash_row(spec, hook, log[:3], twice, _summary(1, 1, 1), _summary(2, 2, 2), 3)
+    row = teamserver_crash_row(spec, hook, log[:5], twice, _summary(1, 1, 1), _summary(2, 2, 2), 3)
     assert row["checks"] == {
         "resumed its match": True,
         "robots re-attached in bound": False,  # robots 2 and 3 never came back
