@@ -13,6 +13,7 @@ import click
 
 from match_runner.match_cli import match
 from match_runner.sim_env import EnvironmentError_, GameView, Ports, SimEnvironment, SimEnvSettings
+from match_runner.sweep_cli import sweep
 from wireformat.cli_params import TEAM_KEY
 
 
@@ -178,6 +179,7 @@ def main_group() -> None:
 
 main_group.add_command(sim)
 main_group.add_command(match)
+main_group.add_command(sweep)
 
 
 def main() -> None:

@@ -18,6 +18,7 @@ SUBCOMMANDS: dict[str, str] = {
     "simulator": "physics_sim.cli:simulator",
     "sim": "match_runner.cli:sim",
     "match": "match_runner.match_cli:match",
+    "sweep": "match_runner.sweep_cli:sweep",
     "teamserver": "teamserver.cli:teamserver",
     "agent": "robot_agent.cli:agent",
 }

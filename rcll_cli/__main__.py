@@ -1,3 +1,4 @@
 from rcll_cli import main
 
-main()
+if __name__ == "__main__":  # the sweep's worker processes import this module again
+    main()
