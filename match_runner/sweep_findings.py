@@ -135,7 +135,7 @@ def _six_outlying_at_o_min_50(plan: SweepPlan, t: ResultTable) -> tuple[str, boo
 def _highest_pz_at_25(plan: SweepPlan, t: ResultTable) -> tuple[str, bool]:
     _value(plan.o_min_values, 25.0, "O_min")
     boxes = {o: _stats(t.by_o_min("Pz", o), f"P_z at O_min={o:g}") for o in plan.o_min_values}
-    best = {o: max(s.high, *s.outliers) for o, s in boxes.items()}
+    best = {o: max((s.high, *s.outliers)) for o, s in boxes.items()}
     text = "highest P_z " + _fmt(list(best.values()), list(best), "O_min")
     return text, best[25.0] >= max(best.values())
 
