@@ -64,8 +64,14 @@ def _value(values: Sequence[float], wanted: float, name: str) -> float:
 
 
 def _increases(series: list[float]) -> bool:
-    steps = itertools.pairwise(series)
-    return len(series) > 1 and all(b >= a for a, b in steps) and series[-1] > series[0]
+    return all(b >= a for a, b in itertools.pairwise(series)) and series[-1] > series[0]
+
+
+def _two_values(plan: SweepPlan, over: str) -> None:
+    """A direction over k (O_min) needs at least two values of it."""
+    values = plan.o_min_values if over == "o_min" else plan.k_values
+    if len(values) < 2:
+        raise NoData(f"a direction over {'O_min' if over == 'o_min' else 'k'} needs two values")
 
 
 def _fmt(values: Sequence[float], names: Sequence[float], label: str) -> str:
@@ -73,6 +79,7 @@ def _fmt(values: Sequence[float], names: Sequence[float], label: str) -> str:
 
 
 def _medians_over(plan: SweepPlan, t: ResultTable, criterion: str, over: str) -> list[float]:
+    _two_values(plan, over)
     if over == "o_min":
         return [_stats(t.by_o_min(criterion, o), f"{criterion} at O_min={o:g}").median
                 for o in plan.o_min_values]  # fmt: skip
@@ -88,6 +95,8 @@ def _cells_median(
 
 # -- the findings --------------------------------------------------------------------------
 def _o_min_matters_more(plan: SweepPlan, t: ResultTable) -> tuple[str, bool]:
+    _two_values(plan, "o_min")
+    _two_values(plan, "k")
     over_o = [_stats(t.by_o_min("acc_Z", o), "acc_Z").mean for o in plan.o_min_values]
     over_k = [_stats(t.by_k("acc_Z", k), "acc_Z").mean for k in plan.k_values]
     spread_o, spread_k = max(over_o) - min(over_o), max(over_k) - min(over_k)
@@ -98,6 +107,8 @@ def _o_min_matters_more(plan: SweepPlan, t: ResultTable) -> tuple[str, bool]:
 
 
 def _k_small_per_o_min(plan: SweepPlan, t: ResultTable) -> tuple[str, bool]:
+    _two_values(plan, "o_min")
+    _two_values(plan, "k")
     cells = {c: s.mean for c, s in _cells_median(plan, t, "acc_Z").items()}
     per_o = [max(cells[(k, o)] for k in plan.k_values) - min(cells[(k, o)] for k in plan.k_values)
              for o in plan.o_min_values]  # fmt: skip
