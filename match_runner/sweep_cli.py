@@ -11,6 +11,7 @@ import click
 from tqdm import tqdm
 
 from match_runner.sweep_folder import PlanChanged, SweepFolder
+from match_runner.sweep_leftovers import kill_leftovers
 from match_runner.sweep_plan import SweepPlan
 from match_runner.sweep_report import write_report
 from match_runner.sweep_result import RunResult
@@ -276,6 +277,10 @@ def _play(
             bar.close()
         interrupted = interrupted or folder.stop_file.exists()
         folder.stop_file.unlink(missing_ok=True)
+        if address is None:  # runs of workers that died unstopped, on this machine
+            killed = [p for s in folder.pending(plan) for p in kill_leftovers(folder.run_dir(s))]
+            if killed:
+                click.echo(f"killed {len(killed)} processes left by unfinished runs", err=True)
     return _report(plan, folder, interrupted)
 
 

@@ -16,6 +16,7 @@ from typing import Any
 from match_runner.match import Match, MatchError
 from match_runner.match_settings import MatchSettings, TeamEntry
 from match_runner.sim_env import Ports
+from match_runner.sweep_leftovers import kill_leftovers
 from match_runner.sweep_plan import RunSpec, SweepPlan
 from match_runner.sweep_result import RunResult
 
@@ -70,6 +71,7 @@ def play_run(plan: SweepPlan, spec: RunSpec, options: RunOptions) -> RunResult:
         return RunResult(spec, "interrupted")
     settings = match_settings(plan, spec, options)
     if settings.run_dir.exists():  # an earlier, unfinished attempt
+        kill_leftovers(settings.run_dir)
         shutil.rmtree(settings.run_dir)
     started = time.monotonic()
     try:

@@ -20,7 +20,9 @@ def criteria(zr: int, zw: int, lr: int, lw: int) -> dict[str, Any]:
     }  # fmt: skip
 
 
-def results(plan: SweepPlan, counts: Callable[[RunSpec], tuple[int, int, int, int]]) -> list[RunResult]:
+def results(
+    plan: SweepPlan, counts: Callable[[RunSpec], tuple[int, int, int, int]]
+) -> list[RunResult]:
     """An ok result for every run of ``plan`` with the counts ``counts(spec)``."""
     return [
         RunResult(spec, "ok", wall_seconds=1.0, criteria=criteria(*counts(spec)))

@@ -64,7 +64,9 @@ def test_directions_fail_when_they_are_reversed() -> None:
 
 
 def test_a_finding_about_a_value_the_plan_lacks_has_no_data() -> None:
-    plan = SweepPlan(k_values=(0.0, 1.0), o_min_values=(0.0, 50.0), runs_per_cell=4, baseline_runs=4)
+    plan = SweepPlan(
+        k_values=(0.0, 1.0), o_min_values=(0.0, 50.0), runs_per_cell=4, baseline_runs=4
+    )
     seen = verdicts(plan, thesis_like)
     assert seen["7.5 the highest P_z are achieved with O_min = 25"] == "no data"
     assert seen["conclusion best with k between 0.5 and 1 and O_min = 25"] == "no data"

@@ -39,10 +39,12 @@ def test_the_csv_has_every_criterion_and_a_row_per_run(tmp_path: Path) -> None:
 
 
 def test_the_table_pools_over_k_and_over_o_min_and_keeps_the_baseline_apart() -> None:
-    plan = SweepPlan(k_values=(0.0, 1.0), o_min_values=(0.0, 50.0), runs_per_cell=2, baseline_runs=3)
-    results = [
-        RunResult(s, "ok", criteria={"P": s.index}) for s in plan.runs()
-    ] + [RunResult(plan.runs()[0], "failed")]
+    plan = SweepPlan(
+        k_values=(0.0, 1.0), o_min_values=(0.0, 50.0), runs_per_cell=2, baseline_runs=3
+    )
+    results = [RunResult(s, "ok", criteria={"P": s.index}) for s in plan.runs()] + [
+        RunResult(plan.runs()[0], "failed")
+    ]
     t = ResultTable(results)
     assert t.cell("P", 1.0, 0.0) == [4, 5]
     assert t.by_o_min("P", 50.0) == [2, 3, 6, 7]
