@@ -178,14 +178,21 @@ def _lights_almost_right(plan: SweepPlan, t: ResultTable) -> tuple[str, bool]:
 
 
 def _pl_like_pz(plan: SweepPlan, t: ResultTable) -> tuple[str, bool]:
-    def best(criterion: str, over: str) -> float:
+    def best(criterion: str, over: str) -> set[float]:
         medians = _medians_over(plan, t, criterion, over)
         names = plan.o_min_values if over == "o_min" else plan.k_values
-        return names[medians.index(max(medians))]
+        return {n for n, m in zip(names, medians, strict=True) if m == max(medians)}
 
     pairs = {over: (best("Pl", over), best("Pz", over)) for over in ("o_min", "k")}
-    text = "; ".join(f"best median {o}: P_l {a:g}, P_z {b:g}" for o, (a, b) in pairs.items())
-    return text, all(a == b for a, b in pairs.values())
+    text = "; ".join(
+        f"highest median over {o}: P_l at {_names(a)}, P_z at {_names(b)}"
+        for o, (a, b) in pairs.items()
+    )
+    return text, all(a & b for a, b in pairs.values())
+
+
+def _names(values: set[float]) -> str:
+    return "/".join(f"{v:g}" for v in sorted(values))
 
 
 def _better_than_baseline(

@@ -79,12 +79,12 @@ def _mean_grid(plan: SweepPlan, table: ResultTable, path: Path) -> Path:
     for i, row in enumerate(means):
         for j, value in enumerate(row):
             ax.text(j, i, "-" if value != value else f"{value:.2f}", ha="center", va="center",
-                    color="white")  # fmt: skip
+                    color="black")  # fmt: skip
     ax.set_xticks(range(len(plan.o_min_values)), [f"{o:g}" for o in plan.o_min_values])
     ax.set_yticks(range(len(plan.k_values)), [f"{k:g}" for k in plan.k_values])
     ax.set_xlabel("O_min")
     ax.set_ylabel("k")
-    ax.set_title(f"Fig. 7.1: mean acc_Z ({plan.runs_per_cell} runs per cell)")
+    ax.set_title(f"Fig. 7.1: mean acc_Z ({plan.runs_per_cell} run(s) per cell)")
     fig.colorbar(image, ax=ax)
     return _save(fig, path)
 
