@@ -1,5 +1,5 @@
 """``rcll sweep`` through real matches on a dask LocalCluster, by the code path of ``--cluster``
-(the cluster's address): a tiny sweep (two grid cells and one baseline run, one robot, 20 s of
+(the cluster's address): a tiny sweep (two grid cells and one baseline run, one robot, 10 s of
 lockstep exploration) that is interrupted mid-run, resumed with a run that fails (its port is
 taken), and resumed again. Checked: only unfinished and failed runs are played again, finished
 results stay as they were, and the CSV, the figures and the findings are written. Exact checks
@@ -28,13 +28,14 @@ from tests.conftest import UNIT
 from tests.e2e.test_sim_environment import free_port_base
 
 ROOT = Path(__file__).resolve().parents[2]
-pytestmark = [pytest.mark.network, pytest.mark.timeout(300 * UNIT)]
+# the bound is a liveness bound: on a machine at load 25 the test took 5 min, unloaded ~1.5
+pytestmark = [pytest.mark.network, pytest.mark.timeout(600 * UNIT)]
 PLAN = SweepPlan(
     k_values=(0.5,), o_min_values=(0.0, 25.0), runs_per_cell=1, baseline_runs=1, robots=1,
-    exploration_time=20.0,
+    exploration_time=10.0,
 )  # fmt: skip
 PLAN_OPTIONS = ["--k", "0.5", "--o-min", "0,25", "--runs", "1", "--baseline-runs", "1",
-                "--robots", "1", "--exploration-time", "20"]  # fmt: skip
+                "--robots", "1", "--exploration-time", "10"]  # fmt: skip
 
 
 @pytest.fixture(scope="module")
