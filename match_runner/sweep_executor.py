@@ -11,6 +11,7 @@ not recorded, runs not yet started end at once.
 from __future__ import annotations
 
 import contextlib
+import logging
 import signal
 import uuid
 from collections.abc import Callable, Iterator
@@ -41,6 +42,7 @@ def local_cluster(workers: int) -> Iterator[str]:
             host="127.0.0.1",
             dashboard_address=None,
             memory_limit=0,
+            silence_logs=logging.ERROR,  # the progress bar, not the cluster's chatter
         )
     finally:
         signal.signal(signal.SIGINT, previous)

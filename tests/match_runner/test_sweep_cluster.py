@@ -28,8 +28,8 @@ from tests.conftest import UNIT
 from tests.e2e.test_sim_environment import free_port_base
 
 ROOT = Path(__file__).resolve().parents[2]
-# the bound is a liveness bound: on a machine at load 25 the test took 5 min, unloaded ~1.5
-pytestmark = [pytest.mark.network, pytest.mark.timeout(600 * UNIT)]
+# a liveness bound only: at load average 50 (2 cores) the test took 9 min
+pytestmark = [pytest.mark.network, pytest.mark.timeout(900 * UNIT)]
 PLAN = SweepPlan(
     k_values=(0.5,), o_min_values=(0.0, 25.0), runs_per_cell=1, baseline_runs=1, robots=1,
     exploration_time=10.0,
