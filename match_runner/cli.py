@@ -15,6 +15,7 @@ from match_runner.drill_cli import drill
 from match_runner.match_cli import match
 from match_runner.relay_cli import relay
 from match_runner.sim_env import EnvironmentError_, GameView, Ports, SimEnvironment, SimEnvSettings
+from match_runner.sweep_cli import sweep
 from wireformat.cli_params import TEAM_KEY
 
 
@@ -182,6 +183,7 @@ main_group.add_command(sim)
 main_group.add_command(match)
 main_group.add_command(relay)
 main_group.add_command(drill)
+main_group.add_command(sweep)
 
 
 def main() -> None:
