@@ -29,6 +29,8 @@ Facts and evaluable predicates/functions the plans read:
 * predicate ``(facing_machine machine)`` -- a tag of that machine is in view right now.
 * function ``(zone_of_waypoint waypoint zone)`` -- the zone of a way-point (section 6.3.8).
 * function ``(machine_in_zone zone machine)`` -- a machine seen in that zone.
+* function ``(believed_zone machine zone)`` -- the zone the team believes a machine in (its
+  TeamFieldBelief entry), for a machine whose pose nobody measured yet.
 """
 
 from __future__ import annotations
@@ -54,6 +56,7 @@ WAYPOINT_EXISTS = "waypoint_exists"
 FACING_MACHINE = "facing_machine"
 ZONE_OF_WAYPOINT = "zone_of_waypoint"
 MACHINE_IN_ZONE = "machine_in_zone"
+BELIEVED_ZONE = "believed_zone"
 
 
 class AlignStage(enum.IntEnum):

@@ -20,15 +20,19 @@ from robot_agent.executive import (
     success,
     test,
 )
-from robot_agent.plans.timing import ALIGN_TIMEOUT, GRIP_ATTEMPTS, GRIP_TIMEOUT
-from robot_agent.plans.variables import ACTION, MACHINE, POINT, RETRIES, SIDE
+from robot_agent.plans.timing import ALIGN_TIMEOUT, GRIP_ATTEMPTS, GRIP_TIMEOUT, LOOK_AROUND_TIMEOUT
+from robot_agent.plans.variables import ACTION, MACHINE, POINT, RETRIES, SIDE, ZONE
 from robot_agent.vocabulary import (
     ALIGN,
+    BELIEVED_ZONE,
     FACING_MACHINE,
     GRIPPER,
+    LOOK_AROUND,
     RUNNING,
+    WAYPOINT_EXISTS,
     AlignStage,
     machine_waypoint,
+    zone_waypoint,
 )
 
 
@@ -41,8 +45,20 @@ def side_of(point: StationPoint) -> Side:
 def alignment(b: Bindings) -> Body:
     """Figure 6.7, e.g. (! (align C-CS1 input SHELF_LEFT 10)): move to the way-point in front
     of the machine side (retrying RETRIES times), check that the machine in front is the one
-    asked for, and align at a safe distance. Needs the game running."""
+    asked for, and align at a safe distance. Needs the game running.
+
+    A machine whose way-point is unknown (nobody measured its pose; in production the referee
+    box tells its zone only) is first looked for in the zone the team believes it in: go to
+    the zone, look around, and go on if its tags were seen."""
     waypoint = machine_waypoint(b[MACHINE], b[SIDE])
+    known = yield test(WAYPOINT_EXISTS, waypoint)
+    if not known:
+        zone = yield test(BELIEVED_ZONE, MACHINE, ZONE)
+        if zone:
+            moved = yield achieve("fail_safe_waypoint", zone_waypoint(zone[ZONE]), RETRIES)
+            if not moved:
+                return failure(moved.reason)
+            yield act(LOOK_AROUND, timeout=LOOK_AROUND_TIMEOUT)  # a failed look is no failure
     moved = yield achieve("fail_safe_waypoint", waypoint, RETRIES)
     if not moved:
         return failure(moved.reason)

@@ -216,10 +216,15 @@ class AgentCore:
 
     def on_field_belief(self, msg: obs.TeamFieldBelief) -> None:
         """The team's field: machines this robot has not seen get their believed pose, so that
-        it can go to them (way-points) and plan around them."""
+        it can go to them (way-points) and plan around them; a machine without a pose gets its
+        zone, where the robot looks for it."""
         for m in msg.machines:
-            if m.name in MACHINE_NAMES and m.HasField("pose"):
+            if m.name not in MACHINE_NAMES:
+                continue
+            if m.HasField("pose"):
                 self.low.machines.believe(m.name, Pose2D(m.pose.x, m.pose.y, m.pose.ori))
+            elif m.HasField("zone") and m.zone:
+                self.low.machines.believe_zone(m.name, int(m.zone))
 
     def on_ack(self, msg: obs.TeamLinkAck) -> None:
         self.outbox.acknowledged(msg)

@@ -35,6 +35,7 @@ from robot_agent.skills.scan import LaserScan
 from robot_agent.skills.waypoints import WaypointTable
 from robot_agent.vocabulary import (
     ALIGN,
+    BELIEVED_ZONE,
     FACING_MACHINE,
     GRIPPER,
     HOLDING,
@@ -138,6 +139,7 @@ class LowLevel:
         database.define_function(
             MACHINE_IN_ZONE, lambda zone: next(iter(self.machines.in_zone(zone)), None)
         )
+        database.define_function(BELIEVED_ZONE, self.machines.believed_zone)
 
     def update_facts(self, database: FactDatabase) -> None:
         """Keep ``(robot_pose x y yaw)`` and ``(holding workpiece)`` current."""

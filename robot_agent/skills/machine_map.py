@@ -86,6 +86,7 @@ class MachineMap:
         self.alpha = alpha
         self.filter = tag_filter or TagFilter()
         self._machines: dict[str, MachineEstimate] = {}
+        self._zones: dict[str, int] = {}  # believed zones of machines without a pose
 
     def observe(self, robot: Pose2D, tags: Iterable[TagSighting], now: float) -> list[str]:
         """Fuse one frame's sightings; the names of the machines updated."""
@@ -122,6 +123,15 @@ class MachineMap:
             return False
         self._machines[name] = MachineEstimate(name, pose, 0, -math.inf, Side.INPUT)
         return True
+
+    def believe_zone(self, name: str, zone: int) -> None:
+        """The zone the team believes a machine in (TeamFieldBelief), where the robot can look
+        for a machine whose pose nobody measured yet."""
+        self._zones[name] = zone
+
+    def believed_zone(self, name: str) -> int | None:
+        """Where to look for a machine: the zone of its pose if known, else its believed zone."""
+        return self.zone_of(name) if name in self._machines else self._zones.get(name)
 
     def get(self, name: str) -> MachineEstimate | None:
         return self._machines.get(name)

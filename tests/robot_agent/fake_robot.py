@@ -10,6 +10,7 @@ from field_model import MachineState, StationPoint
 from robot_agent.executive import Executive, Intention, SkillState, Var, fact
 from robot_agent.plans import RobotTask, plan_library, task_goal
 from robot_agent.vocabulary import (
+    BELIEVED_ZONE,
     FACING_MACHINE,
     HOLDING,
     MACHINE_IN_ZONE,
@@ -32,11 +33,13 @@ READY = MachineState.READY_AT_OUTPUT.value
 @dataclass
 class FakeRobot:
     """``machines``: machine -> zone, all machines of the hall; ``seen``: the ones whose
-    way-points the robot knows; ``hidden``: the ones a look-around reveals."""
+    way-points the robot knows; ``hidden``: the ones a look-around reveals; ``believed``: the
+    ones whose zone the team's belief gives."""
 
     machines: dict[str, int] = field(default_factory=dict)
     seen: set[str] = field(default_factory=set)
     hidden: set[str] = field(default_factory=set)
+    believed: set[str] = field(default_factory=set)
     move_failures: int = 0  # every way-point move fails this many times first
     grip_failures: list[str] = field(default_factory=list)  # reasons of the first grips
     empty_shelf_points: set[Hashable] = field(default_factory=set)
@@ -56,6 +59,7 @@ class FakeRobot:
         db.define_predicate(FACING_MACHINE, lambda m: m in self.seen)
         db.define_function(ZONE_OF_WAYPOINT, self._zone_of_waypoint)
         db.define_function(MACHINE_IN_ZONE, self._machine_in_zone)
+        db.define_function(BELIEVED_ZONE, self._believed_zone)
         self._moves = 0
         self.prepared: set[str] = set()
         self._grips = 0
@@ -83,6 +87,10 @@ class FakeRobot:
         if parsed is None or parsed[0] not in self.seen:
             return None
         return self.machines.get(parsed[0])
+
+    def _believed_zone(self, machine: str) -> int | None:
+        known = machine in self.seen or machine in self.believed
+        return self.machines.get(machine) if known else None
 
     def _machine_in_zone(self, zone: int) -> str | None:
         return next((m for m in sorted(self.seen) if self.machines.get(m) == zone), None)

@@ -301,6 +301,22 @@ def test_deliver_to_a_machine_never_seen_fails_after_the_retries() -> None:
     assert reason(done).startswith("could not reach C-DS-input in 3 tries")
 
 
+def test_a_machine_known_only_by_its_believed_zone_is_looked_for_there_first() -> None:
+    robot = FakeRobot(machines=MACHINES, believed={"C-DS"}, hidden={"C-DS"}, holding=True)
+    done = robot.run(RobotTask(1, TaskKind.DELIVER_WORKPIECE, machine="C-DS", gate=2))
+    assert done.status is Status.SUCCESS
+    assert robot.calls("move_to_waypoint")[:2] == [(f"Z{MACHINES['C-DS']}",), ("C-DS-input",)]
+    assert robot.sequence()[:3] == ["move_to_waypoint", "look_around", "move_to_waypoint"]
+
+
+def test_a_machine_not_found_in_its_believed_zone_fails_the_move() -> None:
+    robot = FakeRobot(machines=MACHINES, believed={"C-DS"}, holding=True)
+    done = robot.run(RobotTask(1, TaskKind.DELIVER_WORKPIECE, machine="C-DS", retries=2))
+    assert done.status is Status.FAILURE
+    assert robot.sequence()[:2] == ["move_to_waypoint", "look_around"]
+    assert reason(done).startswith("could not reach C-DS-input in 2 tries")
+
+
 # --- task content ------------------------------------------------------------------------------
 
 

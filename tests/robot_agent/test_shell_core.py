@@ -215,6 +215,16 @@ def test_the_teams_belief_gives_way_points_to_machines_never_seen() -> None:
     assert not core.low.in_view("C-CS1")
 
 
+def test_a_belief_without_a_pose_gives_the_zone_to_look_in() -> None:
+    core = _core()
+    belief = obs.TeamFieldBelief()
+    belief.machines.add(name="C-BS", zone=9, probability=1.0, certain=True)
+    core.on_field_belief(belief)
+    assert not core.low.waypoints.exists("C-BS-output")
+    assert core.low.machines.believed_zone("C-BS") == 9
+    assert core.low.machines.believed_zone("C-DS") is None
+
+
 def test_an_idle_robot_at_a_machine_goes_to_park_and_a_task_stops_it() -> None:
     from field_model import Pose2D
 
