@@ -45,7 +45,8 @@ def explore_machine(b: Bindings) -> Body:
     initial guess: if its way-point is known the robot goes straight there, otherwise it goes
     to the zone, looks around and checks again, taking whichever machine it saw in the zone.
     In front of the machine it aligns, derives the zone again from the machine's way-point
-    (the given zone is a guess too), classifies the light signal and sends the observation."""
+    (the given zone is a guess too), classifies the light signal and sends the observation.
+    A side it cannot reach is tried from the other side."""
     task = b[TASK]
     side = task.side or Side.INPUT
     machine = task.machine
@@ -67,6 +68,11 @@ def explore_machine(b: Bindings) -> Body:
             machine = seen[SEEN]
     assert machine is not None
     inspected = yield achieve("inspect_machine", machine, side, task.retries)
+    if not inspected and inspected.reason.startswith("could not reach"):
+        # a side may be out of reach (a machine in a corner, its face to a wall, may stand in
+        # any orientation): the light and the zone can be seen from the other side as well
+        other = Side.OUTPUT if side is Side.INPUT else Side.INPUT
+        inspected = yield achieve("inspect_machine", machine, other, task.retries)
     if not inspected:
         return failure(inspected.reason)
     return success(result=inspected.result)

@@ -41,6 +41,7 @@ class FakeRobot:
     hidden: set[str] = field(default_factory=set)
     believed: set[str] = field(default_factory=set)
     move_failures: int = 0  # every way-point move fails this many times first
+    unreachable: set[str] = field(default_factory=set)  # way-points every move to fails
     grip_failures: list[str] = field(default_factory=list)  # reasons of the first grips
     empty_shelf_points: set[Hashable] = field(default_factory=set)
     ready_after_prepare: bool = True
@@ -100,7 +101,7 @@ class FakeRobot:
         self._moves += 1
         if not self._waypoint_exists(str(args[0])):
             return 0, SkillState.fail(f"unknown way-point {args[0]}")
-        if self._moves <= self.move_failures:
+        if self._moves <= self.move_failures or args[0] in self.unreachable:
             return 1, SkillState.fail("path blocked")
         return 3, SkillState.success()
 

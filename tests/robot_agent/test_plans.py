@@ -113,6 +113,24 @@ def test_explore_a_zone_without_a_guess_and_the_other_side() -> None:
     assert robot.calls("move_to_waypoint") == [("Z3",), ("C-RS1-output",)]
 
 
+def test_a_machine_side_out_of_reach_is_explored_from_the_other_side() -> None:
+    robot = FakeRobot(machines=MACHINES, seen={"C-CS1"}, unreachable={"C-CS1-input"})
+    task = RobotTask(1, TaskKind.EXPLORE_MACHINE, machine="C-CS1", zone=10, retries=2)
+    done = robot.run(task)
+    assert done.status is Status.SUCCESS
+    assert robot.calls("move_to_waypoint") == [("C-CS1-input",)] * 2 + [("C-CS1-output",)]
+    assert robot.calls("align") == [("C-CS1", None, AlignStage.SAFE_DISTANCE)]
+
+
+def test_a_machine_out_of_reach_from_both_sides_fails_the_exploration() -> None:
+    unreachable = {"C-CS1-input", "C-CS1-output"}
+    robot = FakeRobot(machines=MACHINES, seen={"C-CS1"}, unreachable=unreachable)
+    task = RobotTask(1, TaskKind.EXPLORE_MACHINE, machine="C-CS1", zone=10, retries=2)
+    done = robot.run(task)
+    assert done.status is Status.FAILURE
+    assert reason(done).startswith("could not reach C-CS1-output in 2 tries")
+
+
 def test_explore_an_empty_zone_fails() -> None:
     robot = FakeRobot(machines=MACHINES)
     done = robot.run(RobotTask(1, TaskKind.EXPLORE_MACHINE, zone=7))
