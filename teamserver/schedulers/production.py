@@ -1,11 +1,13 @@
 """A production scheduler (the thesis's future work, section 9.1): orders split into robot tasks.
 
-Choosing what to build: every active order with quantity left whose rings our ring stations offer
-and whose cap colour a cap station holds gets a point estimate (2016 scoring: delivery 20, cap
-10, rings 5/10/20 by cost, pre-cap 10/30/80 for C1/C2/C3, 2 per additional base; only 5 for the
-delivery if the estimated finish is after the window) divided by its estimated duration (waiting
-for the window counts); the best goes first (ties: earlier deadline, then lower id). At most
-``max_products`` products are under way, each with its own cap station.
+Choosing what to build (a robust order over a point rate: long chains fail more often than the
+rate pays for; issue 11 point 7): every active order with quantity left, of complexity at most
+``max_complexity``, whose rings our ring stations offer, whose cap colour a free cap station
+holds and whose machines are usable (not BROKEN or DOWN, and reachable: see below) is a
+candidate, unless its window opens more than ``max_wait`` after the estimated finish (the
+product would wait in a robot's gripper). The estimate is ``step_duration`` per step of the
+chain. Candidates go by: on time before late, lower complexity first, earlier deadline, lower
+id. At most ``max_products`` products are under way, each with its own cap station.
 
 A product is a small task graph (precedences in ``after``):
 
@@ -20,8 +22,17 @@ Steps from ``base`` on are done by the robot that took the base (it holds the wo
 ready steps the one of the order with the earliest deadline goes first. Machines are prepared
 just in time, when the step that uses them goes out, and only when the machine is IDLE; a step
 whose machine is BROKEN or DOWN waits (and a product none of whose machines can serve it is not
-chosen). A failed or lost step without a workpiece in hand is retried (``retries``); a failure
-with the workpiece in hand abandons the product.
+chosen).
+
+Failures: a step is retried ``retries`` times; a step of the holder is retried only while the
+robot says it still holds the workpiece, else the product is abandoned. A machine at which
+``nav_limit`` steps in a row failed with NAVIGATION_FAILED counts as unreachable (a machine may
+stand in any orientation, a side facing a wall or corner); products that need it are abandoned
+and no order that needs it is chosen. A robot left holding a workpiece of no product puts it on
+a ring station's slide (DISPOSE); a workpiece an abandoned product left in a ring or cap
+station is taken from its output and put on a slide too, so that the station is free again.
+Carriers and stray workpieces go to the slide with the fewest bases (a slide breaks its station
+above ``slide_capacity``; each base fed scores 2).
 """
 
 from __future__ import annotations
@@ -34,12 +45,13 @@ from field_model import MachineState
 from teamserver.machines import CsOperation, Prepare
 from teamserver.referee_view import Order, RefereeView
 from teamserver.schedulers.base import Decision, ReportEntry
-from teamserver.tasks import MachinePoint, TaskKind, TaskResult, TaskSpec
+from teamserver.tasks import FailureReason, MachinePoint, TaskKind, TaskResult, TaskSpec
 
 RING_POINTS = {0: 5, 1: 10, 2: 20}
 PRECAP_POINTS = {0: 0, 1: 10, 2: 30, 3: 80}
 OUTPUT_SIDE = 2  # llsf_msgs.MachineSide.OUTPUT
 RED_BASE = 1
+READY = MachineState.READY_AT_OUTPUT
 
 
 class StepState(enum.StrEnum):
@@ -58,6 +70,16 @@ class Step:
     not_before: float = 0.0
     state: StepState = StepState.PENDING
     tries: int = 0
+
+
+@dataclass(frozen=True)
+class Chore:
+    """A task for a workpiece of no product: ``robot`` puts what it holds (or what it takes
+    from ``station``'s output) on ``slide``."""
+
+    robot: int
+    station: str
+    slide: str
 
 
 @dataclass
@@ -88,10 +110,14 @@ class ProductionScheduler:
         self,
         view: RefereeView,
         cap_colors: dict[str, int] | None = None,
-        step_duration: float = 30.0,
-        delivery_lead: float = 20.0,
+        step_duration: float = 45.0,
+        delivery_lead: float = 0.0,
         max_products: int = 2,
         retries: int = 2,
+        max_complexity: int = 1,
+        max_wait: float = 150.0,
+        nav_limit: int = 2,
+        slide_capacity: int = 3,
     ) -> None:
         self.view = view
         self.prefix = view.team.prefix
@@ -101,6 +127,15 @@ class ProductionScheduler:
         self.delivery_lead = delivery_lead
         self.max_products = max_products
         self.retries = retries
+        self.max_complexity = max_complexity
+        self.max_wait = max_wait
+        self.nav_limit = nav_limit
+        self.slide_capacity = slide_capacity
+        self.nav_failures: dict[str, int] = {}  # machine -> NAVIGATION_FAILED steps in a row
+        self.slide_loads: dict[str, int] = {}  # ring station -> bases on its slide (ours)
+        self.strays: dict[int, int] = {}  # robot holding a workpiece of no product -> tries
+        self.orphans: set[str] = set()  # stations holding a workpiece of an abandoned product
+        self.chores: dict[str, Chore] = {}  # running chores by decision key
         self.products: list[Product] = []
         self.finished: list[tuple[Product, bool]] = []
         self.completed: dict[int, int] = {}  # order id -> products we delivered
@@ -116,8 +151,24 @@ class ProductionScheduler:
         view = self.view.machines.get(name)
         return None if view is None else view.state
 
+    def reachable(self, name: str) -> bool:
+        return self.nav_failures.get(name, 0) < self.nav_limit
+
     def usable(self, name: str) -> bool:
-        return self.state_of(name) not in (MachineState.BROKEN, MachineState.DOWN)
+        state_ok = self.state_of(name) not in (MachineState.BROKEN, MachineState.DOWN)
+        return state_ok and self.reachable(name)
+
+    def slide(self, avoid: str = "") -> str:
+        """The ring station slide with the fewest bases of ours (a reachable one if any)."""
+        names = [self.machine(short) for short in ("RS1", "RS2")]
+        names.sort(key=lambda n: (not self.reachable(n), n == avoid, self.slide_loads.get(n, 0)))
+        return names[0]
+
+    def slide_has_room(self) -> bool:
+        return any(
+            self.reachable(n) and self.slide_loads.get(n, 0) < self.slide_capacity
+            for n in (self.machine("RS1"), self.machine("RS2"))
+        )
 
     def ring_station(self, color: int) -> str | None:
         for short in ("RS1", "RS2"):
@@ -127,52 +178,63 @@ class ProductionScheduler:
         return None
 
     # -- choosing what to build ------------------------------------------------------------
-    def estimate(self, order: Order, now: float) -> tuple[float, float] | None:
-        """(points per second, points) of building the order now, or None if we cannot."""
-        stations = [self.ring_station(r) for r in order.rings]
-        if any(s is None for s in stations):
-            return None
+    def steps_of(self, order: Order) -> int:
+        """Steps on the chain: base, rings, capping, deliver, cap and the feeds not paid."""
         costs = sum(self.view.ring_costs.get(r, 0) for r in order.rings)
-        steps = 4 + len(order.rings) + max(0, costs - 1)  # base, rings, capping, deliver, feeds
-        duration = self.step_duration * steps
-        finish = max(now + duration, order.start)
-        late = finish > order.end
-        points = order_points(order, self.view.ring_costs, late)
-        return points / max(finish - now, 1.0), points
+        return 4 + len(order.rings) + max(0, costs - 1)
+
+    def finish_estimate(self, order: Order, now: float) -> float:
+        return now + self.step_duration * self.steps_of(order)
 
     def choose_order(self, now: float) -> tuple[Order, str, str] | None:
         busy_cs = {p.cap_station for p in self.products}
         building: dict[int, int] = {}
         for p in self.products:
             building[p.order.id] = building.get(p.order.id, 0) + 1
-        best: tuple[tuple[float, float, int], Order, str] | None = None
+        best: tuple[tuple[bool, int, float, int], Order, str] | None = None
         for order in self.view.orders.values():
             done = max(order.delivered, self.completed.get(order.id, 0))
             left = order.requested - done - building.get(order.id, 0)
-            if left <= 0 or now > order.end:
+            if left <= 0 or now > order.end or order.complexity > self.max_complexity:
                 continue
-            cs = [
-                self.machine(short)
-                for short, color in sorted(self.cap_colors.items())
-                if color == order.cap and self.machine(short) not in busy_cs
-            ]
-            if not cs or not self.usable(cs[0]):
+            stations = [self.ring_station(r) for r in order.rings]
+            if any(st is None for st in stations):
                 continue
-            needed = [self.machine("BS"), self.machine("DS"), cs[0]]
-            needed += [s for r in order.rings if (s := self.ring_station(r)) is not None]
+            cs = next(
+                (
+                    self.machine(short)
+                    for short, color in sorted(self.cap_colors.items())
+                    if color == order.cap
+                    and self.machine(short) not in busy_cs
+                    and self.usable(self.machine(short))
+                ),
+                None,
+            )
+            if cs is None:
+                continue
+            needed = [self.machine("BS"), self.machine("DS"), cs]
+            needed += [st for st in stations if st is not None]
             if not all(self.usable(m) for m in needed):
                 continue
-            estimate = self.estimate(order, now)
-            if estimate is None:
-                continue
-            rate, _points = estimate
-            key = (-rate, order.end, order.id)
+            carrier_due = cs not in self.loaded_caps or cs in self.carriers
+            paid = any(self.view.ring_costs.get(r, 0) > 0 for r in order.rings)
+            if carrier_due and not paid and not self.slide_has_room():
+                continue  # nowhere to put the cap carrier
+            finish = self.finish_estimate(order, now)
+            if finish + self.max_wait < order.start:
+                continue  # too early: the product would wait long for its window
+            key = (finish > order.end, order.complexity, order.end, order.id)
             if best is None or key < best[0]:
-                best = (key, order, cs[0])
+                best = (key, order, cs)
         if best is None:
             return None
-        _key, order, cs_name = best
-        return order, cs_name, f"rate {-best[0][0]:.2f} points/s"
+        (late, _c, _e, _i), order, cs_name = best
+        points = order_points(order, self.view.ring_costs, late)
+        return (
+            order,
+            cs_name,
+            f"C{order.complexity}, {'late' if late else 'on time'}, {points} points",
+        )
 
     def plan(self, order: Order, cs: str) -> Product:
         product = Product(next(self._numbers), order, cs)
@@ -184,6 +246,7 @@ class ProductionScheduler:
         ]
         carrier_due = cs not in self.loaded_caps or cs in self.carriers
         paying = next((rs for _r, rs, cost in rings if cost > 0), "") if carrier_due else ""
+        carrier_slide = paying or self.slide()
         steps.append(
             Step(
                 f"{tag}-cap",
@@ -194,7 +257,7 @@ class ProductionScheduler:
         steps.append(
             Step(
                 f"{tag}-carrier",
-                TaskSpec(TaskKind.DISPOSE, machine=cs, source=paying),
+                TaskSpec(TaskKind.DISPOSE, machine=cs, source=carrier_slide),
                 after=(f"{tag}-cap",),
             )
         )
@@ -295,6 +358,10 @@ class ProductionScheduler:
         return True
 
     def next_task(self, robot: int, now: float) -> Decision | None:
+        self._drop_unreachable()
+        chore = self._chore(robot)
+        if chore is not None:
+            return chore
         holding = [p for p in self.products if p.holder == robot]
         candidates = holding or sorted(self.products, key=lambda p: (p.order.end, p.number))
         busy = self.busy_machines()
@@ -319,6 +386,64 @@ class ProductionScheduler:
                 return self._start(product, step, robot, f"new product for order {order.id}: {why}")
         return None
 
+    # -- chores: workpieces of no product ----------------------------------------------------
+    def _chore(self, robot: int) -> Decision | None:
+        """A robot holding a stray workpiece puts it on a slide; a free robot clears the
+        output of a station an abandoned product left a workpiece in."""
+        if any(c.robot == robot for c in self.chores.values()):
+            return None
+        if robot in self.strays:
+            if self.strays[robot] > self.retries:
+                del self.strays[robot]  # give up: its next task's result tells what it holds
+                return None
+            self.strays[robot] += 1
+            key = f"chore-r{robot}-{self.strays[robot]}"
+            slide = self.slide()
+            self.chores[key] = Chore(robot, "", slide)
+            spec = TaskSpec(TaskKind.DISPOSE, machine=slide, source=slide)
+            return Decision(spec, "put a stray workpiece on a slide", key=key, robot=robot)
+        if any(p.holder == robot for p in self.products):
+            return None
+        taken = {c.station for c in self.chores.values()} | self.busy_machines()
+        for station in sorted(self.orphans - taken):
+            if not self.usable(station) or self.state_of(station) is not READY:
+                continue
+            key = f"chore-{station}-{next(self._numbers)}"
+            slide = self.slide(avoid=station)
+            self.chores[key] = Chore(robot, station, slide)
+            spec = TaskSpec(TaskKind.DISPOSE, machine=station, source=slide)
+            return Decision(spec, f"clear the output of {station}", key=key, robot=robot)
+        return None
+
+    def _chore_done(self, key: str, result: TaskResult | None) -> None:
+        chore = self.chores.pop(key)
+        if result is not None and result.success:
+            self.strays.pop(chore.robot, None)
+            self.orphans.discard(chore.station)
+            self._fed(chore.slide)
+        elif result is not None and result.holding:
+            self.strays.setdefault(chore.robot, 0)  # it has the workpiece: the station is clear
+            self.orphans.discard(chore.station)
+        elif result is not None and result.holding is False and not chore.station:
+            del self.strays[chore.robot]  # nothing in hand after all
+
+    # -- bookkeeping ---------------------------------------------------------------------------
+    def _fed(self, slide: str) -> None:
+        if slide:
+            self.slide_loads[slide] = self.slide_loads.get(slide, 0) + 1
+
+    def _drop_unreachable(self) -> None:
+        """Abandon products waiting for a step at a machine the robots cannot reach."""
+        for product in list(self.products):
+            for step in product.steps.values():
+                machines = (step.spec.machine, *(q.machine for q in step.prepares))
+                if step.state is StepState.PENDING and not all(map(self.reachable, machines)):
+                    base = next(v for k, v in product.steps.items() if k.endswith("-base"))
+                    if product.holder is not None and base.state is StepState.DONE:
+                        self.strays.setdefault(product.holder, 0)
+                    self._abandon(product)
+                    break
+
     def _start(self, product: Product, step: Step, robot: int, reason: str) -> Decision:
         step.state = StepState.RUNNING
         step.tries += 1
@@ -338,10 +463,20 @@ class ProductionScheduler:
         self.finished.append((product, False))
 
     def task_done(self, decision: Decision, result: TaskResult, now: float) -> None:
+        if decision.key in self.chores:
+            self._chore_done(decision.key, result)
+            return
         found = self._find(decision.key)
         if found is None:
+            if result.holding and not result.success:
+                self.strays.setdefault(result.robot, 0)
             return
         product, step = found
+        machine = step.spec.machine
+        if result.success or result.reason is not FailureReason.NAVIGATION_FAILED:
+            self.nav_failures.pop(machine, None)
+        else:
+            self.nav_failures[machine] = self.nav_failures.get(machine, 0) + 1
         if result.success:
             step.state = StepState.DONE
             kind, cs = step.spec.kind, step.spec.machine
@@ -350,6 +485,12 @@ class ProductionScheduler:
                 self.carriers.add(cs)
             elif kind is TaskKind.DISPOSE:
                 self.carriers.discard(cs)
+                self._fed(step.spec.source)
+            elif kind is TaskKind.FEED_SLIDE:
+                self._fed(step.spec.machine)
+            elif kind is TaskKind.MOUNT_RING:
+                cost = self.view.ring_costs.get(step.spec.color or 0, 0)
+                self.slide_loads[cs] = max(0, self.slide_loads.get(cs, 0) - cost)
             elif kind is TaskKind.MOUNT_CAP:
                 self.loaded_caps.discard(cs)
             if product.done:
@@ -357,18 +498,47 @@ class ProductionScheduler:
                 self.finished.append((product, True))
                 self.completed[product.order.id] = self.completed.get(product.order.id, 0) + 1
             return
-        self._failed(product, step)
+        self._failed(product, step, result)
 
-    def _failed(self, product: Product, step: Step) -> None:
-        if step.held or step.key.endswith("-base") or step.tries > self.retries:
+    def _failed(self, product: Product, step: Step, result: TaskResult | None) -> None:
+        holding = None if result is None else result.holding
+        robot = None if result is None else result.robot
+        retry = step.tries <= self.retries
+        if step.held:
+            if retry and holding:
+                step.state = StepState.PENDING  # the holder still has it: try again
+                return
+            if holding is False and step.spec.kind in (TaskKind.MOUNT_RING, TaskKind.MOUNT_CAP):
+                self.orphans.add(step.spec.machine)  # the workpiece went into the station
+                if step.spec.kind is TaskKind.MOUNT_CAP:
+                    self.loaded_caps.discard(step.spec.machine)
+            if holding and robot is not None:
+                self.strays.setdefault(robot, 0)
             self._abandon(product)
-        else:
-            step.state = StepState.PENDING
+            return
+        if holding and robot is not None:
+            self.strays.setdefault(robot, 0)
+            if step.spec.kind is TaskKind.DISPOSE:
+                step.state = StepState.DONE  # the carrier is off the output: the robot has it
+                self.carriers.discard(step.spec.machine)
+                return
+        if step.key.endswith("-base"):
+            if holding or not retry:
+                self._abandon(product)
+                return
+            product.holder = None
+        if not retry:
+            self._abandon(product)
+            return
+        step.state = StepState.PENDING
 
     def task_returned(self, decision: Decision, now: float) -> Decision | None:
+        if decision.key in self.chores:
+            self._chore_done(decision.key, None)
+            return None
         found = self._find(decision.key)
         if found is not None:
-            self._failed(*found)
+            self._failed(*found, None)
         return None  # handed out again through next_task
 
     def reports(self, now: float) -> list[ReportEntry]:

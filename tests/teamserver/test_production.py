@@ -63,7 +63,7 @@ def test_a_c0_order_becomes_its_task_graph_with_the_holder_doing_the_chain() -> 
 
 
 def test_rings_need_their_bases_first_and_the_carrier_pays_one() -> None:
-    s = ProductionScheduler(f16_view(ORDER6), max_products=1)
+    s = ProductionScheduler(f16_view(ORDER6), max_products=1, max_complexity=3)
     log = run(s, 3, 600.0)
     steps = [step for _r, step in log]
     assert steps.count("feed-1-1") == 1 and "feed-1-0" not in steps  # BLUE costs 2: carrier + 1
@@ -81,7 +81,7 @@ def test_deliver_waits_for_the_window() -> None:
 def test_broken_machines_are_routed_around_and_prepares_wait_for_idle() -> None:
     view = f16_view(ORDER1, ORDER6)
     view.machines["C-CS1"].state = MachineState.BROKEN  # grey caps unavailable
-    s = ProductionScheduler(view, max_products=1)
+    s = ProductionScheduler(view, max_products=1, max_complexity=3)
     d = s.next_task(1, 660.0)
     assert d is not None and "o6" in d.key  # order 1 needs C-CS1
     view.machines["C-BS"].state = MachineState.WAIT_IDLE
@@ -116,3 +116,133 @@ def test_a_delivery_station_left_prepared_does_not_block_the_next_delivery() -> 
     base = product.steps[f"p{product.number}-o1-base"]
     base.state = StepState.PENDING
     assert not s.ready(product, base, 100.0)
+
+
+# --- play strength: what to build, failures, stray workpieces (issue 11 point 7) -------------
+
+ORDER2 = Order(2, 0, RED_BASE, (), CAP_BLACK, 1, 0, 300.0, 400.0, 1)
+ORDER7 = Order(7, 3, RED_BASE, (BLUE, GREEN, YELLOW), CAP_GREY, 1, 0, 650.0, 800.0, 3)
+
+
+def first_base(s: ProductionScheduler, now: float) -> str:
+    """The order of the product a robot starts now (the key of its first step)."""
+    d = s.next_task(1, now)
+    assert d is not None
+    return d.key.split("-")[1]
+
+
+def test_a_c0_goes_before_a_c3_that_pays_more_and_c2_c3_only_when_allowed() -> None:
+    assert first_base(ProductionScheduler(f16_view(ORDER7, ORDER1)), 0.0) == "o1"
+    s = ProductionScheduler(f16_view(ORDER7, ORDER6))
+    assert s.next_task(1, 0.0) is None  # only C2 and C3 active: nothing within max_complexity 1
+    assert first_base(ProductionScheduler(f16_view(ORDER7), max_complexity=3), 500.0) == "o7"
+
+
+def test_an_order_on_time_goes_before_a_late_one_then_the_earlier_deadline() -> None:
+    s = ProductionScheduler(f16_view(ORDER1, ORDER2, ORDER5))
+    assert first_base(s, 200.0) == "o2"  # the earliest deadline among those on time
+    s = ProductionScheduler(f16_view(ORDER1, ORDER2))
+    assert first_base(s, 390.0) == "o1"  # order 2 would be late
+
+
+def test_an_order_whose_window_opens_long_after_the_finish_waits() -> None:
+    view = f16_view(ORDER5)
+    s = ProductionScheduler(view, step_duration=45.0, max_wait=150.0)
+    assert s.next_task(1, 0.0) is None  # finish 270 s + 150 s < start 533 s
+    assert first_base(s, 200.0) == "o5"
+
+
+def test_a_product_is_never_delivered_before_its_window_opens() -> None:
+    s = ProductionScheduler(f16_view(ORDER2))
+    product = s.plan(ORDER2, "C-CS2")
+    assert product.steps[f"p{product.number}-o2-deliver"].not_before == 300.0
+
+
+def _finish(s: ProductionScheduler, d: object, ok: bool, **kw: object) -> None:
+    from teamserver.schedulers.base import Decision
+
+    assert isinstance(d, Decision)
+    s.task_done(d, TaskResult(0, d.robot or 1, ok, **kw), 0.0)  # type: ignore[arg-type]
+
+
+def test_a_machine_robots_cannot_reach_is_avoided_after_two_navigation_failures() -> None:
+    from teamserver.tasks import FailureReason
+
+    nav = FailureReason.NAVIGATION_FAILED
+    s = ProductionScheduler(f16_view(ORDER2, ORDER1), max_products=1)
+    for _ in range(2):
+        d = s.next_task(1, 100.0)
+        assert d is not None and d.key.endswith("o2-cap") and d.spec.machine == "C-CS2"
+        _finish(s, d, False, reason=nav)
+    assert not s.reachable("C-CS2")
+    d = s.next_task(1, 100.0)
+    assert d is not None and "-o1-" in d.key  # grey caps at C-CS1 instead
+    assert [p.order.id for p in s.products] == [1]  # the black-cap product was abandoned
+    s2 = ProductionScheduler(f16_view(ORDER2))
+    d = s2.next_task(1, 100.0)
+    _finish(s2, d, False, reason=nav)
+    _finish(s2, s2.next_task(1, 100.0), True)  # one failure, then a success: still reachable
+    assert s2.reachable("C-CS2")
+
+
+def _holder_with_base(s: ProductionScheduler) -> tuple[int, int]:
+    """Let robots 1 and 2 work until one holds the base; (holder, product number)."""
+    for robot in (1, 2, 1, 2):
+        d = s.next_task(robot, 0.0)
+        if d is not None:
+            _finish(s, d, True)
+    [product] = s.products
+    assert product.holder is not None
+    return product.holder, product.number
+
+
+def test_a_holder_still_holding_after_a_failure_tries_again_else_the_product_is_dropped() -> None:
+    s = ProductionScheduler(f16_view(ORDER1), max_products=1)
+    holder, n = _holder_with_base(s)
+    d = s.next_task(holder, 0.0)
+    assert d is not None and d.key == f"p{n}-o1-capping"
+    _finish(s, d, False, holding=True)
+    d = s.next_task(holder, 0.0)
+    assert d is not None and d.key == f"p{n}-o1-capping"  # retried by the holder
+    _finish(s, d, False, holding=False)  # the workpiece is in the cap station now
+    assert s.products == [] and s.orphans == {"C-CS1"}
+
+
+def test_a_station_an_abandoned_product_left_a_workpiece_in_is_cleared_onto_a_slide() -> None:
+    view = f16_view(ORDER1)
+    s = ProductionScheduler(view, max_products=1)
+    s.orphans.add("C-CS1")
+    s.slide_loads["C-RS1"] = 1
+    view.machines["C-CS1"].state = MachineState.PROCESSING
+    d = s.next_task(3, 0.0)
+    assert d is not None and not d.key.startswith("chore")  # nothing at the output yet
+    view.machines["C-CS1"].state = MachineState.READY_AT_OUTPUT
+    d = s.next_task(2, 0.0)
+    assert d is not None and d.key.startswith("chore")
+    assert d.spec.kind is TaskKind.DISPOSE and d.spec.machine == "C-CS1"
+    assert d.spec.source == "C-RS2"  # the emptier slide
+    _finish(s, d, True)
+    assert s.orphans == set() and s.slide_loads == {"C-RS1": 1, "C-RS2": 1}
+
+
+def test_a_robot_left_holding_a_workpiece_of_no_product_puts_it_on_a_slide_first() -> None:
+    s = ProductionScheduler(f16_view(ORDER1), max_products=1)
+    d = s.next_task(1, 0.0)
+    assert d is not None and d.spec.kind is TaskKind.PREPARE_CAP
+    _finish(s, d, False, holding=True)  # the carrier from the shelf is still in the gripper
+    d = s.next_task(1, 0.0)
+    assert d is not None and d.key.startswith("chore-r1")
+    assert d.spec.kind is TaskKind.DISPOSE and d.spec.machine == d.spec.source == "C-RS1"
+    _finish(s, d, True)
+    assert s.strays == {}
+    d = s.next_task(1, 0.0)
+    assert d is not None and d.spec.kind is TaskKind.PREPARE_CAP  # the cap is retried
+
+
+def test_cap_carriers_go_to_the_slide_with_room() -> None:
+    s = ProductionScheduler(f16_view(ORDER1))
+    s.slide_loads = {"C-RS1": 3, "C-RS2": 1}
+    product = s.plan(ORDER1, "C-CS1")
+    assert product.steps[f"p{product.number}-o1-carrier"].spec.source == "C-RS2"
+    s.slide_loads = {"C-RS1": 3, "C-RS2": 3}
+    assert s.choose_order(0.0) is None  # no slide can take a carrier without breaking
