@@ -136,6 +136,7 @@ class ProductionScheduler:
         self.strays: dict[int, int] = {}  # robot holding a workpiece of no product -> tries
         self.orphans: set[str] = set()  # stations holding a workpiece of an abandoned product
         self.chores: dict[str, Chore] = {}  # running chores by decision key
+        self.prepared: dict[str, Prepare] = {}  # the last prepare we sent each machine
         self.products: list[Product] = []
         self.finished: list[tuple[Product, bool]] = []
         self.completed: dict[int, int] = {}  # order id -> products we delivered
@@ -348,14 +349,24 @@ class ProductionScheduler:
             return False
         # prepare only an IDLE machine, so that any later busy state shows the prepare took; a
         # delivery station left PREPARED by a prepare no step uses any more is taken as it is
-        # (the 2016 referee box has no cancel; the delivery then uses that gate)
+        # (the 2016 referee box has no cancel; the delivery then uses that gate); a machine
+        # still holding our own prepare for this step (a try that failed before the workpiece
+        # went in: a PREPARED machine waits indefinitely, a BS has dispensed) is used as it is
         ok = (MachineState.IDLE, None)
         for p in step.prepares:
             state = self.state_of(p.machine)
             stale_ds = p.ds_gate is not None and state is MachineState.PREPARED
-            if state not in ok and not stale_ds:
+            if state not in ok and not stale_ds and not self.in_effect(p):
                 return False
         return True
+
+    def in_effect(self, prepare: Prepare) -> bool:
+        """Whether the machine still holds this prepare of ours, unused."""
+        waiting = {MachineState.PREPARED}
+        if prepare.bs_side is not None:  # a BS dispenses at once, the base waits at the output
+            waiting |= {MachineState.PROCESSING, MachineState.PROCESSED, READY}
+        state = self.state_of(prepare.machine)
+        return state in waiting and self.prepared.get(prepare.machine) == prepare
 
     def next_task(self, robot: int, now: float) -> Decision | None:
         self._drop_unreachable()
@@ -405,6 +416,18 @@ class ProductionScheduler:
         if any(p.holder == robot for p in self.products):
             return None
         taken = {c.station for c in self.chores.values()} | self.busy_machines()
+        bs = self.machine("BS")
+        left = self.prepared.get(bs)
+        if bs not in taken and left is not None and self.in_effect(left) and not self._wanted(left):
+            # a base dispensed for a step no product will take: onto a slide with it
+            key = f"chore-{bs}-{next(self._numbers)}"
+            slide = self.slide()
+            self.chores[key] = Chore(robot, bs, slide)
+            spec = TaskSpec(
+                TaskKind.FEED_SLIDE, machine=slide, source=bs, point=MachinePoint.OUTPUT,
+                color=left.bs_color,
+            )  # fmt: skip
+            return Decision(spec, f"clear the output of {bs}", key=key, robot=robot)
         for station in sorted(self.orphans - taken):
             if not self.usable(station) or self.state_of(station) is not READY:
                 continue
@@ -414,6 +437,14 @@ class ProductionScheduler:
             spec = TaskSpec(TaskKind.DISPOSE, machine=station, source=slide)
             return Decision(spec, f"clear the output of {station}", key=key, robot=robot)
         return None
+
+    def _wanted(self, prepare: Prepare) -> bool:
+        """Whether a step of a product under way will use this prepare."""
+        return any(
+            prepare in step.prepares and step.state is not StepState.DONE
+            for product in self.products
+            for step in product.steps.values()
+        )
 
     def _chore_done(self, key: str, result: TaskResult | None) -> None:
         chore = self.chores.pop(key)
@@ -450,7 +481,10 @@ class ProductionScheduler:
         if step.key.endswith("-base"):
             product.holder = robot
         pin = product.holder if step.held or step.key.endswith("-base") else None
-        return Decision(step.spec, reason, key=step.key, prepares=step.prepares, robot=pin)
+        send = tuple(p for p in step.prepares if not self.in_effect(p))
+        for p in step.prepares:
+            self.prepared[p.machine] = p
+        return Decision(step.spec, reason, key=step.key, prepares=send, robot=pin)
 
     def _find(self, key: str) -> tuple[Product, Step] | None:
         for product in self.products:

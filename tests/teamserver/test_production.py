@@ -246,3 +246,35 @@ def test_cap_carriers_go_to_the_slide_with_room() -> None:
     assert product.steps[f"p{product.number}-o1-carrier"].spec.source == "C-RS2"
     s.slide_loads = {"C-RS1": 3, "C-RS2": 3}
     assert s.choose_order(0.0) is None  # no slide can take a carrier without breaking
+
+
+def test_a_retry_uses_the_prepare_the_machine_still_holds_instead_of_waiting_for_idle() -> None:
+    from teamserver.tasks import FailureReason
+
+    view = f16_view(ORDER1)
+    s = ProductionScheduler(view, max_products=1)
+    d = s.next_task(1, 0.0)
+    assert d is not None and d.spec.kind is TaskKind.PREPARE_CAP and d.prepares
+    view.machines["C-CS1"].state = MachineState.PREPARED  # and it waits indefinitely
+    _finish(s, d, False, reason=FailureReason.NAVIGATION_FAILED)
+    d = s.next_task(1, 0.0)
+    assert d is not None and d.spec.kind is TaskKind.PREPARE_CAP
+    assert d.prepares == ()  # not prepared again, and not waiting for an IDLE that never comes
+    s2 = ProductionScheduler(f16_view(ORDER1))
+    s2.view.machines["C-CS1"].state = MachineState.PREPARED  # not by a prepare of ours
+    product = s2.plan(ORDER1, "C-CS1")
+    assert not s2.ready(product, product.steps[f"p{product.number}-o1-cap"], 0.0)
+
+
+def test_a_base_dispensed_for_an_abandoned_product_is_put_on_a_slide() -> None:
+    view = f16_view(ORDER1)
+    s = ProductionScheduler(view, max_products=1)
+    decisions = [s.next_task(r, 0.0) for r in (1, 2)]
+    base = next(d for d in decisions if d is not None and d.key.endswith("-base"))
+    view.machines["C-BS"].state = MachineState.READY_AT_OUTPUT  # dispensed at once
+    assert base.robot is not None
+    _finish(s, base, False, holding=True)  # the robot holds something else: product dropped
+    assert s.products == []
+    d = s.next_task(3, 0.0)
+    assert d is not None and d.key.startswith("chore-C-BS")
+    assert d.spec.kind is TaskKind.FEED_SLIDE and d.spec.color == BLACK_BASE and not d.prepares
