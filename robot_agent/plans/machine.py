@@ -19,8 +19,16 @@ from robot_agent.executive import (
     plan,
     success,
     test,
+    wait,
 )
-from robot_agent.plans.timing import ALIGN_TIMEOUT, GRIP_ATTEMPTS, GRIP_TIMEOUT, LOOK_AROUND_TIMEOUT
+from robot_agent.plans.timing import (
+    ALIGN_TIMEOUT,
+    BELIEF_WAITS,
+    GRIP_ATTEMPTS,
+    GRIP_TIMEOUT,
+    LOOK_AROUND_TIMEOUT,
+    RETRY_PAUSE,
+)
 from robot_agent.plans.variables import ACTION, MACHINE, POINT, RETRIES, SIDE, ZONE
 from robot_agent.vocabulary import (
     ALIGN,
@@ -52,13 +60,18 @@ def alignment(b: Bindings) -> Body:
     the zone, look around, and go on if its tags were seen."""
     waypoint = machine_waypoint(b[MACHINE], b[SIDE])
     known = yield test(WAYPOINT_EXISTS, waypoint)
-    if not known:
+    for _ in range(BELIEF_WAITS):  # the team's belief may arrive a moment after the task
+        if known:
+            break
         zone = yield test(BELIEVED_ZONE, MACHINE, ZONE)
         if zone:
             moved = yield achieve("fail_safe_waypoint", zone_waypoint(zone[ZONE]), RETRIES)
             if not moved:
                 return failure(moved.reason)
             yield act(LOOK_AROUND, timeout=LOOK_AROUND_TIMEOUT)  # a failed look is no failure
+            break
+        yield wait(timeout=RETRY_PAUSE)
+        known = yield test(WAYPOINT_EXISTS, waypoint)
     moved = yield achieve("fail_safe_waypoint", waypoint, RETRIES)
     if not moved:
         return failure(moved.reason)

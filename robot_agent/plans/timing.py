@@ -13,6 +13,7 @@ WAYPOINT_RETRIES = 10
 MOVE_ATTEMPT_TIMEOUT = 60.0  # one way-point movement; the thesis's wait-timeout example
 RETRY_PAUSE = 1.0  # between two movement attempts, so that a blocking robot can pass
 LOOK_AROUND_TIMEOUT = 20.0
+BELIEF_WAITS = 3  # pauses for the team's belief of a machine no one has measured
 ALIGN_TIMEOUT = 20.0  # each alignment stage
 GRIP_TIMEOUT = 10.0
 GRIP_ATTEMPTS = 2  # a grip out of tolerance is re-aligned and tried once more

@@ -40,6 +40,7 @@ class FakeRobot:
     seen: set[str] = field(default_factory=set)
     hidden: set[str] = field(default_factory=set)
     believed: set[str] = field(default_factory=set)
+    believed_from: float = 0.0  # the belief arrives at this time
     move_failures: int = 0  # every way-point move fails this many times first
     unreachable: set[str] = field(default_factory=set)  # way-points every move to fails
     grip_failures: list[str] = field(default_factory=list)  # reasons of the first grips
@@ -90,7 +91,8 @@ class FakeRobot:
         return self.machines.get(parsed[0])
 
     def _believed_zone(self, machine: str) -> int | None:
-        known = machine in self.seen or machine in self.believed
+        believed = machine in self.believed and self.executive.now >= self.believed_from
+        known = machine in self.seen or believed
         return self.machines.get(machine) if known else None
 
     def _machine_in_zone(self, zone: int) -> str | None:

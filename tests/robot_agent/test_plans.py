@@ -327,6 +327,15 @@ def test_a_machine_known_only_by_its_believed_zone_is_looked_for_there_first() -
     assert robot.sequence()[:3] == ["move_to_waypoint", "look_around", "move_to_waypoint"]
 
 
+def test_a_belief_a_moment_after_the_task_still_sends_the_robot_to_the_zone() -> None:
+    robot = FakeRobot(
+        machines=MACHINES, believed={"C-DS"}, believed_from=1.5, hidden={"C-DS"}, holding=True
+    )
+    done = robot.run(RobotTask(1, TaskKind.DELIVER_WORKPIECE, machine="C-DS", gate=2))
+    assert done.status is Status.SUCCESS
+    assert robot.calls("move_to_waypoint")[:2] == [(f"Z{MACHINES['C-DS']}",), ("C-DS-input",)]
+
+
 def test_a_machine_not_found_in_its_believed_zone_fails_the_move() -> None:
     robot = FakeRobot(machines=MACHINES, believed={"C-DS"}, holding=True)
     done = robot.run(RobotTask(1, TaskKind.DELIVER_WORKPIECE, machine="C-DS", retries=2))
