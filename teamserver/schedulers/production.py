@@ -513,6 +513,8 @@ class ProductionScheduler:
             self.nav_failures[machine] = self.nav_failures.get(machine, 0) + 1
         if result.success:
             step.state = StepState.DONE
+            for p in step.prepares:  # used up (a state seen later may still show it)
+                self.prepared.pop(p.machine, None)
             kind, cs = step.spec.kind, step.spec.machine
             if kind is TaskKind.PREPARE_CAP:
                 self.loaded_caps.add(cs)

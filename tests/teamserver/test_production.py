@@ -278,3 +278,15 @@ def test_a_base_dispensed_for_an_abandoned_product_is_put_on_a_slide() -> None:
     d = s.next_task(3, 0.0)
     assert d is not None and d.key.startswith("chore-C-BS")
     assert d.spec.kind is TaskKind.FEED_SLIDE and d.spec.color == BLACK_BASE and not d.prepares
+
+
+def test_a_dispense_taken_by_its_step_is_not_cleared_even_if_the_view_lags() -> None:
+    view = f16_view(ORDER1)
+    s = ProductionScheduler(view, max_products=1)
+    decisions = [s.next_task(r, 0.0) for r in (1, 2)]
+    base = next(d for d in decisions if d is not None and d.key.endswith("-base"))
+    view.machines["C-BS"].state = MachineState.READY_AT_OUTPUT  # MachineInfo not updated yet
+    _finish(s, base, True)
+    s.products.clear()  # whatever becomes of the product, the base was taken
+    d = s.next_task(3, 0.0)
+    assert d is None or not d.key.startswith("chore")
