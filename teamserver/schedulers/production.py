@@ -501,8 +501,8 @@ class ProductionScheduler:
             self._chore_done(decision.key, result)
             return
         found = self._find(decision.key)
-        if found is None:
-            if result.holding and not result.success:
+        if found is None:  # its product was abandoned meanwhile
+            if result.holding:
                 self.strays.setdefault(result.robot, 0)
             return
         product, step = found

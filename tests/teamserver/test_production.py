@@ -290,3 +290,13 @@ def test_a_dispense_taken_by_its_step_is_not_cleared_even_if_the_view_lags() -> 
     s.products.clear()  # whatever becomes of the product, the base was taken
     d = s.next_task(3, 0.0)
     assert d is None or not d.key.startswith("chore")
+
+
+def test_a_base_taken_for_a_product_abandoned_meanwhile_goes_on_a_slide() -> None:
+    s = ProductionScheduler(f16_view(ORDER1), max_products=1)
+    decisions = [s.next_task(r, 0.0) for r in (1, 2)]
+    base = next(d for d in decisions if d is not None and d.key.endswith("-base"))
+    s._abandon(s.products[0])
+    _finish(s, base, True, holding=True)
+    d = s.next_task(base.robot or 0, 0.0)
+    assert d is not None and d.key.startswith(f"chore-r{base.robot}")
