@@ -41,7 +41,7 @@ import enum
 from dataclasses import dataclass, field
 from itertools import count
 
-from field_model import MachineState
+from field_model import MACHINE_NAMES, MachineState
 from teamserver.machines import CsOperation, Prepare
 from teamserver.referee_view import Order, RefereeView
 from teamserver.schedulers.base import Decision, ReportEntry
@@ -131,9 +131,10 @@ class ProductionScheduler:
         self.max_wait = max_wait
         self.nav_limit = nav_limit
         self.slide_capacity = slide_capacity
-        self.nav_failures: dict[str, int] = {}  # machine -> NAVIGATION_FAILED steps in a row
+        self.nav_failures: dict[str, int] = {}  # machine -> failures to get there in a row
         self.slide_loads: dict[str, int] = {}  # ring station -> bases on its slide (ours)
         self.strays: dict[int, int] = {}  # robot holding a workpiece of no product -> tries
+        self.stuck: set[int] = set()  # robots that could not get rid of a stray workpiece
         self.orphans: set[str] = set()  # stations holding a workpiece of an abandoned product
         self.chores: dict[str, Chore] = {}  # running chores by decision key
         self.prepared: dict[str, Prepare] = {}  # the last prepare we sent each machine
@@ -371,8 +372,8 @@ class ProductionScheduler:
     def next_task(self, robot: int, now: float) -> Decision | None:
         self._drop_unreachable()
         chore = self._chore(robot)
-        if chore is not None:
-            return chore
+        if chore is not None or robot in self.strays or robot in self.stuck:
+            return chore  # a robot with a stray workpiece in its gripper can do nothing else
         holding = [p for p in self.products if p.holder == robot]
         candidates = holding or sorted(self.products, key=lambda p: (p.order.end, p.number))
         busy = self.busy_machines()
@@ -403,16 +404,10 @@ class ProductionScheduler:
         output of a station an abandoned product left a workpiece in."""
         if any(c.robot == robot for c in self.chores.values()):
             return None
+        if robot in self.stuck:
+            return None
         if robot in self.strays:
-            if self.strays[robot] > self.retries:
-                del self.strays[robot]  # give up: its next task's result tells what it holds
-                return None
-            self.strays[robot] += 1
-            key = f"chore-r{robot}-{self.strays[robot]}"
-            slide = self.slide()
-            self.chores[key] = Chore(robot, "", slide)
-            spec = TaskSpec(TaskKind.DISPOSE, machine=slide, source=slide)
-            return Decision(spec, "put a stray workpiece on a slide", key=key, robot=robot)
+            return self._stray_chore(robot)
         if any(p.holder == robot for p in self.products):
             return None
         taken = {c.station for c in self.chores.values()} | self.busy_machines()
@@ -438,6 +433,30 @@ class ProductionScheduler:
             return Decision(spec, f"clear the output of {station}", key=key, robot=robot)
         return None
 
+    def _stray_chore(self, robot: int) -> Decision | None:
+        """Onto a slide (``retries`` + 1 tries), then into the delivery station (no order has
+        a lone base: no points), then the robot is stuck and gets no more tasks."""
+        tries = self.strays[robot]
+        ds = self.machine("DS")
+        prepares: tuple[Prepare, ...] = ()
+        if tries <= self.retries:
+            target = self.slide()
+            spec = TaskSpec(TaskKind.DISPOSE, machine=target, source=target)
+        elif tries == self.retries + 1:
+            if ds in self.busy_machines() or self.state_of(ds) not in (MachineState.IDLE, None):
+                return None  # wait for the delivery station
+            target = ds
+            spec = TaskSpec(TaskKind.DELIVER, machine=ds, point=MachinePoint.INPUT, gate=0)
+            prepares = (Prepare(ds, ds_gate=0),)
+        else:
+            self.stuck.add(robot)
+            return None
+        self.strays[robot] = tries + 1
+        key = f"chore-r{robot}-{tries + 1}"
+        self.chores[key] = Chore(robot, "", target)
+        why = f"put a stray workpiece {'into' if target == ds else 'on the slide of'} {target}"
+        return Decision(spec, why, key=key, prepares=prepares, robot=robot)
+
     def _wanted(self, prepare: Prepare) -> bool:
         """Whether a step of a product under way will use this prepare."""
         return any(
@@ -460,8 +479,23 @@ class ProductionScheduler:
 
     # -- bookkeeping ---------------------------------------------------------------------------
     def _fed(self, slide: str) -> None:
-        if slide:
+        if slide in (self.machine("RS1"), self.machine("RS2")):
             self.slide_loads[slide] = self.slide_loads.get(slide, 0) + 1
+
+    def _note_reach(self, machine: str, result: TaskResult) -> None:
+        """Count failures to get in front of a machine (no way there, or the robot arrived
+        and its camera sees another machine or none: a side facing a wall); the machine is
+        the one the failure names, else the task's."""
+        if result.success:
+            self.nav_failures.pop(machine, None)
+            return
+        text = result.text
+        blocked = result.reason is FailureReason.NAVIGATION_FAILED or (
+            result.reason is FailureReason.ALIGNMENT_FAILED and "machine in front is not" in text
+        )
+        if blocked:
+            named = next((m for m in MACHINE_NAMES if m in text), machine)
+            self.nav_failures[named] = self.nav_failures.get(named, 0) + 1
 
     def _drop_unreachable(self) -> None:
         """Abandon products waiting for a step at a machine the robots cannot reach."""
@@ -497,6 +531,7 @@ class ProductionScheduler:
         self.finished.append((product, False))
 
     def task_done(self, decision: Decision, result: TaskResult, now: float) -> None:
+        self._note_reach(decision.spec.machine, result)
         if decision.key in self.chores:
             self._chore_done(decision.key, result)
             return
@@ -506,11 +541,6 @@ class ProductionScheduler:
                 self.strays.setdefault(result.robot, 0)
             return
         product, step = found
-        machine = step.spec.machine
-        if result.success or result.reason is not FailureReason.NAVIGATION_FAILED:
-            self.nav_failures.pop(machine, None)
-        else:
-            self.nav_failures[machine] = self.nav_failures.get(machine, 0) + 1
         if result.success:
             step.state = StepState.DONE
             for p in step.prepares:  # used up (a state seen later may still show it)

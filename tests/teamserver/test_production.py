@@ -300,3 +300,39 @@ def test_a_base_taken_for_a_product_abandoned_meanwhile_goes_on_a_slide() -> Non
     _finish(s, base, True, holding=True)
     d = s.next_task(base.robot or 0, 0.0)
     assert d is not None and d.key.startswith(f"chore-r{base.robot}")
+
+
+def test_arriving_in_front_of_another_machine_twice_counts_as_unreachable_too() -> None:
+    from teamserver.tasks import FailureReason
+
+    s = ProductionScheduler(f16_view(ORDER1), max_products=1)
+    for _ in range(2):
+        d = s.next_task(1, 0.0)
+        assert d is not None and d.key.endswith("-cap")
+        text = "the machine in front is not C-CS1"
+        _finish(s, d, False, reason=FailureReason.ALIGNMENT_FAILED, text=text)
+    assert not s.reachable("C-CS1")
+    s2 = ProductionScheduler(f16_view(ORDER1))
+    d = s2.next_task(1, 0.0)
+    _finish(s2, d, False, reason=FailureReason.ALIGNMENT_FAILED, text="gripper out of tolerance")
+    _finish(s2, s2.next_task(1, 0.0), False, reason=FailureReason.ALIGNMENT_FAILED)
+    assert s2.reachable("C-CS1")  # other alignment failures say nothing about reach
+
+
+def test_a_stray_goes_to_a_reachable_slide_then_the_delivery_station_then_the_robot_rests() -> None:
+    from teamserver.tasks import FailureReason
+
+    s = ProductionScheduler(f16_view(ORDER1), max_products=1)
+    s.strays[1] = 0
+    targets = []
+    for _ in range(6):
+        d = s.next_task(1, 0.0)
+        if d is None:
+            break
+        assert d.key.startswith("chore-r1")
+        targets.append(d.spec.machine)
+        text = f"could not reach {d.spec.machine}-input in 10 tries"
+        _finish(s, d, False, reason=FailureReason.NAVIGATION_FAILED, text=text, holding=True)
+    assert targets == ["C-RS1", "C-RS1", "C-RS2", "C-DS"]  # RS1 out of reach after two
+    assert s.stuck == {1} and s.next_task(1, 0.0) is None  # no endless rejected tasks
+    assert s.next_task(2, 0.0) is not None  # the others play on
