@@ -196,6 +196,8 @@ class TeamCore:
             if self.recorder is not None:
                 self.recorder.record_phase(phase, finished=phase == Phase.POST_GAME)
             if phase == Phase.PRODUCTION and self.settings.production:
+                # order windows are production game time: the referee box's clock restarts
+                self.production.epoch = now - self.view.game_time
                 self.dispatcher.replace_scheduler(self.production, now, "production phase")
                 self._decide(now, "phase", "production: production scheduler")
             elif phase == Phase.EXPLORATION and self.scheduler is not self.exploration:

@@ -138,6 +138,9 @@ class ProductionScheduler:
         self.orphans: set[str] = set()  # stations holding a workpiece of an abandoned product
         self.chores: dict[str, Chore] = {}  # running chores by decision key
         self.prepared: dict[str, Prepare] = {}  # the last prepare we sent each machine
+        self.epoch = 0.0
+        """The teamserver's time at production time 0 (its clock runs on across phases; order
+        windows and everything below ``next_task`` are production game time)."""
         self.products: list[Product] = []
         self.finished: list[tuple[Product, bool]] = []
         self.completed: dict[int, int] = {}  # order id -> products we delivered
@@ -370,6 +373,7 @@ class ProductionScheduler:
         return state in waiting and self.prepared.get(prepare.machine) == prepare
 
     def next_task(self, robot: int, now: float) -> Decision | None:
+        now -= self.epoch  # production game time, the time of the order windows
         self._drop_unreachable()
         chore = self._chore(robot)
         if chore is not None or robot in self.strays or robot in self.stuck:

@@ -161,8 +161,8 @@ def test_observations_are_acknowledged_only_after_the_commit_and_reports_repeat(
     assert store.names().count("record_report") == 1 and "record_report_ack" in store.names()
 
 
-def production_messages(c: TeamCore, t: float) -> None:
-    c.on_refbox(game_state(GS.PRODUCTION, t), t)
+def production_messages(c: TeamCore, t: float, game_time: float | None = None) -> None:
+    c.on_refbox(game_state(GS.PRODUCTION, t if game_time is None else game_time), t)
     info = MachineInfo_pb2.MachineInfo(team_color=0)  # type: ignore[arg-type]
     for name, zone in (
         ("C-BS", 9),
@@ -329,3 +329,24 @@ def test_match_clock_learns_the_speed_of_game_time() -> None:
     assert abs(clock.rate - 8.0) < 1e-9
     wall[0] += 0.1
     assert abs(clock.now() - (24.0 + 0.8)) < 1e-9
+
+
+def test_production_decides_on_production_time_after_an_exploration_phase() -> None:
+    c = core()
+    c.robot_connected(1, 0.0)
+    c.on_refbox(game_state(GS.EXPLORATION, 0.0), 0.0)
+    c.on_refbox(game_state(GS.EXPLORATION, 240.0), 240.0)
+    production_messages(c, 240.0, game_time=0.0)  # the referee box's clock restarts at 0
+    orders = OrderInfo_pb2.OrderInfo()
+    orders.orders.add(
+        id=2, complexity=0, base_color=1, cap_color=2, quantity_requested=1,  # type: ignore[arg-type]
+        quantity_delivered_cyan=0, quantity_delivered_magenta=0, delivery_period_begin=0,
+        delivery_period_end=300, delivery_gate=1,
+    )  # fmt: skip
+    c.on_refbox(orders, 240.0)
+    assert 239.0 <= c.production.epoch <= 241.0
+    c.on_robot(1, beacon(1), 250.0)
+    [task] = tasks(c.tick(250.0)).values()  # production time 10: order 2 can be on time
+    assert task.HasField("prepareCapTask")
+    [product] = c.production.products
+    assert product.order.id == 2
