@@ -6,7 +6,7 @@
 
 Each match is ``rcll match --lockstep --seed N`` (two teams of three robots, the real agents,
 teamservers, simulator and emulator) played as its own process tree in ``OUT/seed-N`` on its
-own port base (``--workers`` matches at once, port bases 6000, 6100, ...). One match takes
+own port base (``--workers`` matches at once, port bases ``--port-base`` 6000, 6100, ...). One match takes
 about 7 minutes of wall time on 2 cores; two workers on 2 shared cores are slower per match.
 
 The random baseline (decision, the issue leaves it open): in every match one team plays the
@@ -46,7 +46,6 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 EXPLORATION_TARGET = 48
 PRODUCTION_MEDIAN_TARGET = 60
-PORT_BASE = 6000
 PORT_STRIDE = 100
 
 
@@ -84,7 +83,7 @@ def play(seed: int, slot: int, args: argparse.Namespace) -> Path:
     run_dir = Path(args.out) / f"seed-{seed}"
     cmd = [
         sys.executable, "-m", "match_runner", "match", "--lockstep", "--seed", str(seed),
-        "--run-dir", str(run_dir), "--port-base", str(PORT_BASE + PORT_STRIDE * slot),
+        "--run-dir", str(run_dir), "--port-base", str(args.port_base + PORT_STRIDE * slot),
         "--phases", args.phases, "--log-level", "info",
     ]  # fmt: skip
     rnd = random_color(seed, args.random_team)
@@ -202,6 +201,9 @@ def main() -> None:
         "--random-team", choices=("alternate", "cyan", "magenta", "none"), default="alternate"
     )
     parser.add_argument("--out", default="/tmp/play-bench")
+    parser.add_argument(
+        "--port-base", type=int, default=6000, help="of the first worker (+100 each)"
+    )
     parser.add_argument("--match-timeout", type=float, default=3600.0, help="wall s per match")
     parser.add_argument("--summaries", nargs="*", default=None, help="match folders played")
     args = parser.parse_args()
@@ -229,8 +231,12 @@ def main() -> None:
         if not summary_file.exists():
             print(f"{run_dir}: no summary.json (the match was not played to its end)")
             continue
+        summary = json.loads(summary_file.read_text())
+        if not summary.get("played"):
+            print(f"{run_dir}: not played ({summary.get('stopped_because')}), left out")
+            continue
         results = results_of(run_dir)
-        print_match(results, json.loads(summary_file.read_text()))
+        print_match(results, summary)
         all_results.append(results)
     if all_results:
         aggregate(all_results)
