@@ -6,8 +6,9 @@
 
 Each match is ``rcll match --lockstep --seed N`` (two teams of three robots, the real agents,
 teamservers, simulator and emulator) played as its own process tree in ``OUT/seed-N`` on its
-own port base (``--workers`` matches at once, port bases ``--port-base`` 6000, 6100, ...). One match takes
-about 7 minutes of wall time on 2 cores; two workers on 2 shared cores are slower per match.
+own port base (``--workers`` matches at once on ``--port-base`` 6000, 6100, ...). One match
+takes about 7 minutes of wall time on 2 idle cores; parallel matches on 2 shared cores take
+longer each (25-40 min with 3-5 at once on the loaded machine of 2026-12-16).
 
 The random baseline (decision, the issue leaves it open): in every match one team plays the
 tuned exploration scheduler (Algorithm 4, k 0.5, O_min 25) and the other the random baseline
