@@ -60,6 +60,7 @@ class TeamResult:
     total: int
     delivered: int
     steps_failed: int
+    all_reported_at: float | None  # exploration game time when all six machines were scored
 
 
 def seeds_of(text: str) -> list[int]:
@@ -119,6 +120,7 @@ def results_of(run_dir: Path) -> list[TeamResult]:
                 seed, color, team["scheduler"], int(phases.get("exploration", 0)),
                 int(phases.get("production", 0)), int(team["points"]),
                 int(team.get("products_delivered", 0)), failed,
+                team.get("exploration", {}).get("all_reported_at"),
             )
         )  # fmt: skip
     return out
@@ -136,8 +138,21 @@ def print_match(results: list[TeamResult], summary: dict[str, Any]) -> None:
         print(
             f"  {r.color:8s} {r.scheduler:12s} exploration {r.exploration:3d} {reached}  "
             f"production {r.production:3d}  total {r.total:3d}  delivered {r.delivered}  "
-            f"steps failed {r.steps_failed}"
+            f"steps failed {r.steps_failed}  all reported at {_secs(r.all_reported_at)}"
         )
+
+
+def _secs(t: float | None) -> str:
+    return "never" if t is None else f"{t:.0f} s"
+
+
+def median_reported(results: list[TeamResult]) -> str:
+    """Median time until all six machines were scored (never counts as the latest)."""
+    times = sorted(r.all_reported_at if r.all_reported_at is not None else 1e9 for r in results)
+    if not times:
+        return "-"
+    m = statistics.median(times)
+    return "never" if m >= 1e9 else f"{m:.0f} s"
 
 
 def median(values: list[int]) -> float:
@@ -175,7 +190,8 @@ def aggregate(all_results: list[list[TeamResult]]) -> None:
         tt, bt = median([r.total for r in tuned]), median([r.total for r in baseline])
         print(
             f"tuned vs random: exploration median {t_med} vs {b_med} "
-            f"({'beats' if t_med > b_med else 'does NOT beat'}); total median {tt} vs {bt}"
+            f"({'beats' if t_med > b_med else 'does NOT beat'}); total median {tt} vs {bt}; "
+            f"all six reported at median {median_reported(tuned)} vs {median_reported(baseline)}"
         )
     else:
         print("tuned vs random: no random team played (--random-team none)")
