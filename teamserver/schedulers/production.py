@@ -37,39 +37,22 @@ above ``slide_capacity``; each base fed scores 2).
 
 from __future__ import annotations
 
-import enum
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from itertools import count
 
 from field_model import MACHINE_NAMES, MachineState
-from teamserver.machines import CsOperation, Prepare
+from teamserver.machines import Prepare
 from teamserver.referee_view import Order, RefereeView
 from teamserver.schedulers.base import Decision, ReportEntry
+from teamserver.schedulers.product_graph import (
+    READY,
+    Product,
+    Step,
+    StepState,
+    order_points,
+    product_steps,
+)
 from teamserver.tasks import FailureReason, MachinePoint, TaskKind, TaskResult, TaskSpec
-
-RING_POINTS = {0: 5, 1: 10, 2: 20}
-PRECAP_POINTS = {0: 0, 1: 10, 2: 30, 3: 80}
-OUTPUT_SIDE = 2  # llsf_msgs.MachineSide.OUTPUT
-RED_BASE = 1
-READY = MachineState.READY_AT_OUTPUT
-
-
-class StepState(enum.StrEnum):
-    PENDING = "pending"
-    RUNNING = "running"
-    DONE = "done"
-
-
-@dataclass
-class Step:
-    key: str
-    spec: TaskSpec
-    prepares: tuple[Prepare, ...] = ()
-    after: tuple[str, ...] = ()
-    held: bool = False  # done by the robot holding the product
-    not_before: float = 0.0
-    state: StepState = StepState.PENDING
-    tries: int = 0
 
 
 @dataclass(frozen=True)
@@ -80,27 +63,6 @@ class Chore:
     robot: int
     station: str
     slide: str
-
-
-@dataclass
-class Product:
-    number: int
-    order: Order
-    cap_station: str
-    steps: dict[str, Step] = field(default_factory=dict)
-    holder: int | None = None
-
-    @property
-    def done(self) -> bool:
-        return all(s.state is StepState.DONE for s in self.steps.values())
-
-
-def order_points(order: Order, ring_costs: dict[int, int], late: bool) -> int:
-    costs = [ring_costs.get(r, 0) for r in order.rings]
-    rings = sum(RING_POINTS.get(c, 0) for c in costs)
-    return (
-        (5 if late else 20) + 10 + rings + PRECAP_POINTS.get(len(order.rings), 0) + 2 * sum(costs)
-    )
 
 
 class ProductionScheduler:
@@ -244,82 +206,15 @@ class ProductionScheduler:
     def plan(self, order: Order, cs: str) -> Product:
         product = Product(next(self._numbers), order, cs)
         tag = f"p{product.number}-o{order.id}"
-        bs, ds = self.machine("BS"), self.machine("DS")
-        steps: list[Step] = []
         rings = [
             (r, self.ring_station(r) or "", self.view.ring_costs.get(r, 0)) for r in order.rings
         ]
         carrier_due = cs not in self.loaded_caps or cs in self.carriers
         paying = next((rs for _r, rs, cost in rings if cost > 0), "") if carrier_due else ""
-        carrier_slide = paying or self.slide()
-        steps.append(
-            Step(
-                f"{tag}-cap",
-                TaskSpec(TaskKind.PREPARE_CAP, machine=cs, color=order.cap),
-                (Prepare(cs, cs_operation=CsOperation.RETRIEVE_CAP),),
-            )
-        )
-        steps.append(
-            Step(
-                f"{tag}-carrier",
-                TaskSpec(TaskKind.DISPOSE, machine=cs, source=carrier_slide),
-                after=(f"{tag}-cap",),
-            )
-        )
-        steps.append(
-            Step(
-                f"{tag}-base",
-                TaskSpec(
-                    TaskKind.GET_WORKPIECE, machine=bs, point=MachinePoint.OUTPUT, color=order.base
-                ),
-                (Prepare(bs, bs_side=OUTPUT_SIDE, bs_color=order.base),),
-            )
-        )
-        previous = f"{tag}-base"
-        carrier_paid = False
-        for i, (color, rs, cost) in enumerate(rings, start=1):
-            feeds: list[str] = []
-            for j in range(cost):
-                if rs == paying and not carrier_paid:
-                    carrier_paid = True
-                    feeds.append(f"{tag}-carrier")
-                    continue
-                key = f"{tag}-feed-{i}-{j}"
-                spec = TaskSpec(
-                    TaskKind.FEED_SLIDE,
-                    machine=rs,
-                    source=bs,
-                    point=MachinePoint.OUTPUT,
-                    color=RED_BASE,
-                )
-                steps.append(
-                    Step(key, spec, (Prepare(bs, bs_side=OUTPUT_SIDE, bs_color=RED_BASE),))
-                )
-                feeds.append(key)
-            key = f"{tag}-ring-{i}"
-            spec = TaskSpec(TaskKind.MOUNT_RING, machine=rs, color=color)
-            steps.append(
-                Step(key, spec, (Prepare(rs, rs_ring=color),), (previous, *feeds), held=True)
-            )
-            previous = key
-        steps.append(
-            Step(
-                f"{tag}-capping",
-                TaskSpec(TaskKind.MOUNT_CAP, machine=cs, color=order.cap),
-                (Prepare(cs, cs_operation=CsOperation.MOUNT_CAP),),
-                (previous, f"{tag}-carrier"),
-                held=True,
-            )
-        )
-        steps.append(
-            Step(
-                f"{tag}-deliver",
-                TaskSpec(TaskKind.DELIVER, machine=ds, point=MachinePoint.INPUT, gate=order.gate),
-                (Prepare(ds, ds_gate=order.gate),),
-                (f"{tag}-capping",),
-                held=True,
-                not_before=order.start - self.delivery_lead,
-            )
+        stations = (self.machine("BS"), self.machine("DS"), cs)
+        not_before = order.start - self.delivery_lead
+        steps = product_steps(
+            tag, order, stations, rings, paying, paying or self.slide(), not_before
         )
         product.steps = {s.key: s for s in steps}
         if cs in self.loaded_caps:  # left by an abandoned product: no second retrieval
