@@ -68,9 +68,10 @@ def explore_machine(b: Bindings) -> Body:
             machine = seen[SEEN]
     assert machine is not None
     inspected = yield achieve("inspect_machine", machine, side, task.retries)
-    if not inspected and inspected.reason.startswith("could not reach"):
+    if not inspected and inspected.reason.startswith(("could not reach", "the machine in front")):
         # a side may be out of reach (a machine in a corner, its face to a wall, may stand in
-        # any orientation): the light and the zone can be seen from the other side as well
+        # any orientation; the robot cannot get there, or gets near but does not face it):
+        # the light and the zone can be seen from the other side as well
         other = Side.OUTPUT if side is Side.INPUT else Side.INPUT
         inspected = yield achieve("inspect_machine", machine, other, task.retries)
     if not inspected:

@@ -74,6 +74,10 @@ class ExplorationReports:
             self.kb.mark_reported(zone)
 
 
+REST = 5.0  # game seconds a zone rests per exploration failed in a row
+MAX_REST = 30.0
+
+
 def explore_decision(kb: KnowledgeBase, zone: int, reason: str) -> Decision:
     guess = kb.machine_in(zone) or ""
     spec = TaskSpec(TaskKind.EXPLORE, machine=guess, zone=zone)
@@ -114,6 +118,8 @@ class ExplorationScheduler:
         self.rng = rng or random.Random(0)
         self.book = ExplorationReports(kb)
         self.info_grace = InfoGrace()
+        self.failures: dict[int, int] = {}  # zone -> explorations failed in a row (unsearched)
+        self.resting: dict[int, float] = {}  # zone -> game time before which it is not handed out
 
     def queue(self) -> list[int]:
         """Algorithm 4's zone queue, before the random fallback."""
@@ -142,21 +148,21 @@ class ExplorationScheduler:
     def next_task(self, robot: int, now: float) -> Decision | None:
         if self.done() or self.info_grace.waiting(self.kb, now):
             return None  # nothing left that could score, or the team's zones not known yet
-        queue = self.queue()
+        queue = [z for z in self.queue() if self.resting.get(z, -1.0) <= now]
         if queue:
             zone, reason = queue[0], f"Algorithm 4 queue head (count {self.kb.count_in(queue[0])})"
             if zone in self.kb.swapped_zones():
                 reason = "swapped zone not yet explored"
         else:
-            picked = self._random_zone()
+            picked = self._random_zone(now)
             if picked is None:
                 return None
             zone, reason = picked, "random zone (queue empty)"
         self.kb.schedule(zone)
         return explore_decision(self.kb, zone, reason)
 
-    def _random_zone(self) -> int | None:
-        zones = candidate_zones(self.kb)
+    def _random_zone(self, now: float) -> int | None:
+        zones = [z for z in candidate_zones(self.kb) if self.resting.get(z, -1.0) <= now]
         for wanted in ((ZoneState.UNEXPLORED,), (ZoneState.EXPLORED, ZoneState.LIGHT_FOUND)):
             free = [z for z in zones if self.kb.zones[z].state in wanted]
             if free:
@@ -166,7 +172,13 @@ class ExplorationScheduler:
     def task_done(self, decision: Decision, result: TaskResult, now: float) -> None:
         zone = decision.spec.zone
         if zone is not None:
-            self.kb.unschedule(zone, searched=result.success or result.reason in SEARCHED)
+            searched = result.success or result.reason in SEARCHED
+            self.kb.unschedule(zone, searched=searched)
+            # a zone whose exploration keeps failing unsearched (its machine out of the robots'
+            # reach) rests a while, longer each time: no loop of instantly failing tasks
+            self.failures[zone] = 0 if searched else self.failures.get(zone, 0) + 1
+            if not searched:
+                self.resting[zone] = now + min(REST * self.failures[zone], MAX_REST)
 
     def task_returned(self, decision: Decision, now: float) -> Decision | None:
         return decision  # the zone stays SCHEDULED for the next robot

@@ -43,6 +43,7 @@ class FakeRobot:
     believed_from: float = 0.0  # the belief arrives at this time
     move_failures: int = 0  # every way-point move fails this many times first
     unreachable: set[str] = field(default_factory=set)  # way-points every move to fails
+    facing_away: set[str] = field(default_factory=set)  # way-points reached facing no machine
     grip_failures: list[str] = field(default_factory=list)  # reasons of the first grips
     empty_shelf_points: set[Hashable] = field(default_factory=set)
     ready_after_prepare: bool = True
@@ -58,11 +59,14 @@ class FakeRobot:
         if self.holding:
             db.add(fact(HOLDING, "wp-1"))
         db.define_predicate(WAYPOINT_EXISTS, self._waypoint_exists)
-        db.define_predicate(FACING_MACHINE, lambda m: m in self.seen)
+        db.define_predicate(
+            FACING_MACHINE, lambda m: m in self.seen and self._last_move not in self.facing_away
+        )
         db.define_function(ZONE_OF_WAYPOINT, self._zone_of_waypoint)
         db.define_function(MACHINE_IN_ZONE, self._machine_in_zone)
         db.define_function(BELIEVED_ZONE, self._believed_zone)
         self._moves = 0
+        self._last_move = ""
         self.prepared: set[str] = set()
         self._grips = 0
         for name, behaviour in {
@@ -101,6 +105,7 @@ class FakeRobot:
     # skills
     def _move(self, args: tuple[Hashable, ...], attempt: int) -> Result:
         self._moves += 1
+        self._last_move = str(args[0])
         if not self._waypoint_exists(str(args[0])):
             return 0, SkillState.fail(f"unknown way-point {args[0]}")
         if self._moves <= self.move_failures or args[0] in self.unreachable:

@@ -122,6 +122,13 @@ def test_a_machine_side_out_of_reach_is_explored_from_the_other_side() -> None:
     assert robot.calls("align") == [("C-CS1", None, AlignStage.SAFE_DISTANCE)]
 
 
+def test_a_side_where_the_robot_arrives_facing_no_machine_is_explored_from_the_other() -> None:
+    robot = FakeRobot(machines=MACHINES, seen={"C-CS1"}, facing_away={"C-CS1-input"})
+    done = robot.run(RobotTask(1, TaskKind.EXPLORE_MACHINE, machine="C-CS1", zone=10))
+    assert done.status is Status.SUCCESS
+    assert robot.calls("move_to_waypoint") == [("C-CS1-input",), ("C-CS1-output",)]
+
+
 def test_a_machine_out_of_reach_from_both_sides_fails_the_exploration() -> None:
     unreachable = {"C-CS1-input", "C-CS1-output"}
     robot = FakeRobot(machines=MACHINES, seen={"C-CS1"}, unreachable=unreachable)

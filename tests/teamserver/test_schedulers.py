@@ -132,3 +132,26 @@ def test_tasks_wait_a_little_for_the_first_exploration_info() -> None:
     assert d is not None
     kb2 = f16_kb()
     assert ExplorationScheduler(kb2).next_task(1, 0.0) is not None
+
+
+def test_a_zone_whose_exploration_keeps_failing_unsearched_rests_longer_each_time() -> None:
+    kb = f16_kb(decay=1.0)
+    s = ExplorationScheduler(kb, o_min=10)
+    kb.add(MachineSighting(1, 5, "C-CS2"))
+    failed = TaskResult(1, 1, False, FailureReason.ALIGNMENT_FAILED, "the machine in front is not")
+    zones = []
+    for now in (0.0, 0.1, 0.2):
+        d = s.next_task(1, now)
+        assert d is not None and d.spec.zone is not None
+        zones.append(d.spec.zone)
+        s.task_done(d, failed, now)
+    assert zones[0] != zones[1] != zones[2]  # no zone handed out again at once
+    assert s.resting[zones[0]] == 5.0
+    d = s.next_task(1, 5.0)
+    assert d is not None and d.spec.zone == zones[0]  # back after its rest
+    s.task_done(d, failed, 5.0)
+    assert s.resting[zones[0]] == 15.0  # two failures in a row: 10 s
+    d = s.next_task(1, 15.0)
+    assert d is not None
+    s.task_done(d, ok(), 15.0)
+    assert s.failures[d.spec.zone or 0] == 0
