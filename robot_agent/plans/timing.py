@@ -11,6 +11,7 @@ from field_model import MachineType
 
 WAYPOINT_RETRIES = 10
 MOVE_ATTEMPT_TIMEOUT = 60.0  # one way-point movement; the thesis's wait-timeout example
+MOVE_TIMEOUTS = 2  # attempts that ran out of time before a move gives up
 RETRY_PAUSE = 1.0  # between two movement attempts, so that a blocking robot can pass
 LOOK_AROUND_TIMEOUT = 20.0
 BELIEF_WAITS = 3  # pauses for the team's belief of a machine no one has measured

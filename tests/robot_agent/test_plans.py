@@ -62,6 +62,15 @@ def test_move_gives_up_after_ten_tries_and_says_why() -> None:
     assert [f.args[0] for f in db.facts(PLAN_FAILED)] == ["fail_safe_waypoint", "move"]
 
 
+def test_a_move_whose_attempts_run_out_of_time_gives_up_after_two() -> None:
+    robot = FakeRobot()
+    robot.skills.script("move_to_waypoint", lambda args, attempt: (10**6, SkillState.success()))
+    done = robot.run(RobotTask(1, TaskKind.MOVE, waypoint="Z5"), limit=10_000.0)
+    assert done.status is Status.FAILURE
+    assert reason(done).startswith("could not reach Z5 in 2 tries: ")
+    assert reason(done).endswith("timed out after 60 s")
+
+
 def test_a_move_to_an_unknown_waypoint_fails() -> None:
     robot = FakeRobot()
     done = robot.run(RobotTask(1, TaskKind.MOVE, waypoint="C-CS1-input", retries=2))
