@@ -97,6 +97,7 @@ class ProductionScheduler:
         self.slide_loads: dict[str, int] = {}  # ring station -> bases on its slide (ours)
         self.strays: dict[int, int] = {}  # robot holding a workpiece of no product -> tries
         self.stuck: set[int] = set()  # robots that could not get rid of a stray workpiece
+        self.bs_clearings = 0  # chores to clear the BS output in a row (reset by a base taken)
         self.orphans: set[str] = set()  # stations holding a workpiece of an abandoned product
         self.chores: dict[str, Chore] = {}  # running chores by decision key
         self.prepared: dict[str, Prepare] = {}  # the last prepare we sent each machine
@@ -119,6 +120,10 @@ class ProductionScheduler:
         return None if view is None else view.state
 
     def reachable(self, name: str) -> bool:
+        """False for a ring or cap station robots failed to get in front of ``nav_limit``
+        times in a row; the BS and DS, which nothing can replace, always count as reachable."""
+        if name in (self.machine("BS"), self.machine("DS")):
+            return True
         return self.nav_failures.get(name, 0) < self.nav_limit
 
     def usable(self, name: str) -> bool:
@@ -312,8 +317,16 @@ class ProductionScheduler:
         taken = {c.station for c in self.chores.values()} | self.busy_machines()
         bs = self.machine("BS")
         left = self.prepared.get(bs)
-        if bs not in taken and left is not None and self.in_effect(left) and not self._wanted(left):
+        tried = self.bs_clearings < self.retries + 1
+        if (
+            tried
+            and bs not in taken
+            and left is not None
+            and self.in_effect(left)
+            and not self._wanted(left)
+        ):
             # a base dispensed for a step no product will take: onto a slide with it
+            self.bs_clearings += 1
             key = f"chore-{bs}-{next(self._numbers)}"
             slide = self.slide()
             self.chores[key] = Chore(robot, bs, slide)
@@ -367,6 +380,8 @@ class ProductionScheduler:
     def _chore_done(self, key: str, result: TaskResult | None) -> None:
         chore = self.chores.pop(key)
         if result is not None and result.success:
+            if chore.station == self.machine("BS"):
+                self.bs_clearings = 0
             self.strays.pop(chore.robot, None)
             self.orphans.discard(chore.station)
             self._fed(chore.slide)
@@ -444,6 +459,8 @@ class ProductionScheduler:
             step.state = StepState.DONE
             for p in step.prepares:  # used up (a state seen later may still show it)
                 self.prepared.pop(p.machine, None)
+            if self.machine("BS") in (q.machine for q in step.prepares):
+                self.bs_clearings = 0
             kind, cs = step.spec.kind, step.spec.machine
             if kind is TaskKind.PREPARE_CAP:
                 self.loaded_caps.add(cs)

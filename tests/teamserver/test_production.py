@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from field_model import MachineState, Team
+from teamserver.machines import Prepare
 from teamserver.referee_view import MachineView, Order, RefereeView
 from teamserver.schedulers.production import ProductionScheduler, StepState, order_points
 from teamserver.tasks import TaskKind, TaskResult
@@ -336,3 +337,24 @@ def test_a_stray_goes_to_a_reachable_slide_then_the_delivery_station_then_the_ro
     assert targets == ["C-RS1", "C-RS1", "C-RS2", "C-DS"]  # RS1 out of reach after two
     assert s.stuck == {1} and s.next_task(1, 0.0) is None  # no endless rejected tasks
     assert s.next_task(2, 0.0) is not None  # the others play on
+
+
+def test_the_base_and_delivery_stations_are_never_given_up_and_bs_clearing_is_bounded() -> None:
+    from teamserver.tasks import FailureReason
+
+    view = f16_view(ORDER1)
+    s = ProductionScheduler(view, max_products=1)
+    for _ in range(3):
+        s._note_reach("C-DS", TaskResult(0, 1, False, FailureReason.NAVIGATION_FAILED))
+    assert s.reachable("C-DS") and s.reachable("C-BS")  # nothing can replace them
+    left = Prepare("C-BS", bs_side=2, bs_color=RED_BASE)
+    s.prepared["C-BS"] = left
+    view.machines["C-BS"].state = MachineState.READY_AT_OUTPUT
+    chores = []
+    for robot in (1, 2, 3, 1, 2):
+        d = s.next_task(robot, 0.0)
+        if d is not None and d.key.startswith("chore-C-BS"):
+            chores.append(d.key)
+            text = "the machine in front is not C-BS"
+            _finish(s, d, False, reason=FailureReason.ALIGNMENT_FAILED, text=text)
+    assert len(chores) == 3  # then left alone: no chore every few seconds all game
