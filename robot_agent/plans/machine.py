@@ -57,7 +57,8 @@ def alignment(b: Bindings) -> Body:
 
     A machine whose way-point is unknown (nobody measured its pose; in production the referee
     box tells its zone only) is first looked for in the zone the team believes it in: go to
-    the zone, look around, and go on if its tags were seen."""
+    the zone, look around, and go on if its tags were seen. A robot that arrives and does not
+    see the machine in front looks around and goes to the way-point once more."""
     waypoint = machine_waypoint(b[MACHINE], b[SIDE])
     known = yield test(WAYPOINT_EXISTS, waypoint)
     for _ in range(BELIEF_WAITS):  # the team's belief may arrive a moment after the task
@@ -76,6 +77,12 @@ def alignment(b: Bindings) -> Body:
     if not moved:
         return failure(moved.reason)
     facing = yield test(FACING_MACHINE, MACHINE)
+    if not facing:  # a believed pose that is off, or a robot in the view: look, go again
+        yield act(LOOK_AROUND, timeout=LOOK_AROUND_TIMEOUT)  # own sightings replace a belief
+        moved = yield achieve("fail_safe_waypoint", waypoint, RETRIES)
+        if not moved:
+            return failure(moved.reason)
+        facing = yield test(FACING_MACHINE, MACHINE)
     if not facing:
         return failure(f"the machine in front is not {b[MACHINE]}")
     aligned = yield act(ALIGN, MACHINE, POINT, AlignStage.SAFE_DISTANCE, timeout=ALIGN_TIMEOUT)

@@ -135,7 +135,8 @@ def test_a_side_where_the_robot_arrives_facing_no_machine_is_explored_from_the_o
     robot = FakeRobot(machines=MACHINES, seen={"C-CS1"}, facing_away={"C-CS1-input"})
     done = robot.run(RobotTask(1, TaskKind.EXPLORE_MACHINE, machine="C-CS1", zone=10))
     assert done.status is Status.SUCCESS
-    assert robot.calls("move_to_waypoint") == [("C-CS1-input",), ("C-CS1-output",)]
+    assert robot.calls("move_to_waypoint") == [("C-CS1-input",)] * 2 + [("C-CS1-output",)]
+    assert robot.sequence()[:3] == ["move_to_waypoint", "look_around", "move_to_waypoint"]
 
 
 def test_a_machine_out_of_reach_from_both_sides_fails_the_exploration() -> None:
