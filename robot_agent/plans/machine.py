@@ -19,16 +19,28 @@ from robot_agent.executive import (
     plan,
     success,
     test,
+    wait,
 )
-from robot_agent.plans.timing import ALIGN_TIMEOUT, GRIP_ATTEMPTS, GRIP_TIMEOUT
-from robot_agent.plans.variables import ACTION, MACHINE, POINT, RETRIES, SIDE
+from robot_agent.plans.timing import (
+    ALIGN_TIMEOUT,
+    BELIEF_WAITS,
+    GRIP_ATTEMPTS,
+    GRIP_TIMEOUT,
+    LOOK_AROUND_TIMEOUT,
+    RETRY_PAUSE,
+)
+from robot_agent.plans.variables import ACTION, MACHINE, POINT, RETRIES, SIDE, ZONE
 from robot_agent.vocabulary import (
     ALIGN,
+    BELIEVED_ZONE,
     FACING_MACHINE,
     GRIPPER,
+    LOOK_AROUND,
     RUNNING,
+    WAYPOINT_EXISTS,
     AlignStage,
     machine_waypoint,
+    zone_waypoint,
 )
 
 
@@ -41,12 +53,36 @@ def side_of(point: StationPoint) -> Side:
 def alignment(b: Bindings) -> Body:
     """Figure 6.7, e.g. (! (align C-CS1 input SHELF_LEFT 10)): move to the way-point in front
     of the machine side (retrying RETRIES times), check that the machine in front is the one
-    asked for, and align at a safe distance. Needs the game running."""
+    asked for, and align at a safe distance. Needs the game running.
+
+    A machine whose way-point is unknown (nobody measured its pose; in production the referee
+    box tells its zone only) is first looked for in the zone the team believes it in: go to
+    the zone, look around, and go on if its tags were seen. A robot that arrives and does not
+    see the machine in front looks around and goes to the way-point once more."""
     waypoint = machine_waypoint(b[MACHINE], b[SIDE])
+    known = yield test(WAYPOINT_EXISTS, waypoint)
+    for _ in range(BELIEF_WAITS):  # the team's belief may arrive a moment after the task
+        if known:
+            break
+        zone = yield test(BELIEVED_ZONE, MACHINE, ZONE)
+        if zone:
+            moved = yield achieve("fail_safe_waypoint", zone_waypoint(zone[ZONE]), RETRIES)
+            if not moved:
+                return failure(moved.reason)
+            yield act(LOOK_AROUND, timeout=LOOK_AROUND_TIMEOUT)  # a failed look is no failure
+            break
+        yield wait(timeout=RETRY_PAUSE)
+        known = yield test(WAYPOINT_EXISTS, waypoint)
     moved = yield achieve("fail_safe_waypoint", waypoint, RETRIES)
     if not moved:
         return failure(moved.reason)
     facing = yield test(FACING_MACHINE, MACHINE)
+    if not facing:  # a believed pose that is off, or a robot in the view: look, go again
+        yield act(LOOK_AROUND, timeout=LOOK_AROUND_TIMEOUT)  # own sightings replace a belief
+        moved = yield achieve("fail_safe_waypoint", waypoint, RETRIES)
+        if not moved:
+            return failure(moved.reason)
+        facing = yield test(FACING_MACHINE, MACHINE)
     if not facing:
         return failure(f"the machine in front is not {b[MACHINE]}")
     aligned = yield act(ALIGN, MACHINE, POINT, AlignStage.SAFE_DISTANCE, timeout=ALIGN_TIMEOUT)

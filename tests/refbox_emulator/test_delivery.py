@@ -176,3 +176,49 @@ def test_by_id_verdicts_in_full() -> None:
     )
     late = DeliveryReport(CYAN, 200.5, order_id=6)
     assert desk.submit(late, 200.5).outcome is DeliveryOutcome.PENDING
+
+
+def test_the_window_includes_its_start_and_its_end() -> None:
+    """rules-2016.md 5.8: in window is start <= t <= end; late is t > end; early t < start."""
+    orders = book((1, 1, 100, 200, 1))
+    for t, outcome in [
+        (99.999, DeliveryOutcome.TOO_EARLY),
+        (100.0, DeliveryOutcome.IN_WINDOW),
+        (200.0, DeliveryOutcome.IN_WINDOW),
+        (200.001, DeliveryOutcome.LATE),
+    ]:
+        verdict = judge(orders, t, gate=1)
+        assert (verdict.outcome, verdict.order_id) == (outcome, 1), t
+
+
+def test_late_and_early_deliveries_name_the_highest_order_id_with_the_refbox_texts() -> None:
+    late = judge(book((1, 1, 0, 100, 1), (3, 1, 0, 50, 1), (2, 1, 0, 80, 1)), 105.0)
+    assert (late.outcome, late.order_id) == (DeliveryOutcome.LATE, 3)
+    assert late.awards[-1] == Award(CYAN, 5, "Delivered item for order 3 late (55.0 s)")
+    early = judge(book((1, 1, 300, 400, 1), (3, 1, 200, 400, 1), (2, 1, 500, 600, 1)), 105.0)
+    assert (early.outcome, early.order_id) == (DeliveryOutcome.TOO_EARLY, 3)
+    assert early.awards == (Award(CYAN, 0, "Delivered item for order 3 too early"),)
+
+
+def test_a_late_product_with_rings_gets_its_ring_and_cap_points_for_its_order() -> None:
+    c1 = Product(BaseColor.RED, (RingColor.GREEN,), CapColor.BLACK)
+    orders = OrderBook((OrderSpec(4, c1, 1, 0, 100, 1, 0),))
+    orders.activate_due(0)
+    verdict = judge(orders, 102.5, product=c1)
+    assert (verdict.outcome, verdict.order_id) == (DeliveryOutcome.LATE, 4)
+    assert verdict.awards == (
+        Award(CYAN, 10, "Mounted CC1 ring for order 4"),
+        Award(CYAN, 10, "Mounted last ring of C1 for order 4"),
+        Award(CYAN, 10, "Mounted cap for order 4"),
+        Award(CYAN, 17, "Delivered item for order 4 late (2.5 s)"),
+    )
+
+
+def test_a_wrong_gate_names_the_active_order_and_needs_one() -> None:
+    orders = book((1, 1, 0, 900, 1), (2, 1, 0, 900, 2))
+    verdict = judge(orders, 10, gate=3)
+    assert (verdict.outcome, verdict.order_id) == (DeliveryOutcome.WRONG_GATE, 2)
+    assert verdict.awards == (Award(CYAN, 1, "Delivered item for order 2 to wrong gate 3"),)
+    # the only matching order with another gate is not active yet: no wrong gate, pending
+    waiting = OrderBook((OrderSpec(1, C0, 1, 100, 900, 2, 50),))
+    assert judge(waiting, 10, gate=3).outcome is DeliveryOutcome.PENDING

@@ -10,6 +10,7 @@ from field_model import MachineState, StationPoint
 from robot_agent.executive import Executive, Intention, SkillState, Var, fact
 from robot_agent.plans import RobotTask, plan_library, task_goal
 from robot_agent.vocabulary import (
+    BELIEVED_ZONE,
     FACING_MACHINE,
     HOLDING,
     MACHINE_IN_ZONE,
@@ -32,12 +33,17 @@ READY = MachineState.READY_AT_OUTPUT.value
 @dataclass
 class FakeRobot:
     """``machines``: machine -> zone, all machines of the hall; ``seen``: the ones whose
-    way-points the robot knows; ``hidden``: the ones a look-around reveals."""
+    way-points the robot knows; ``hidden``: the ones a look-around reveals; ``believed``: the
+    ones whose zone the team's belief gives."""
 
     machines: dict[str, int] = field(default_factory=dict)
     seen: set[str] = field(default_factory=set)
     hidden: set[str] = field(default_factory=set)
+    believed: set[str] = field(default_factory=set)
+    believed_from: float = 0.0  # the belief arrives at this time
     move_failures: int = 0  # every way-point move fails this many times first
+    unreachable: set[str] = field(default_factory=set)  # way-points every move to fails
+    facing_away: set[str] = field(default_factory=set)  # way-points reached facing no machine
     grip_failures: list[str] = field(default_factory=list)  # reasons of the first grips
     empty_shelf_points: set[Hashable] = field(default_factory=set)
     ready_after_prepare: bool = True
@@ -53,10 +59,14 @@ class FakeRobot:
         if self.holding:
             db.add(fact(HOLDING, "wp-1"))
         db.define_predicate(WAYPOINT_EXISTS, self._waypoint_exists)
-        db.define_predicate(FACING_MACHINE, lambda m: m in self.seen)
+        db.define_predicate(
+            FACING_MACHINE, lambda m: m in self.seen and self._last_move not in self.facing_away
+        )
         db.define_function(ZONE_OF_WAYPOINT, self._zone_of_waypoint)
         db.define_function(MACHINE_IN_ZONE, self._machine_in_zone)
+        db.define_function(BELIEVED_ZONE, self._believed_zone)
         self._moves = 0
+        self._last_move = ""
         self.prepared: set[str] = set()
         self._grips = 0
         for name, behaviour in {
@@ -84,15 +94,21 @@ class FakeRobot:
             return None
         return self.machines.get(parsed[0])
 
+    def _believed_zone(self, machine: str) -> int | None:
+        believed = machine in self.believed and self.executive.now >= self.believed_from
+        known = machine in self.seen or believed
+        return self.machines.get(machine) if known else None
+
     def _machine_in_zone(self, zone: int) -> str | None:
         return next((m for m in sorted(self.seen) if self.machines.get(m) == zone), None)
 
     # skills
     def _move(self, args: tuple[Hashable, ...], attempt: int) -> Result:
         self._moves += 1
+        self._last_move = str(args[0])
         if not self._waypoint_exists(str(args[0])):
             return 0, SkillState.fail(f"unknown way-point {args[0]}")
-        if self._moves <= self.move_failures:
+        if self._moves <= self.move_failures or args[0] in self.unreachable:
             return 1, SkillState.fail("path blocked")
         return 3, SkillState.success()
 

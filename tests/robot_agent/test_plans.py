@@ -62,6 +62,15 @@ def test_move_gives_up_after_ten_tries_and_says_why() -> None:
     assert [f.args[0] for f in db.facts(PLAN_FAILED)] == ["fail_safe_waypoint", "move"]
 
 
+def test_a_move_whose_attempts_run_out_of_time_gives_up_after_two() -> None:
+    robot = FakeRobot()
+    robot.skills.script("move_to_waypoint", lambda args, attempt: (10**6, SkillState.success()))
+    done = robot.run(RobotTask(1, TaskKind.MOVE, waypoint="Z5"), limit=10_000.0)
+    assert done.status is Status.FAILURE
+    assert reason(done).startswith("could not reach Z5 in 2 tries: ")
+    assert reason(done).endswith("timed out after 60 s")
+
+
 def test_a_move_to_an_unknown_waypoint_fails() -> None:
     robot = FakeRobot()
     done = robot.run(RobotTask(1, TaskKind.MOVE, waypoint="C-CS1-input", retries=2))
@@ -111,6 +120,32 @@ def test_explore_a_zone_without_a_guess_and_the_other_side() -> None:
     done = robot.run(task)
     assert done.status is Status.SUCCESS
     assert robot.calls("move_to_waypoint") == [("Z3",), ("C-RS1-output",)]
+
+
+def test_a_machine_side_out_of_reach_is_explored_from_the_other_side() -> None:
+    robot = FakeRobot(machines=MACHINES, seen={"C-CS1"}, unreachable={"C-CS1-input"})
+    task = RobotTask(1, TaskKind.EXPLORE_MACHINE, machine="C-CS1", zone=10, retries=2)
+    done = robot.run(task)
+    assert done.status is Status.SUCCESS
+    assert robot.calls("move_to_waypoint") == [("C-CS1-input",)] * 2 + [("C-CS1-output",)]
+    assert robot.calls("align") == [("C-CS1", None, AlignStage.SAFE_DISTANCE)]
+
+
+def test_a_side_where_the_robot_arrives_facing_no_machine_is_explored_from_the_other() -> None:
+    robot = FakeRobot(machines=MACHINES, seen={"C-CS1"}, facing_away={"C-CS1-input"})
+    done = robot.run(RobotTask(1, TaskKind.EXPLORE_MACHINE, machine="C-CS1", zone=10))
+    assert done.status is Status.SUCCESS
+    assert robot.calls("move_to_waypoint") == [("C-CS1-input",)] * 2 + [("C-CS1-output",)]
+    assert robot.sequence()[:3] == ["move_to_waypoint", "look_around", "move_to_waypoint"]
+
+
+def test_a_machine_out_of_reach_from_both_sides_fails_the_exploration() -> None:
+    unreachable = {"C-CS1-input", "C-CS1-output"}
+    robot = FakeRobot(machines=MACHINES, seen={"C-CS1"}, unreachable=unreachable)
+    task = RobotTask(1, TaskKind.EXPLORE_MACHINE, machine="C-CS1", zone=10, retries=2)
+    done = robot.run(task)
+    assert done.status is Status.FAILURE
+    assert reason(done).startswith("could not reach C-CS1-output in 2 tries")
 
 
 def test_explore_an_empty_zone_fails() -> None:
@@ -299,6 +334,31 @@ def test_deliver_to_a_machine_never_seen_fails_after_the_retries() -> None:
     done = robot.run(RobotTask(1, TaskKind.DELIVER_WORKPIECE, machine="C-DS", retries=3))
     assert done.status is Status.FAILURE
     assert reason(done).startswith("could not reach C-DS-input in 3 tries")
+
+
+def test_a_machine_known_only_by_its_believed_zone_is_looked_for_there_first() -> None:
+    robot = FakeRobot(machines=MACHINES, believed={"C-DS"}, hidden={"C-DS"}, holding=True)
+    done = robot.run(RobotTask(1, TaskKind.DELIVER_WORKPIECE, machine="C-DS", gate=2))
+    assert done.status is Status.SUCCESS
+    assert robot.calls("move_to_waypoint")[:2] == [(f"Z{MACHINES['C-DS']}",), ("C-DS-input",)]
+    assert robot.sequence()[:3] == ["move_to_waypoint", "look_around", "move_to_waypoint"]
+
+
+def test_a_belief_a_moment_after_the_task_still_sends_the_robot_to_the_zone() -> None:
+    robot = FakeRobot(
+        machines=MACHINES, believed={"C-DS"}, believed_from=1.5, hidden={"C-DS"}, holding=True
+    )
+    done = robot.run(RobotTask(1, TaskKind.DELIVER_WORKPIECE, machine="C-DS", gate=2))
+    assert done.status is Status.SUCCESS
+    assert robot.calls("move_to_waypoint")[:2] == [(f"Z{MACHINES['C-DS']}",), ("C-DS-input",)]
+
+
+def test_a_machine_not_found_in_its_believed_zone_fails_the_move() -> None:
+    robot = FakeRobot(machines=MACHINES, believed={"C-DS"}, holding=True)
+    done = robot.run(RobotTask(1, TaskKind.DELIVER_WORKPIECE, machine="C-DS", retries=2))
+    assert done.status is Status.FAILURE
+    assert robot.sequence()[:2] == ["move_to_waypoint", "look_around"]
+    assert reason(done).startswith("could not reach C-DS-input in 2 tries")
 
 
 # --- task content ------------------------------------------------------------------------------
