@@ -196,11 +196,20 @@ def teamserver_crash_row(
     machine reported twice and no product prepared twice (from the store)."""
     color = spec.color
     since_restart = after(team_log, hook.restarted_wall)
-    restart = _clock_at(since_restart)  # the restarted teamserver's clock at its start
-    attached = [
-        _first(since_restart, event="robot attached", robot=n) for n in range(1, robots + 1)
+    resumed = [
+        e for e in since_restart if e.get("event") == "teamserver ready" and e.get("resumed")
     ]
-    resumed = [e for e in team_log if e.get("event") == "teamserver ready" and e.get("resumed")]
+    ready = _wall(resumed[0]["timestamp"]) if resumed else None
+    # wall seconds from the restarted teamserver being ready to each robot's link (a robot's
+    # beacon on its link attaches it; a resumed robot is not logged as attached again)
+    links = [
+        next((_wall(e["timestamp"]) for e in after(since_restart, ready)
+              if e.get("event") == "robot link up" and e.get("robot") == n), None)
+        for n in range(1, robots + 1)
+    ]  # fmt: skip
+    before = [e["game_time"] for e in team_log[: len(team_log) - len(since_restart)]
+              if e.get("game_time") is not None]  # fmt: skip
+    went_on = _clock_at(since_restart)
     with sqlite3.connect(store) as db:
         twice_reported = db.execute(
             # a field of a machine decided twice (re-sends of one entry are one row)
@@ -213,13 +222,14 @@ def teamserver_crash_row(
         ).fetchone()[0]
     reattach = (
         None
-        if any(t is None for t in attached)
-        else max(_since(t, restart) or 0.0 for t in attached)
+        if ready is None or any(t is None for t in links)
+        else round(max(t - ready for t in links if t is not None), 3)
     )
     row = _common_row(spec, hook, faulted, baseline, color)
     row.update(detection=None, recovery=reattach, resumed=bool(resumed))
     row["checks"] = {
         "resumed its match": bool(resumed),
+        "its clock went on": went_on is not None and bool(before) and went_on >= max(before),
         "robots re-attached in bound": _within(reattach, spec.recovery_bound),
         "no machine reported twice": twice_reported == 0,
         "no product prepared twice": twice_prepared == 0,

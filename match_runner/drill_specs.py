@@ -43,8 +43,9 @@ DRILLS: dict[str, DrillSpec] = {
     ),
     "teamserver-crash": DrillSpec(
         "teamserver-crash",
-        "the teamserver killed mid-exploration and restarted on its store: it resumes, no "
-        "machine is reported twice, no product prepared twice, robots re-attach",
+        "the teamserver killed mid-exploration and restarted on its store: it resumes, its "
+        "clock goes on, no machine is reported twice, no product prepared twice, robots "
+        "re-attach within 5 s (wall) of it being ready",
         Crash("teamserver-cyan", "exploration", at=60.0, restart_after=0.0),
         recovery_bound=5.0,
     ),

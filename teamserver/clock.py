@@ -7,7 +7,8 @@ and between GameStates it extrapolates with the wall clock at the observed rate 
 wall second, never by more than ``max_extrapolation`` game seconds. A paused game stops the
 clock. Everything that decides on time (robot timeouts, re-sends, schedulers) reads this clock,
 so the teamserver plays the same at any simulation speed. The clock starts at 0 with the first
-GameState it sees.
+GameState it sees, or, for a teamserver resuming a match from its store, where that match's
+clock stood at its last stored GameState (:meth:`MatchClock.resume`).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from collections.abc import Callable
 
 from wireformat.msgs.llsf_msgs import GameState_pb2
 
-_RESETTING_PHASES = (GameState_pb2.GameState.EXPLORATION, GameState_pb2.GameState.PRODUCTION)
+RESETTING_PHASES = (GameState_pb2.GameState.EXPLORATION, GameState_pb2.GameState.PRODUCTION)
 
 RATE_WINDOW = 2.0
 """Wall seconds over which the speed of game time is measured."""
@@ -41,13 +42,19 @@ class MatchClock:
         self._last = 0.0
         self._ref: tuple[float, float] | None = None  # (wall, base) where the rate is measured from
 
+    def resume(self, phase: int, phase_time: float, base: float) -> None:
+        """Go on from a clock that stood at ``base`` when the referee box said ``phase_time``
+        in ``phase`` (a restarted teamserver: the next GameState advances it from there)."""
+        self._phase, self._phase_time = phase, phase_time
+        self._base = self._last = base
+
     def update(self, phase: int, phase_time: float, running: bool) -> float:
         """A GameState arrived; returns the clock's time."""
         wall = self._wall()
         if self._phase is not None:
             # Only entering EXPLORATION or PRODUCTION resets the game time (rules-2016 4.2);
             # POST_GAME, for one, goes on from the production time.
-            resets = phase != self._phase and phase in _RESETTING_PHASES
+            resets = phase != self._phase and phase in RESETTING_PHASES
             advance = phase_time if resets else phase_time - self._phase_time
             if advance > 0:
                 self._base += advance

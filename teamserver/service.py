@@ -79,7 +79,10 @@ class TeamserverService:
         )
         structlog.contextvars.bind_contextvars(match=self.match.name, team=s.team_name)
         if self.match.resumed:
-            self.core.restore(await self.store.load(), self.clock.now())
+            snapshot = await self.store.load()
+            if snapshot.clock is not None:
+                self.clock.resume(*snapshot.clock)
+            self.core.restore(snapshot, self.clock.now())
         await self.refbox.start()
         await self.robots.start()
         self._task = asyncio.get_running_loop().create_task(self._run(), name="teamserver-tick")

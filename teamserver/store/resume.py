@@ -6,9 +6,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from sqlalchemy import Row, select
+from sqlalchemy import Row, func, select
 from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine
 
+from teamserver.clock import RESETTING_PHASES
 from teamserver.knowledge import EmptyZoneSighting, LightSighting, MachineSighting, Sighting
 from teamserver.lights import LampPattern
 from teamserver.store import models as m
@@ -40,6 +41,9 @@ class Snapshot:
     tasks: list[StoredTask] = field(default_factory=list)
     max_task_id: int = 0
     last_phase: int = 0
+    clock: tuple[int, float, float] | None = None
+    """The match clock at the last stored GameState: (phase, the referee box's time in that
+    phase, the teamserver's continuous time), for ``MatchClock.resume``; None: none stored."""
 
 
 async def load_snapshot(engine: AsyncEngine, match_id: int) -> Snapshot:
@@ -92,7 +96,33 @@ async def load_snapshot(engine: AsyncEngine, match_id: int) -> Snapshot:
             await conn.execute(select(m.Match.last_phase).where(m.Match.id == match_id))
         ).scalar()
         snap.last_phase = int(phase or 0)
+        snap.clock = await _clock(conn, match_id)
     return snap
+
+
+async def _clock(conn: AsyncConnection, match_id: int) -> tuple[int, float, float] | None:
+    """The continuous time at the last stored GameState, made as ``MatchClock`` makes it: the
+    referee box's time restarts with EXPLORATION and PRODUCTION, every other phase goes on, so
+    the time is the sum of the longest time stored in each of those two phases (the other
+    phases' times continue one of them)."""
+    gs = m.GameState.__table__
+    last = (
+        await conn.execute(
+            select(gs.c.phase, gs.c.game_time_nano_seconds)
+            .where(gs.c.match_id == match_id)
+            .order_by(gs.c.id.desc())
+            .limit(1)
+        )
+    ).first()
+    if last is None:
+        return None
+    longest = await conn.execute(
+        select(gs.c.phase, func.max(gs.c.game_time_nano_seconds))
+        .where(gs.c.match_id == match_id, gs.c.phase.in_(RESETTING_PHASES))
+        .group_by(gs.c.phase)
+    )
+    base = sum(int(ns) for _, ns in longest) * 1e-9
+    return int(last[0]), int(last[1]) * 1e-9, base
 
 
 async def _rows(

@@ -148,9 +148,10 @@ def test_a_teamserver_crash_row_checks_resume_reattach_and_nothing_done_twice(
     log = [
         _at(10.0, event="teamserver ready", resumed=False),
         _at(150.0, event="robot attached", robot=1, game_time=30.0),  # before the crash
+        _at(199.0, event="task", robot=2, game_time=60.1),
         _at(205.0, event="teamserver ready", resumed=True),
-        _at(206.0, event="phase", game_time=61.0),
-        *(_at(206.0 + n, event="robot attached", robot=n, game_time=61.0 + n) for n in (1, 2, 3)),
+        _at(205.1, event="phase", game_time=60.5),
+        *(_at(205.0 + n, event="robot link up", robot=n) for n in (1, 2, 3)),
     ]
     once = _store(
         tmp_path / "a.sqlite",
@@ -159,12 +160,19 @@ def test_a_teamserver_crash_row_checks_resume_reattach_and_nothing_done_twice(
     )
     row = teamserver_crash_row(spec, hook, log, once, _summary(48, 6, 6), _summary(48, 6, 6), 3)
     assert row["recovery"] == 3.0 and all(row["checks"].values()), row["checks"]
+    # a clock that started again from 0 (a teamserver that forgot where the game was)
+    restarted_at_zero = [*log[:4], _at(205.1, event="phase", game_time=0.0), *log[5:]]
+    row = teamserver_crash_row(
+        spec, hook, restarted_at_zero, once, _summary(48, 6, 6), _summary(48, 6, 6), 3
+    )
+    assert row["checks"]["its clock went on"] is False
     twice = _store(
         tmp_path / "b.sqlite", [("C-BS", 3, None), ("C-BS", 4, None)], [(4, "C-BS"), (4, "C-BS")]
     )
     row = teamserver_crash_row(spec, hook, log[:5], twice, _summary(1, 1, 1), _summary(2, 2, 2), 3)
     assert row["checks"] == {
         "resumed its match": True,
+        "its clock went on": True,
         "robots re-attached in bound": False,  # robots 2 and 3 never came back
         "no machine reported twice": False,
         "no product prepared twice": False,

@@ -320,6 +320,19 @@ def test_match_clock_goes_on_from_production_into_post_game() -> None:
     assert clock.update(GS.POST_GAME, 900.5, False) == 900.5
 
 
+def test_a_resumed_match_clock_goes_on_from_where_the_store_left_it() -> None:
+    """A teamserver restarted 60 s into production (exploration was 240 s): its clock goes on
+    from 300 s, not from 0, and counts on across the next phase."""
+    wall = [0.0]
+    clock = MatchClock(wall=lambda: wall[0], rate=1.0, max_extrapolation=2.0)
+    clock.resume(GS.PRODUCTION, 60.0, 300.0)
+    assert clock.now() == 300.0
+    wall[0] = 3.0
+    assert clock.update(GS.PRODUCTION, 63.0, True) == 303.0
+    wall[0] = 4.0
+    assert clock.update(GS.POST_GAME, 63.5, False) == 303.5
+
+
 def test_match_clock_learns_the_speed_of_game_time() -> None:
     wall = [0.0]
     clock = MatchClock(wall=lambda: wall[0], rate=1.0, max_extrapolation=2.0)

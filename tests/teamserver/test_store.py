@@ -77,7 +77,11 @@ async def test_a_match_is_resumed_with_its_observations_reports_and_tasks(store_
     store.record_sighting(1, 10, MachineSighting(2, 24, "M-CS1", 0.9, 12.5))
     store.record_sighting(2, 11, EmptyZoneSighting(2, 17, 13.0))
     store.record_sighting(3, 12, LightSighting(2, 24, "M-CS1", pattern, 0.8, 14.0))
-    store.record_game_state(("Carologistics", "Solidus"), (0, 8), 15.0, 20, 2)
+    # exploration ran to 240 s, production to 15 s: the clock stood at 255 s
+    store.record_game_state(("Carologistics", "Solidus"), (0, 0), 239.0, 20, 1)
+    store.record_game_state(("Carologistics", "Solidus"), (0, 0), 240.0, 20, 1)
+    store.record_game_state(("Carologistics", "Solidus"), (0, 8), 2.0, 30, 1)
+    store.record_game_state(("Carologistics", "Solidus"), (0, 8), 15.0, 30, 2)
     store.record_report(ReportEntry("M-CS1", 24, None, "count"), 15.0)
     store.record_report_ack("M-CS1", 16.0)
     spec = TaskSpec(TaskKind.EXPLORE, machine="M-CS1", zone=24)
@@ -115,6 +119,7 @@ async def test_a_match_is_resumed_with_its_observations_reports_and_tasks(store_
             (8, "succeeded", {"kind": "explore", "zone": 17}),
         ]
         assert snap.max_task_id == 8 and snap.last_phase == 20
+        assert snap.clock == (30, pytest.approx(15.0), pytest.approx(255.0))
         async with again.engine.connect() as conn:
             delivered = (
                 (await conn.execute(select(m.ProductOrder.quantity_delivered_magenta)))
