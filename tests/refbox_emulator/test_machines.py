@@ -8,6 +8,7 @@ from refbox_emulator.machines import (
     BsInstruction,
     CsInstruction,
     CsOperation,
+    DeliverProduct,
     Dispense,
     DsInstruction,
     Machine,
@@ -227,3 +228,88 @@ def test_leaving_down_restores_state_lights_and_reports_why() -> None:
     m, fx = _down_and_back(rerun=False, prepared=False)
     assert (m.state, m.lights) == (S.PROCESSING, GREEN_YELLOW_ON)
     assert fx.changes[-1].reason == "down time over"
+
+
+def _history(fx: MachineEffects) -> list[tuple[float, S, S, str]]:
+    return [(c.game_time, c.old, c.new, c.reason) for c in fx.changes]
+
+
+def test_the_game_report_history_has_every_change_with_its_time_and_why() -> None:
+    """The report's machine history (engine -> report.machine_changes): each transition of a
+    ring station's whole cycle, a break and its recovery, a reset and a down period, with the
+    production time it happened at and the reason the referee box gives."""
+    m, fx = rs(DownPeriod(100.0, 130.0)), MachineEffects()
+    m.prepare(RsInstruction(RingColor.ORANGE), 1.0, fx)
+    m.mps_event(MpsEvent.AVAILABLE, 2.0, fx)
+    m.mps_event(MpsEvent.PROCESSED, 3.0, fx)
+    m.mps_event(MpsEvent.DELIVERED, 4.0, fx)
+    m.mps_event(MpsEvent.RETRIEVED, 5.0, fx)
+    for t in (6.0, 8.0, 11.0):
+        m.tick(t, fx)
+    m.mps_event(MpsEvent.AVAILABLE, 20.0, fx)  # not prepared
+    m.tick(40.0, fx)
+    m.tick(55.0, fx)
+    m.prepare(RsInstruction(RingColor.BLUE), 60.0, fx)
+    m.mps_event(MpsEvent.RESET, 61.0, fx)
+    m.tick(100.0, fx)
+    m.mps_event(MpsEvent.RESET, 110.0, fx)  # while DOWN: applied when it is over
+    m.tick(130.0, fx)
+    assert _history(fx) == [
+        (1.0, S.IDLE, S.PREPARED, "prepared"),
+        (2.0, S.PREPARED, S.PROCESSING, "workpiece at input"),
+        (3.0, S.PROCESSING, S.PROCESSED, "processing finished"),
+        (4.0, S.PROCESSED, S.READY_AT_OUTPUT, "workpiece at output"),
+        (5.0, S.READY_AT_OUTPUT, S.WAIT_IDLE, "workpiece retrieved"),
+        (11.0, S.WAIT_IDLE, S.IDLE, "output cleared"),
+        (20.0, S.IDLE, S.BROKEN, "C-RS1: input while not prepared"),
+        (55.0, S.BROKEN, S.IDLE, "recovered"),
+        (60.0, S.IDLE, S.PREPARED, "prepared"),
+        (61.0, S.PREPARED, S.IDLE, "reset"),
+        (100.0, S.IDLE, S.DOWN, "scheduled down time"),
+        (130.0, S.DOWN, S.IDLE, "down time over"),
+        (130.0, S.IDLE, S.IDLE, "reset"),
+    ]
+
+
+def test_bs_and_ds_histories_and_the_gate_the_ds_is_told() -> None:
+    bs, fx = Machine("C-BS", Team.CYAN, MachineType.BS, 1), MachineEffects()
+    bs.prepare(BsInstruction(Side.INPUT, BaseColor.RED), 1.0, fx)
+    assert _history(fx) == [
+        (1.0, S.IDLE, S.PREPARED, "prepared"),
+        (1.0, S.PREPARED, S.PROCESSING, "dispense"),
+    ]
+    ds, fx = Machine("C-DS", Team.CYAN, MachineType.DS, 1), MachineEffects()
+    ds.prepare(DsInstruction(2), 1.0, fx)
+    ds.mps_event(MpsEvent.AVAILABLE, 2.0, fx)
+    assert ds.instruction is None  # the prepared gate became the last gate
+    assert fx.commands == [DeliverProduct("C-DS", 2)]
+    ds.mps_event(MpsEvent.PROCESSED, 3.0, fx)
+    assert _history(fx)[-1] == (3.0, S.PROCESSING, S.IDLE, "product delivered")
+    rs1, fx = rs(), MachineEffects()
+    rs1.instant_processing = True  # simulation mode: done when the workpiece arrives
+    rs1.prepare(RsInstruction(RingColor.ORANGE), 1.0, fx)
+    rs1.mps_event(MpsEvent.AVAILABLE, 2.0, fx)
+    assert _history(fx)[-1] == (2.0, S.PROCESSING, S.PROCESSED, "processing finished")
+
+
+def test_a_bad_prepare_breaks_the_machine_naming_it_and_counts_as_taken() -> None:
+    m, fx = rs(), MachineEffects()
+    assert m.prepare(RsInstruction(RingColor.GREEN), 5.0, fx) is True  # not ignored: broken
+    assert _history(fx) == [(5.0, S.IDLE, S.BROKEN, "Prepare for C-RS1: invalid ring color GREEN")]
+    assert m.broken_reason == "Prepare for C-RS1: invalid ring color GREEN"
+
+
+def test_a_reset_forgets_instruction_gate_and_cap() -> None:
+    cs, fx = Machine("C-CS1", Team.CYAN, MachineType.CS, 24), MachineEffects()
+    cs.prepare(CsInstruction(CsOperation.RETRIEVE_CAP), 1.0, fx)
+    cs.mps_event(MpsEvent.AVAILABLE, 2.0, fx)
+    cs.mps_event(MpsEvent.PROCESSED, 3.0, fx)
+    assert cs.holds_cap is True
+    cs.prepare(CsInstruction(CsOperation.MOUNT_CAP), 4.0, fx)
+    cs.ds_last_gate = 3
+    cs.mps_event(MpsEvent.RESET, 5.0, fx)
+    assert cs.instruction is None and cs.ds_last_gate is None and cs.holds_cap is False
+    # only a retrieved workpiece at the output ends READY-AT-OUTPUT
+    m, fx = rs(), MachineEffects()
+    m.mps_event(MpsEvent.RETRIEVED, 1.0, fx)
+    assert m.state is S.IDLE and fx.changes == []
