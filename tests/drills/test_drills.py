@@ -1,7 +1,9 @@
 """The robustness drills with the real programs (``rcll drill``'s ``run_drill``): lockstep, fixture
 F16, one team of three robots. The drills of one phase selection share one baseline match (the
 same seeded match without a fault). Each test prints its drill table row; the verdicts are the
-drills' checks (docs/robustness.md)."""
+drills' checks (docs/robustness.md). The robot crash in production is the same fault and checks
+as in exploration, later in the game; it is run by ``rcll drill robot-crash-production``, not
+here, to keep CI short."""
 
 from __future__ import annotations
 
@@ -88,8 +90,3 @@ def test_lossy_team_channel(tmp_path: Path, production_baseline: dict[str, Any])
     dropped = sum(r["dropped"] for r in row["relays"].values())
     received = sum(r["received"] for r in row["relays"].values())
     assert 0.15 < dropped / received < 0.25  # the seeded 20 %, each way
-
-
-def test_robot_crash_mid_production(tmp_path: Path, production_baseline: dict[str, Any]) -> None:
-    row = _drill("robot-crash-production", tmp_path, production_baseline)
-    assert row["when"] is not None
