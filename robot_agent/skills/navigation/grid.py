@@ -25,8 +25,7 @@ from field_model import (
     Team,
     insertion_area,
 )
-
-BoolGrid = npt.NDArray[np.bool_]
+from robot_agent.skills.navigation.reach import BoolGrid, Labels, components
 
 ROBOT_RADIUS = 0.23  # the simulator's Robotino
 CLEARANCE = 0.1  # kept free around the robot's body by the global plan
@@ -53,13 +52,22 @@ class GridSpec:
 
 
 class OccupancyGrid:
-    """Cells where the robot's centre must not be (``blocked``), row = y, column = x."""
+    """Cells where the robot's centre must not be (``blocked``), row = y, column = x. A grid
+    is not changed once made (a new obstacle makes a new grid): ``labels`` is kept."""
 
     def __init__(self, spec: GridSpec, blocked: BoolGrid) -> None:
         if blocked.shape != spec.shape:
             raise ValueError(f"grid of shape {blocked.shape}, spec says {spec.shape}")
         self.spec = spec
         self.blocked = blocked
+        self._labels: Labels | None = None
+
+    @property
+    def labels(self) -> Labels:
+        """The free cells' 4-connected components (``reach.components``), made once."""
+        if self._labels is None:
+            self._labels = components(self.blocked)
+        return self._labels
 
     def cell(self, x: float, y: float) -> tuple[int, int]:
         r = self.spec.resolution

@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from robot_agent.skills.navigation.grid import OccupancyGrid
+from robot_agent.skills.navigation.reach import reachable
 
 START_SNAP = 0.6  # m
 GOAL_SNAP = 1.0  # m
@@ -33,49 +34,59 @@ class NoPath(Exception):
 
 
 def _astar(grid: OccupancyGrid, start: tuple[int, int], goal: tuple[int, int]) -> list[int]:
-    """Flat cell indices from start to goal, or [] if the goal cannot be reached."""
-    blocked = grid.blocked
-    rows, cols = blocked.shape
-    free = ~blocked.ravel()
-    s = start[0] * cols + start[1]
-    g = goal[0] * cols + goal[1]
-    gr, gc = goal
-    cost = np.full(rows * cols, np.inf)
-    parent = np.full(rows * cols, -1, dtype=np.int64)
-    closed = np.zeros(rows * cols, dtype=np.bool_)
+    """Flat cell indices from start to goal, or [] if the goal cannot be reached.
+
+    Plain Python lists on a grid padded with one blocked cell all round (no bounds checks, no
+    numpy scalars in the inner loop): a padded index orders cells as the flat index does, so
+    the heap pops them, ties included, in the same order and the path is the same."""
+    rows, cols = grid.blocked.shape
+    width = cols + 2
+    padded = np.zeros((rows + 2, width), dtype=np.bool_)
+    padded[1:-1, 1:-1] = ~grid.blocked
+    free: list[bool] = padded.ravel().tolist()
+    s = (start[0] + 1) * width + start[1] + 1
+    g = (goal[0] + 1) * width + goal[1] + 1
+    gr, gc = goal[0] + 1, goal[1] + 1
+    size = (rows + 2) * width
+    cost = [math.inf] * size
+    parent = [-1] * size
+    closed = bytearray(size)
+    # (index step, row step, column step, cost, and for a diagonal the two cells beside it)
+    moves = [
+        (di * width + dj, di, dj, step, dj if di and dj else 0, di * width)
+        for di, dj, step in _MOVES
+    ]
     cost[s] = 0.0
     heap: list[tuple[float, float, int]] = [(0.0, 0.0, s)]
+    pop, push = heapq.heappop, heapq.heappush
     while heap:
-        _, c, u = heapq.heappop(heap)
+        _, c, u = pop(heap)
         if closed[u]:
             continue
         if u == g:
             break
-        closed[u] = True
-        ur, uc = divmod(u, cols)
-        for di, dj, step in _MOVES:
-            vr, vc = ur + di, uc + dj
-            if not (0 <= vr < rows and 0 <= vc < cols):
-                continue
-            v = vr * cols + vc
+        closed[u] = 1
+        ur, uc = divmod(u, width)
+        for dv, di, dj, step, beside, above in moves:
+            v = u + dv
             if not free[v] or closed[v]:
                 continue
-            if di and dj and not (free[ur * cols + vc] and free[vr * cols + uc]):
+            if beside and not (free[u + beside] and free[u + above]):
                 continue  # no cutting a blocked corner
             nc = c + step
             if nc < cost[v]:
                 cost[v] = nc
                 parent[v] = u
-                dr, dc = abs(vr - gr), abs(vc - gc)
+                dr, dc = abs(ur + di - gr), abs(uc + dj - gc)
                 h = (dr + dc) + (_SQRT2 - 2.0) * min(dr, dc)
-                heapq.heappush(heap, (nc + h, nc, v))
+                push(heap, (nc + h, nc, v))
     if not math.isfinite(cost[g]):
         return []
     path = [g]
     while path[-1] != s:
-        path.append(int(parent[path[-1]]))
+        path.append(parent[path[-1]])
     path.reverse()
-    return path
+    return [(v // width - 1) * cols + v % width - 1 for v in path]
 
 
 def _shortcut(grid: OccupancyGrid, points: list[Point]) -> list[Point]:
@@ -105,7 +116,9 @@ def plan_path(
     end = grid.nearest_free(goal[0], goal[1], goal_snap)
     if end is None:
         raise NoPath(f"the goal ({goal[0]:.2f}, {goal[1]:.2f}) is not reachable (blocked)")
-    cells = _astar(grid, grid.cell(*begin), grid.cell(*end))
+    first, last = grid.cell(*begin), grid.cell(*end)
+    # what A* would find after searching every cell it can reach, in a millisecond
+    cells = _astar(grid, first, last) if reachable(grid.labels, first, last) else []
     if not cells:
         raise NoPath(f"no way to ({goal[0]:.2f}, {goal[1]:.2f}) on the known map")
     cols = grid.blocked.shape[1]
