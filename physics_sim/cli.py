@@ -19,6 +19,7 @@ from physics_sim.service import SimService, SimServiceSettings
 from physics_sim.world import World
 from rcll_cli.logs import configure_logging, log_options
 from wireformat.cli_params import EndpointParam
+from wireformat.transport.runner import run as run_loop
 
 
 @click.command(
@@ -192,7 +193,7 @@ def simulator(
         picture_path=picture,
     )
     try:
-        refusal = asyncio.run(_run(hub, settings))
+        refusal = run_loop(_run(hub, settings))
     except OSError as error:
         click.echo(f"error: {error}", err=True)
         sys.exit(1)

@@ -16,6 +16,7 @@ from refbox_emulator.engine import RefereeBox
 from refbox_emulator.service import RefboxService
 from refbox_emulator.settings import PeerSettings, RefboxSettings
 from wireformat.cli_params import TEAM_KEY
+from wireformat.transport.runner import run as run_loop
 
 
 def _peer(host: str, text: str, what: str) -> PeerSettings:
@@ -192,7 +193,7 @@ def refbox(
         click.echo(f"error: {error}", err=True)
         sys.exit(2)
     try:
-        asyncio.run(_run(RefereeBox(config), settings))
+        run_loop(_run(RefereeBox(config), settings))
     except OSError as error:  # e.g. a port already in use
         click.echo(f"error: {error}", err=True)
         sys.exit(1)

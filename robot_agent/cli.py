@@ -14,6 +14,7 @@ from pathlib import Path
 import click
 
 from rcll_cli.logs import configure_logging, log_options
+from wireformat.transport.runner import run as run_loop
 
 
 def _parse(parse: object, text: str | None, what: str) -> object:
@@ -77,7 +78,7 @@ def agent(
     except ValueError as error:
         raise click.BadParameter(str(error)) from None
     configure_logging(log_level, log_file)
-    sys.exit(asyncio.run(_run_agent(settings)))
+    sys.exit(run_loop(_run_agent(settings)))
 
 
 async def _run_agent(settings: object) -> int:

@@ -12,6 +12,7 @@ import click
 from pydantic import ValidationError
 
 from rcll_cli.logs import configure_logging, log_options
+from wireformat.transport.runner import run as run_loop
 
 
 def _pair(text: str | None, what: str) -> tuple[int, int] | None:
@@ -73,7 +74,7 @@ def teamserver(config_file: Path | None, public_ports: str | None, team_ports: s
     from sqlalchemy.exc import SQLAlchemyError
 
     try:
-        asyncio.run(_run(settings))
+        run_loop(_run(settings))
     except (OSError, SQLAlchemyError) as error:  # a port in use, a store that cannot open
         click.echo(f"error: {error}", err=True)
         sys.exit(1)

@@ -1,0 +1,27 @@
+"""How the processes run their event loop: ``run(main())`` as ``asyncio.run``, on uvloop where
+it is installed (a declared dependency on Linux). A lockstep match's ten processes pass tens
+of thousands of small frames per game minute; uvloop's socket callbacks and writes cost about
+half of asyncio's own (benchmarks/bench_exploration_speed.py)."""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import Callable, Coroutine
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+
+
+def loop_factory() -> Callable[[], asyncio.AbstractEventLoop] | None:
+    """uvloop's ``new_event_loop``, or None (asyncio's default) where uvloop is missing."""
+    try:
+        import uvloop
+    except ImportError:  # pragma: no cover - uvloop is a declared dependency on Linux
+        return None
+    return uvloop.new_event_loop
+
+
+def run(main: Coroutine[Any, Any, T]) -> T:
+    """Run ``main`` to its end on a new event loop (see the module docstring)."""
+    with asyncio.Runner(loop_factory=loop_factory()) as runner:
+        return runner.run(main)
