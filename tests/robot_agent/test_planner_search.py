@@ -1,6 +1,7 @@
-"""The planner's search made fast keeps its answers: the list-based A* against the plain one it
-replaced (same cells, ties included), and the reachability check against a search that finds
-no path."""
+"""The planner made fast keeps its answers: the list-based A* against the plain one it replaced
+(same cells, ties included), the reachability check against a search that finds no path, and
+the known map (machines stamped in windows, inflation by one dilation) against the plain
+full-grid construction."""
 
 from __future__ import annotations
 
@@ -11,8 +12,14 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from field_model import Pose2D, Team
-from robot_agent.skills.navigation.grid import GridSpec, OccupancyGrid, known_map
+from field_model import FIELD_X, FIELD_Y, MACHINE_DEPTH, MACHINE_WIDTH, Pose2D, Team, insertion_area
+from robot_agent.skills.navigation.grid import (
+    GridSpec,
+    OccupancyGrid,
+    inflate,
+    known_map,
+    occupied_cells,
+)
 from robot_agent.skills.navigation.planner import _MOVES, NoPath, _astar, plan_path
 from robot_agent.skills.navigation.reach import reachable
 
@@ -105,3 +112,50 @@ def test_a_goal_walled_off_fails_as_an_exhausted_search_does() -> None:
         assert "no way to (1.10, 0.30) on the known map" in str(exc)
     else:
         raise AssertionError("a path through a wall")
+
+
+def reference_occupied(spec: GridSpec, team: Team, machines: list[Pose2D]) -> np.ndarray:
+    """Every cell against every machine, as first written."""
+    rows, cols = spec.shape
+    r = spec.resolution
+    xs, ys = np.meshgrid(
+        spec.x_min + (np.arange(cols) + 0.5) * r, spec.y_min + (np.arange(rows) + 0.5) * r
+    )
+
+    def box(b: tuple[float, ...]) -> np.ndarray:
+        return (xs >= b[0]) & (xs <= b[1]) & (ys >= b[2]) & (ys <= b[3])
+
+    occupied = ~(box((FIELD_X[0], FIELD_X[1], FIELD_Y[0], FIELD_Y[1])) | box(insertion_area(team)))
+    for p in machines:
+        c, s = math.cos(p.yaw), math.sin(p.yaw)
+        dx, dy = xs - p.x, ys - p.y
+        lx, ly = c * dx + s * dy, -s * dx + c * dy
+        occupied |= (np.abs(lx) <= MACHINE_DEPTH / 2) & (np.abs(ly) <= MACHINE_WIDTH / 2)
+    return occupied
+
+
+def reference_inflate(occupied: np.ndarray, radius: float, resolution: float) -> np.ndarray:
+    """One shifted OR per offset of the disc, as first written."""
+    reach = math.floor(radius / resolution)
+    out = occupied.copy()
+    rows, cols = occupied.shape
+    for di in range(-reach, reach + 1):
+        for dj in range(-reach, reach + 1):
+            if di * di + dj * dj > (radius / resolution) ** 2:
+                continue
+            src = occupied[max(-di, 0) : rows - max(di, 0), max(-dj, 0) : cols - max(dj, 0)]
+            out[max(di, 0) : rows - max(-di, 0), max(dj, 0) : cols - max(-dj, 0)] |= src
+    return out
+
+
+poses = st.builds(Pose2D, st.floats(-8.0, 8.0), st.floats(-2.0, 9.0), st.floats(-math.pi, math.pi))
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(poses, max_size=14), st.sampled_from([Team.CYAN, Team.MAGENTA]))
+def test_the_known_map_is_the_plain_construction(machines: list[Pose2D], team: Team) -> None:
+    spec = GridSpec()
+    occupied = occupied_cells(spec, team, machines)
+    assert (occupied == reference_occupied(spec, team, machines)).all()
+    for radius in (0.05, 0.2, 0.355, 0.41):
+        assert (inflate(occupied, radius, 0.05) == reference_inflate(occupied, radius, 0.05)).all()

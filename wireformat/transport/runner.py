@@ -1,7 +1,7 @@
 """How the processes run their event loop: ``run(main())`` as ``asyncio.run``, on uvloop where
 it is installed (a declared dependency on Linux). A lockstep match's ten processes pass tens
-of thousands of small frames per game minute; uvloop's socket callbacks and writes cost about
-half of asyncio's own (benchmarks/bench_exploration_speed.py)."""
+of thousands of small frames per game minute; measured here, a tick/ack round trip between two
+processes costs each side 40-45 us of CPU on uvloop against 56-66 us on asyncio's own loop."""
 
 from __future__ import annotations
 

@@ -9,6 +9,7 @@ robot's radius plus a margin, so the planner treats the robot as a point on the 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -156,33 +157,56 @@ def _in_box(
     return (xs >= x0) & (xs <= x1) & (ys >= y0) & (ys <= y1)
 
 
-def occupied_cells(spec: GridSpec, team: Team, machines: Iterable[Pose2D]) -> BoolGrid:
-    """Cells covered by an obstacle: outside the drivable hall, or under a machine."""
+@functools.cache
+def _hall(
+    spec: GridSpec, team: Team
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], BoolGrid]:
+    """The cell centres and the cells outside the drivable hall: the same for every map of a
+    team, made once (read only)."""
     xs, ys = _centres(spec)
     hall = _in_box(xs, ys, (FIELD_X[0], FIELD_X[1], FIELD_Y[0], FIELD_Y[1]))
     hall |= _in_box(xs, ys, insertion_area(team))
-    occupied = ~hall
+    outside = ~hall
+    for array in (xs, ys, outside):
+        array.flags.writeable = False
+    return xs, ys, outside
+
+
+def occupied_cells(spec: GridSpec, team: Team, machines: Iterable[Pose2D]) -> BoolGrid:
+    """Cells covered by an obstacle: outside the drivable hall, or under a machine."""
+    xs, ys, outside = _hall(spec, team)
+    occupied = outside.copy()
     hx, hy = MACHINE_DEPTH / 2, MACHINE_WIDTH / 2
+    reach = math.hypot(hx, hy)
     for pose in machines:
+        # only the cells around the machine can be under it (a cell more on every side)
+        (r0, r1), (c0, c1) = (_span(v - reach, v + reach, low, spec.resolution, n)
+                              for v, low, n in ((pose.y, spec.y_min, xs.shape[0]),
+                                                (pose.x, spec.x_min, xs.shape[1])))  # fmt: skip
         c, s = math.cos(pose.yaw), math.sin(pose.yaw)
-        dx, dy = xs - pose.x, ys - pose.y
+        dx, dy = xs[r0:r1, c0:c1] - pose.x, ys[r0:r1, c0:c1] - pose.y
         lx, ly = c * dx + s * dy, -s * dx + c * dy
-        occupied |= (np.abs(lx) <= hx) & (np.abs(ly) <= hy)
+        occupied[r0:r1, c0:c1] |= (np.abs(lx) <= hx) & (np.abs(ly) <= hy)
     return occupied
 
 
+def _span(lo: float, hi: float, origin: float, resolution: float, n: int) -> tuple[int, int]:
+    """The cells (first, past the last) whose centres may lie in [lo, hi], one more each side."""
+    first = math.floor((lo - origin) / resolution) - 1
+    last = math.ceil((hi - origin) / resolution) + 1
+    return min(max(first, 0), n), min(max(last, 0), n)
+
+
 def inflate(occupied: BoolGrid, radius: float, resolution: float) -> BoolGrid:
-    """Every cell whose centre lies within ``radius`` of an occupied cell's centre."""
+    """Every cell whose centre lies within ``radius`` of an occupied cell's centre (one OpenCV
+    dilation with that disc; the robot loads OpenCV for its camera anyway)."""
+    import cv2
+
     reach = math.floor(radius / resolution)
-    out = occupied.copy()
-    rows, cols = occupied.shape
-    for di in range(-reach, reach + 1):
-        for dj in range(-reach, reach + 1):
-            if (di == 0 and dj == 0) or di * di + dj * dj > (radius / resolution) ** 2:
-                continue
-            src = occupied[max(-di, 0) : rows - max(di, 0), max(-dj, 0) : cols - max(dj, 0)]
-            out[max(di, 0) : rows - max(-di, 0), max(dj, 0) : cols - max(-dj, 0)] |= src
-    return out
+    offsets = np.arange(-reach, reach + 1)
+    disc = offsets[:, None] ** 2 + offsets[None, :] ** 2 <= (radius / resolution) ** 2
+    grown = cv2.dilate(occupied.astype(np.uint8), disc.astype(np.uint8))
+    return grown.astype(np.bool_)
 
 
 def known_map(
