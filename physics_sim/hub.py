@@ -443,6 +443,11 @@ class SimulationHub:
 
     # -- draining ------------------------------------------------------------------------------
     def drain_robot_messages(self) -> list[tuple[int, Message]]:
+        """What to send to the robots, in order. In lockstep, while a stepped tick waits for
+        the referee box, its outputs wait too and go out with its SimTick: the robots get the
+        same messages in the same order, and each link one write per tick."""
+        if self._tick_held:
+            return []
         out, self._out = self._out, []
         self.stats.robot_messages += len(out)
         return out

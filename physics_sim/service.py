@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import structlog
+from google.protobuf.message import Message
 
 from physics_sim.hub import SimulationHub
 from physics_sim.render import top_down_png
@@ -160,21 +161,26 @@ class SimService:
     def _flush(self) -> None:
         # The referee box first: it must have the SimTimeSync of a step before any robot can
         # react to that step, or a robot's message could reach it still at the step before.
-        for message in self.hub.drain_refbox_messages():
-            if self.refbox is not None and self.refbox.connected:
-                try:
-                    self.refbox.send(message)
-                except UsageError:  # the link went down between the check and the send
-                    self.refbox_dropped += 1
-            else:
-                self.refbox_dropped += 1
+        to_refbox = self.hub.drain_refbox_messages()
+        if self.refbox is not None and self.refbox.connected:
+            try:
+                self.refbox.send_all(to_refbox)
+            except UsageError:  # the link went down between the check and the send
+                self.refbox_dropped += len(to_refbox)
+        else:
+            self.refbox_dropped += len(to_refbox)
+        # One write per link: its messages in order (links are independent streams).
+        batches: dict[int, list[Message]] = {}
         for sid, message in self.hub.drain_robot_messages():
-            conn = self._connections.get(sid)
             if isinstance(message, SimRobotLink_pb2.SimRobotWelcome) and not message.accepted:
+                conn = self._connections.get(sid)
                 peer = format_address(conn.peer) if conn is not None else f"session {sid}"
                 self.warnings.warn(peer, "robot hello refused", reason=message.reason)
+            batches.setdefault(sid, []).append(message)
+        for sid, messages in batches.items():
+            conn = self._connections.get(sid)
             if conn is not None and conn.is_open:
-                conn.send(message)
+                conn.send_all(messages)
 
     # -- robot links -------------------------------------------------------------------------
     def _on_robot_connect(self, conn: StreamConnection) -> None:

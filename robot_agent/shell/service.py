@@ -180,10 +180,8 @@ class AgentService:
 
     def _tick(self, tick: int) -> None:
         self.core.decide()
-        self._flush()
+        self._flush(ack=tick)
         self._log_notes()
-        if self.sim.connected:
-            self.sim.send(link.SimTickAck(tick=tick))
 
     async def _tick_after(self, classified: asyncio.Task[None], tick: int) -> None:
         with contextlib.suppress(Exception):
@@ -252,18 +250,23 @@ class AgentService:
         return None
 
     # -- sending -----------------------------------------------------------------------------
-    def _flush(self, robot: bool = True) -> None:
+    def _flush(self, robot: bool = True, ack: int | None = None) -> None:
         """Send what the core queued; ``robot`` false keeps the robot link's share for the
-        next decision (in lockstep, commands go out with a tick only)."""
+        next decision (in lockstep, commands go out with a tick only). With ``ack``, the
+        tick's SimTickAck follows the commands in the same write, after what went to the
+        referee box: the next tick, and with it the next sync, cannot start before that is on
+        its way."""
         to_robot, to_teamserver, to_refbox = self.core.drain()
         if not robot:
             self.core.to_robot[:0] = to_robot
-        elif self.sim.connected:
-            for message in to_robot:
-                self.sim.send(message)
+            to_robot = []
         self._to_teamserver(to_teamserver)
         for message in to_refbox:
             self.team_channel.send(message)
+        if ack is not None:
+            to_robot.append(link.SimTickAck(tick=ack))
+        if to_robot and self.sim.connected:
+            self.sim.send_all(to_robot)
 
     def _to_teamserver(self, messages: list[Message]) -> None:
         # what must arrive stays in the core's outbox and goes again after a reconnect

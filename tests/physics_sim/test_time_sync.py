@@ -116,6 +116,25 @@ def test_lockstep_with_the_emulator_syncs_every_tick_and_waits_for_its_echo() ->
         hub.receive(sid, L.SimTickAck(tick=tick))
 
 
+def test_lockstep_outputs_wait_with_their_tick_for_the_echo() -> None:
+    hub, now = _opened_hub(ClockMode.LOCKSTEP, acked=True, steps_per_tick=1, time_sync_hz=60.0)
+    sid = hub.connect()
+    hub.receive(sid, L.SimRobotHello(team_color=0, robot_number=1))
+    hub.drain_robot_messages()  # the welcome
+    kinds: list[str] = []
+    for tick in range(1, 8):  # frames at 20 Hz: a frame in every third tick
+        hub.poll(now)
+        (sync,) = hub.drain_refbox_messages()
+        assert hub.drain_robot_messages() == []  # the tick's frame waits with its SimTick
+        hub.on_refbox_time(_sync_ns(sync))
+        hub.poll(now)
+        out = [m for s, m in hub.drain_robot_messages() if s == sid]
+        assert isinstance(out[-1], L.SimTick) and out[-1].tick == tick  # outputs, then the tick
+        kinds += [m.DESCRIPTOR.name for m in out]
+        hub.receive(sid, L.SimTickAck(tick=tick))
+    assert kinds.count("SimTick") == 7 and kinds.count("SimSensorFrame") >= 2
+
+
 @settings(max_examples=1000)  # a scheduler, not a codec: 1,000 examples also in CI
 @given(
     gaps=st.lists(st.floats(min_value=0.0, max_value=0.2), min_size=1, max_size=200),

@@ -74,6 +74,44 @@ async def test_client_and_server_exchange_messages() -> None:
             assert [r.message for r in got] == [game_state(1), game_state(2)]
 
 
+class CountingWrites:
+    """A transport that counts its writes (uvloop's transports cannot be patched)."""
+
+    def __init__(self, transport: asyncio.Transport) -> None:
+        self.transport = transport
+        self.writes = 0
+
+    def write(self, data: bytes) -> None:
+        self.writes += 1
+        self.transport.write(data)
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self.transport, name)
+
+
+async def test_send_all_writes_messages_in_order_in_one_write() -> None:
+    seen = Recorder()
+    async with seen.server() as server:
+        got: list[Received] = []
+        async with StreamClient("127.0.0.1", server.port, on_message=got.append) as client:
+            await client.wait_connected(2 * UNIT)
+            client.send_all([team_name("A"), game_state(3), team_name("B")])
+            client.send_all([])  # nothing: no error, no frame
+            await eventually(lambda: len(seen.messages) == 3)
+            assert [r.message for _c, r in seen.messages] == [
+                team_name("A"), game_state(3), team_name("B"),
+            ]  # fmt: skip
+            conn = seen.messages[0][0]
+            transport = conn._transport
+            assert transport is not None
+            counting = CountingWrites(transport)
+            conn._transport = counting  # type: ignore[assignment]
+            conn.send_all([game_state(4), game_state(5)])
+            await eventually(lambda: len(got) == 2)
+            assert [r.message for r in got] == [game_state(4), game_state(5)]
+            assert counting.writes == 1 and client.stats.received == 2
+
+
 async def test_dual_stack_server_accepts_ipv4_and_ipv6() -> None:
     if not socket.has_ipv6:
         pytest.skip("no IPv6 on this host")

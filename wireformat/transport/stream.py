@@ -17,7 +17,7 @@ import functools
 import ipaddress
 import logging
 import socket
-from collections.abc import Awaitable, Callable, Iterator
+from collections.abc import Awaitable, Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import cast
 
@@ -118,11 +118,21 @@ class StreamConnection(asyncio.Protocol):
 
     def send(self, message: Message) -> None:
         """Queue one message (connections write in FIFO order)."""
+        self.send_all((message,))
+
+    def send_all(self, messages: Sequence[Message]) -> None:
+        """Queue several messages in order with one write (one system call and, for the peer,
+        usually one read instead of one per message). Encodes them all first: a message that
+        cannot be encoded raises before any of them is written."""
+        if not messages:
+            return
         if not self.is_open:
             raise NotConnected(f"connection to {format_address(self.peer)} is closed")
         assert self._transport is not None
-        self._transport.write(self.codec.encode(message))
-        self.stats.sent += 1
+        encode = self.codec.encode
+        data = encode(messages[0]) if len(messages) == 1 else b"".join(map(encode, messages))
+        self._transport.write(data)
+        self.stats.sent += len(messages)
         if self._transport.get_write_buffer_size() > MAX_WRITE_BUFFER:
             peer = format_address(self.peer)
             logger.warning(
@@ -416,9 +426,13 @@ class StreamClient:
 
     def send(self, message: Message) -> None:
         """Send one message; raises NotConnected while there is no connection."""
+        self.send_all((message,))
+
+    def send_all(self, messages: Sequence[Message]) -> None:
+        """Send several messages in order with one write (``StreamConnection.send_all``)."""
         if self._conn is None or not self._conn.is_open:
             raise NotConnected(f"not connected to {self.host}:{self.port}")
-        self._conn.send(message)
+        self._conn.send_all(messages)
 
     async def start(self) -> None:
         """Start connecting in the background; returns at once."""
