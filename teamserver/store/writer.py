@@ -1,7 +1,8 @@
 """Batched writes off the decision path: rows are queued at once, committed in batches.
 
-:meth:`StoreWriter.put` never waits; a background task takes everything queued so far (up to
-``max_batch`` rows), writes it in one transaction (consecutive rows of one table and kind as one
+:meth:`StoreWriter.put` never waits; a background task waits ``linger`` wall seconds after a
+row arrives (0.1 s: a few transactions a second, not one per row or two; a transaction costs
+milliseconds of CPU), then takes everything queued so far (up to ``max_batch`` rows), writes it in one transaction (consecutive rows of one table and kind as one
 executemany), commits, and only then runs each row's ``on_commit`` callback: that is where an
 observation becomes acknowledged. A failing commit is retried with backoff and nothing is dropped;
 a row that violates a uniqueness constraint is skipped (``INSERT_NEW``, for observations a
@@ -64,9 +65,10 @@ class _Flush:
 class StoreWriter:
     """One writer task per engine."""
 
-    def __init__(self, engine: AsyncEngine, max_batch: int = 5000) -> None:
+    def __init__(self, engine: AsyncEngine, max_batch: int = 5000, linger: float = 0.1) -> None:
         self.engine = engine
         self.max_batch = max_batch
+        self.linger = linger
         self.stats = WriterStats()
         self._queue: asyncio.Queue[Write | _Flush] = asyncio.Queue()
         self._task: asyncio.Task[None] | None = None
@@ -105,6 +107,10 @@ class StoreWriter:
             batch: list[Write] = []
             markers: list[_Flush] = []
             item = await self._queue.get()
+            if self.linger > 0 and not isinstance(item, _Flush):
+                # Let a batch gather: a transaction costs milliseconds of CPU whatever its
+                # size, and rows come a few at a time (beacons, observations, decisions).
+                await asyncio.sleep(self.linger)
             while True:
                 if isinstance(item, _Flush):
                     markers.append(item)
