@@ -273,11 +273,8 @@ class AgentService:
         if not messages:
             return
         self._last_keepalive = asyncio.get_running_loop().time()
-        for message in messages:
-            try:
-                self.teamserver.send(message)
-            except NotConnected:
-                return
+        with contextlib.suppress(NotConnected):
+            self.teamserver.send_all(messages)  # one write
 
     def _log_notes(self) -> None:
         notes, self.core.notes = self.core.notes, []
