@@ -1,16 +1,16 @@
 """Batched writes off the decision path: rows are queued at once, committed in batches.
 
-:meth:`StoreWriter.put` never waits; a background task waits ``linger`` wall seconds after a
-row arrives (0.1 s: a few transactions a second, not one per row or two; a transaction costs
-milliseconds of CPU), then takes everything queued so far (up to ``max_batch`` rows), writes it in one transaction (consecutive rows of one table and kind as one
-executemany), commits, and only then runs each row's ``on_commit`` callback: that is where an
-observation becomes acknowledged. A failing commit is retried with backoff and nothing is dropped;
-a row that violates a uniqueness constraint is skipped (``INSERT_NEW``, for observations a
-robot re-sent) or updated (``UPSERT``). A commit that fails because the database is unreachable
-or busy is retried with backoff and nothing is dropped; a batch that fails for another reason
-is written row by row, and a row that the database refuses is logged and dropped without its
-callback (an observation then stays unacknowledged, and its robot sends it again).
-"""
+:meth:`StoreWriter.put` never waits; a background task waits ``linger`` wall seconds after a row
+arrives (0.1 s: a few transactions a second, not one per row or two; a transaction costs
+milliseconds of CPU), then takes everything queued so far (up to ``max_batch`` rows), writes it in
+one transaction (consecutive rows of one table and kind as one executemany), commits, and only then
+runs each row's ``on_commit`` callback: that is where an observation becomes acknowledged. A failing
+commit is retried with backoff and nothing is dropped; a row that violates a uniqueness constraint
+is skipped (``INSERT_NEW``, for observations a robot re-sent) or updated (``UPSERT``). A commit that
+fails because the database is unreachable or busy is retried with backoff and nothing is dropped; a
+batch that fails for another reason is written row by row, and a row that the database refuses is
+logged and dropped without its callback (an observation then stays unacknowledged, and its robot
+sends it again)."""
 
 from __future__ import annotations
 
