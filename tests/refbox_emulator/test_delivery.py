@@ -222,3 +222,15 @@ def test_a_wrong_gate_names_the_active_order_and_needs_one() -> None:
     # the only matching order with another gate is not active yet: no wrong gate, pending
     waiting = OrderBook((OrderSpec(1, C0, 1, 100, 900, 2, 50),))
     assert judge(waiting, 10, gate=3).outcome is DeliveryOutcome.PENDING
+
+
+def test_a_full_order_at_its_window_start_is_too_many_not_too_early() -> None:
+    """Too early needs t < start (rules-2016.md 5.8 case 4); at the start a full order is too
+    many (+1, counted)."""
+    orders = book((5, 1, 100, 200, 1))
+    orders.orders[5].delivered[CYAN] = 1
+    verdict = judge(orders, 100.0, gate=1)
+    assert (verdict.outcome, verdict.order_id, verdict.counts) == (
+        DeliveryOutcome.TOO_MANY, 5, True
+    )  # fmt: skip
+    assert verdict.awards == (Award(CYAN, 1, "Delivered item for order 5 (too many)"),)

@@ -313,3 +313,14 @@ def test_a_reset_forgets_instruction_gate_and_cap() -> None:
     m, fx = rs(), MachineEffects()
     m.mps_event(MpsEvent.RETRIEVED, 1.0, fx)
     assert m.state is S.IDLE and fx.changes == []
+
+
+def test_a_machine_prepared_just_before_its_down_time_is_steady_green_after_it() -> None:
+    """rules-2016.md 5.4: back from DOWN a PREPARED machine shows steady green, also when it
+    went DOWN within its 3 s of blinking."""
+    m, fx = rs(DownPeriod(100.0, 101.0)), MachineEffects()
+    m.rerun_entry_after_down = False
+    m.prepare(RsInstruction(RingColor.ORANGE), 99.0, fx)
+    m.tick(100.0, fx)
+    m.tick(101.0, fx)
+    assert (m.state, m.lights) == (S.PREPARED, GREEN_ON)
