@@ -57,6 +57,10 @@ PYTEST_ARGS = (
     "--deselect=tests/wireformat/test_cli.py::test_sniff_prints_udp_and_tcp_messages",
     "-p",
     "no:cacheprovider",
+    # mutants run in parallel: no session may remove another's temporary folders (pytest keeps
+    # only the newest three by default, and a removed tmp_path would count as a kill)
+    "-o",
+    "tmp_path_retention_count=1000000",
     "-q",
 )
 #: Verdicts that mean the tests noticed the mutant. A timeout is mutmut's CPU-time limit (15x
@@ -198,7 +202,8 @@ def _run(work: Path, targets: list[Target], jobs: int, survivors: bool) -> None:
     _copy_tree(work)
     with (work / "pyproject.toml").open("a") as f:
         f.write(_mutmut_table(targets))
-    env = dict(os.environ, HYPOTHESIS_PROFILE="mutation", PYTHONPATH="")
+    (work / "tmp").mkdir(exist_ok=True)  # temporary folders of this run only (see PYTEST_ARGS)
+    env = dict(os.environ, HYPOTHESIS_PROFILE="mutation", PYTHONPATH="", TMPDIR=str(work / "tmp"))
     env.setdefault("RCLL_SHARED", str(ROOT.parent / "shared"))
     cmd = ["nice", "-n", "19", sys.executable, "-m", "mutmut", "run", "--max-children", str(jobs)]
     names = rerun or [g for t in targets for g in t.mutant_globs()]
