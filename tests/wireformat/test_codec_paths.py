@@ -82,3 +82,9 @@ def test_random_ivs_past_the_pool_and_mixed_with_given_ivs_all_decrypt() -> None
 def test_a_protocol_error_is_what_bad_input_raises() -> None:
     with pytest.raises(ProtocolError):
         MessageCodec(crypto=KEY).decode(b"\x02\x02\x00\x00" + bytes(40))
+
+
+def test_a_key_given_as_bytes_is_the_same_key_as_its_string() -> None:
+    for cipher in (Cipher.AES_128_ECB, Cipher.AES_128_CBC, Cipher.AES_256_ECB, Cipher.AES_256_CBC):
+        assert derive_key(b"randomkey", cipher) == derive_key("randomkey", cipher)
+        assert len(derive_key(b"randomkey", cipher)) == cipher.key_len
