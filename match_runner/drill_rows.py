@@ -237,6 +237,11 @@ def teamserver_crash_row(
     return row
 
 
+#: game seconds before the end in which a prepare cannot be judged (a MachineInfo that shows it
+#: took comes within a second or two, and each one may be lost: three in a row at 20 %)
+PREPARE_GRACE = 5.0
+
+
 def lossy_row(
     spec: DrillSpec,
     store: Path,
@@ -246,9 +251,22 @@ def lossy_row(
 ) -> dict[str, Any]:
     """The table row of a lossy channel: exploration completed (all six machines reported)
     and every prepare took effect (the store's prepares, each with the machine state that
-    showed it took)."""
+    showed it took). A prepare sent in the game's last ``PREPARE_GRACE`` seconds had no time
+    to show it took before the game ended; it is counted apart, not judged."""
     with sqlite3.connect(store) as db:
-        prepares, took = db.execute("SELECT count(*), count(took_state) FROM prepares").fetchone()
+        # the game's end on the teamserver's clock: exploration's and production's times
+        # (the referee box restarts its time with each; phases 20 and 30)
+        end = sum(
+            ns for (ns,) in db.execute(
+                "SELECT max(game_time_nano_seconds) FROM game_states WHERE phase IN (20, 30) "
+                "GROUP BY phase"
+            )
+        ) * 1e-9  # fmt: skip
+        sent = [(t, state) for t, state in db.execute(
+            "SELECT first_sent_at_game, took_state FROM prepares"
+        )]  # fmt: skip
+    judged = [state for t, state in sent if t < end - PREPARE_GRACE]
+    prepares, took = len(judged), sum(1 for state in judged if state is not None)
     row = _common_row(spec, None, faulted, baseline, spec.color)
     exploration = _team(faulted, spec.color).get("exploration", {})
     row.update(
@@ -256,6 +274,7 @@ def lossy_row(
         recovery=None,
         prepares=prepares,
         prepares_took=took,
+        prepares_at_the_end=len(sent) - len(judged),
         relays={name: vars(stats) for name, stats in relays.items()},
     )
     row["checks"] = {

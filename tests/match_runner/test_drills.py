@@ -11,6 +11,7 @@ from typing import Any
 import pytest
 
 from match_runner.drill_rows import (
+    lossy_row,
     robot_crash_row,
     table,
     teamserver_crash_row,
@@ -18,6 +19,7 @@ from match_runner.drill_rows import (
 from match_runner.drill_specs import DRILLS
 from match_runner.faults import CrashHook
 from match_runner.referee import RefereeView
+from match_runner.relay import RelayStats
 
 
 class _Match:
@@ -177,3 +179,24 @@ def test_a_teamserver_crash_row_checks_resume_reattach_and_nothing_done_twice(
         "no machine reported twice": False,
         "no product prepared twice": False,
     }
+
+
+def test_a_lossy_channel_row_judges_the_prepares_that_had_time_to_take(tmp_path: Path) -> None:
+    store = tmp_path / "s.sqlite"
+    with sqlite3.connect(store) as db:
+        db.execute("CREATE TABLE game_states (phase, game_time_nano_seconds)")
+        db.execute("CREATE TABLE prepares (first_sent_at_game, took_state)")
+        # exploration to 150 s, production to 120 s: the game ended at 270 s
+        db.executemany("INSERT INTO game_states VALUES (?, ?)",
+                       [(20, 149 * 10**9), (20, 150 * 10**9), (30, 120 * 10**9)])  # fmt: skip
+        db.executemany("INSERT INTO prepares VALUES (?, ?)",
+                       [(152.0, "PREPARED"), (200.0, "PROCESSED"), (269.5, None)])  # fmt: skip
+    spec = DRILLS["lossy-channel"]
+    stats = {"cyan to team": RelayStats(10, 8, 2), "cyan to refbox": RelayStats(10, 9, 1)}
+    row = lossy_row(spec, store, _summary(50, 6, 6), _summary(50, 6, 6), stats)
+    assert (row["prepares"], row["prepares_took"], row["prepares_at_the_end"]) == (2, 2, 1)
+    assert all(row["checks"].values()), row["checks"]
+    with sqlite3.connect(store) as db:
+        db.execute("INSERT INTO prepares VALUES (230.0, NULL)")  # lost, with time to take
+    row = lossy_row(spec, store, _summary(50, 6, 6), _summary(50, 6, 6), stats)
+    assert row["checks"]["every prepare took effect"] is False
