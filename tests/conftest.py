@@ -47,3 +47,16 @@ def pytest_asyncio_loop_factories(
     config: pytest.Config, item: pytest.Item
 ) -> Mapping[str, Callable[[], asyncio.AbstractEventLoop]]:
     return _loop_factories()
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """pytest-timeout's limits are liveness bounds like every other timeout here: scale them
+    with ``UNIT`` too (the closest ``timeout`` mark, else the ini's ``timeout``)."""
+    if UNIT == 1.0:
+        return
+    default = float(config.getini("timeout") or 0)
+    for item in items:
+        mark = item.get_closest_marker("timeout")
+        limit = float(mark.args[0]) if mark is not None and mark.args else default
+        if limit > 0:
+            item.add_marker(pytest.mark.timeout(limit * UNIT), append=False)

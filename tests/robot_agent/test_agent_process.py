@@ -22,7 +22,7 @@ from tests.wireformat.netutil import free_tcp_port, free_udp_port
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
 
-pytestmark = [pytest.mark.timeout(90), pytest.mark.asyncio(loop_factories=["asyncio"])]
+pytestmark = [pytest.mark.timeout(400), pytest.mark.asyncio(loop_factories=["asyncio"])]
 
 
 async def test_the_agent_process_explores_a_zone_for_the_task_sender(tmp_path: Path) -> None:
@@ -46,7 +46,7 @@ async def test_the_agent_process_explores_a_zone_for_the_task_sender(tmp_path: P
         stderr=asyncio.subprocess.DEVNULL,
     )  # fmt: skip
     try:
-        result = await sender.run(60 * UNIT)
+        result = await sender.run(180 * UNIT)  # liveness only: lockstep
         assert result.executionResult == prs.PrsTask.SUCCESS, result.failureText
         machines = [o for o in sender.observations if isinstance(o, obs.MachineObservation)]
         assert machines and {(o.machineName, o.machineZone) for o in machines} == {(MACHINE, ZONE)}

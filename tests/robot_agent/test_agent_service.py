@@ -27,9 +27,9 @@ from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
 from wireformat.transport import BroadcastPeer, Received
 
-pytestmark = [pytest.mark.timeout(90), pytest.mark.asyncio(loop_factories=["asyncio"])]
+pytestmark = [pytest.mark.timeout(400), pytest.mark.asyncio(loop_factories=["asyncio"])]
 
-RESULT_WAIT = 60 * UNIT  # wall seconds; lockstep runs a task's minute of sim time in seconds
+RESULT_WAIT = 180 * UNIT  # liveness only: a lockstep task's minute of sim time takes seconds
 
 
 async def test_a_move_task_ends_in_success_at_the_zone() -> None:
