@@ -20,6 +20,7 @@ from google.protobuf.message import Message
 from refbox_emulator.clock import RefboxClock
 from refbox_emulator.engine import RefereeBox
 from refbox_emulator.game_state import Phase
+from refbox_emulator.loop_lag import LoopLag
 from refbox_emulator.outgoing import (
     AllTcp,
     Channel,
@@ -87,6 +88,8 @@ class RefboxService:
         self._next_client = 1
         self._sim_clients: set[int] = set()
         self._tick_task: asyncio.Task[None] | None = None
+        self.loop_lag = LoopLag()
+        self._lag_task: asyncio.Task[None] | None = None
         self._closed = asyncio.Event()
         self._last_tick = float("-inf")
         self.game_over = asyncio.Event()
@@ -114,6 +117,7 @@ class RefboxService:
             # time (0 -> sim_time) as game time if the game was started before that sync.
             self._carry_out(self.engine.tick(self.clock.now()))
         self._tick_task = asyncio.get_running_loop().create_task(self._tick_loop())
+        self._lag_task = asyncio.get_running_loop().create_task(self.loop_lag.run())
         log.info(
             "refbox started",
             tcp=f"{self.settings.tcp_host}:{self.server.port}",
@@ -129,6 +133,11 @@ class RefboxService:
             with contextlib.suppress(asyncio.CancelledError):
                 await self._tick_task
             self._tick_task = None
+        if self._lag_task is not None:
+            self._lag_task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._lag_task
+            self._lag_task = None
         for peer in self.peers.values():
             peer.close()
         await self.server.close()
@@ -256,7 +265,14 @@ class RefboxService:
 
     # -- report ------------------------------------------------------------------------------
     def report(self) -> dict[str, Any]:
-        return self.engine.game_report().to_dict()
+        """The game report, and (emulator extension) how late this process's loop ran."""
+        data = self.engine.game_report().to_dict()
+        data["loop_lag"] = {
+            "worst": round(self.loop_lag.worst, 4),
+            "period": self.loop_lag.period,
+            "bound": round(self.loop_lag.bound, 4),
+        }
+        return data
 
     def write_report(self) -> Path | None:
         path = self.settings.report_path

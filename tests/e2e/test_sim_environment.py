@@ -26,7 +26,7 @@ import pytest
 
 from examples.c0_scenario import ROBOT_LEAD_STEPS, Outcome, run_demo
 from tests.conftest import UNIT
-from tests.e2e.timing import allowed_lateness, compare_times, transitions
+from tests.e2e.timing import allowed_earliness, allowed_lateness, compare_times, transitions
 
 #: Liveness bounds (wall seconds), never verdicts: one game of the module's fixture, and the
 #: first test's wait for all five games. A loaded or slow machine raises RCLL_TEST_UNIT.
@@ -120,12 +120,16 @@ def assert_times_allowed(
     report, _outcome = paced
     a, b = transitions(lockstep), transitions(report)
     worst = max((abs(x[3] - y[3]) for x, y in zip(a, b, strict=True)), default=0.0)
+    # how far the referee box's clock may have lagged the simulator's, measured in this run
+    refbox_lag = speed * report["loop_lag"]["bound"]
     print(
-        f"{speed:g}x with a robot lead of {ROBOT_LEAD_STEPS} steps: robot-caused times may be "
-        f"up to {allowed_lateness(ROBOT_LEAD_STEPS):.3f} s later than in lockstep; largest "
+        f"{speed:g}x with a robot lead of {ROBOT_LEAD_STEPS} steps and a referee-box loop lag "
+        f"of at most {report['loop_lag']['bound'] * 1000:.1f} ms: robot-caused times may be "
+        f"{allowed_earliness(refbox_lag):.3f} s earlier to "
+        f"{allowed_lateness(ROBOT_LEAD_STEPS):.3f} s later than in lockstep; largest "
         f"difference {worst:.3f} s"
     )
-    assert compare_times(a, b, ROBOT_LEAD_STEPS) == []
+    assert compare_times(a, b, ROBOT_LEAD_STEPS, refbox_lag) == []
 
 
 @pytest.fixture(scope="module")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from tests.e2e.timing import STEP, TICK, allowed_lateness, compare_times
+from tests.e2e.timing import STEP, TICK, allowed_earliness, allowed_lateness, compare_times
 
 LOCK = [
     ("C-BS", "IDLE", "PREPARED", 171.0, "prepared"),
@@ -28,6 +28,14 @@ def test_a_robot_delay_within_the_lead_bound_and_equal_gaps_pass() -> None:
 def test_a_robot_delay_beyond_the_lead_bound_is_flagged() -> None:
     (problem,) = compare_times(LOCK, shifted(allowed_lateness(6) + 0.01), 6)
     assert "robot-caused" in problem
+
+
+def test_an_early_robot_time_is_allowed_as_far_as_the_measured_refbox_lag() -> None:
+    assert compare_times(LOCK, shifted(-allowed_earliness(0.0) + 1e-6), 6) == []
+    (problem,) = compare_times(LOCK, shifted(-allowed_earliness(0.0) - 0.01), 6)
+    assert "robot-caused" in problem
+    assert compare_times(LOCK, shifted(-allowed_earliness(0.1) + 1e-6), 6, refbox_lag=0.1) == []
+    assert compare_times(LOCK, shifted(-allowed_earliness(0.1) - 0.01), 6, refbox_lag=0.1) != []
 
 
 def test_a_simulator_duration_that_differs_is_flagged() -> None:
