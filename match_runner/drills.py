@@ -19,8 +19,9 @@ from match_runner.drill_rows import (
     tasks,
     teamserver_crash_row,
 )
+from match_runner.drill_link_rows import refbox_restart_row, slow_link_row
 from match_runner.drill_specs import DrillSpec
-from match_runner.faults import Crash, CrashHook, LossyChannels
+from match_runner.faults import Crash, CrashHook, Delay, LossyChannels, RefboxCrashHook, SlowLinks
 from match_runner.match import Match, MatchError, MatchHook
 from match_runner.match_settings import MatchSettings
 from match_runner.progress import MatchProgress
@@ -48,22 +49,35 @@ async def run_drill(
     hooks: list[MatchHook] = []
     fault = spec.fault
     lossy: LossyChannels | None = None
+    slow: SlowLinks | None = None
+    team = settings.team(spec.color)
+    robots = team.robots if team is not None else 0
     if isinstance(fault, Crash):
-        hook = CrashHook(fault)
+        hook = (
+            RefboxCrashHook(fault, color=spec.color, robots=robots)
+            if fault.target == "refbox"
+            else CrashHook(fault)
+        )
         hooks.append(hook)
+    elif isinstance(fault, Delay):
+        slow = SlowLinks(settings.ports, fault)
+        await slow.start()
     else:
         lossy = LossyChannels(settings.ports, settings.udp_host, fault)
         fault_settings = dataclasses.replace(
             fault_settings, ports=lossy.team_ports, emulator_ports=lossy.emulator_ports
         )
         await lossy.start()
+    match = Match(fault_settings, on_progress=shown("fault"), stop=stop, hooks=hooks)
+    if slow is not None:
+        slow.apply(match)
     try:
-        faulted = await Match(
-            fault_settings, on_progress=shown("fault"), stop=stop, hooks=hooks
-        ).play()
+        faulted = await match.play()
     finally:
         if lossy is not None:
             lossy.close()
+        if slow is not None:
+            await slow.close()
     for label, summary in (("baseline", baseline), ("fault", faulted)):
         if not summary["played"]:
             raise MatchError(f"the {label} match was not played: {summary['stopped_because']}")
@@ -73,13 +87,23 @@ async def run_drill(
     store = run / f"teamserver-{color}.sqlite"
     if lossy is not None:
         row = lossy_row(spec, store, faulted, baseline, lossy.stats())
+    elif slow is not None:
+        base_store = base_settings.run_dir / f"teamserver-{color}.sqlite"
+        row = slow_link_row(
+            spec, team_log, decisions(store), tasks(store), faulted, baseline,
+            tasks(base_store) if base_store.exists() else None, slow.proxy.connections,
+        )  # fmt: skip
+    elif isinstance(hook, RefboxCrashHook):
+        row = refbox_restart_row(
+            spec, hook, log_entries(run / "refbox.log.jsonl"),
+            log_entries(run / "simulator.log.jsonl"), match.referee.connects,
+            match.referee.restores, faulted, baseline,
+        )  # fmt: skip
     elif spec.name.startswith("robot-crash"):
         row = robot_crash_row(
             spec, hook, team_log, decisions(store), tasks(store), faulted, baseline
         )
     else:
-        team = settings.team(color)
-        robots = team.robots if team is not None else 0
         row = teamserver_crash_row(spec, hook, team_log, store, faulted, baseline, robots)
     (settings.run_dir / "drill.json").write_text(json.dumps(row, indent=2))
     return row

@@ -1,7 +1,9 @@
-"""What the robustness drills do to a match: crash a process (and start it again), or make the
-referee box's UDP channels lossy with relays between it and the team. Each fault is plain data;
-``CrashHook`` acts on a running ``Match`` (one of its hooks); ``LossyChannels`` starts the relays
-and gives the ports the referee box and the team programs then use.
+"""What the robustness drills do to a match: crash a process (and start it again), make the
+referee box's UDP channels lossy with relays between it and the team, or slow one robot's TCP
+link with a delay proxy. Each fault is plain data; ``CrashHook`` (and ``RefboxCrashHook``) act
+on a running ``Match`` (one of its hooks); ``LossyChannels`` starts the relays and gives the
+ports the referee box and the team programs then use; ``SlowLinks`` starts the delay proxy and
+points the robot's agent at it.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from dataclasses import dataclass
 
 from match_runner.match import Match
 from match_runner.match_settings import Phase
-from match_runner.relay import LossPolicy, RelayStats, UdpRelay
+from match_runner.relay import LossPolicy, RelayStats, TcpDelayProxy, UdpRelay
 from match_runner.sim_env import Ports
 
 
@@ -43,7 +45,19 @@ class Loss:
         return f"{self.drop:.0%} of the UDP datagrams dropped each way (seed {self.seed})"
 
 
-Fault = Crash | Loss
+@dataclass(frozen=True)
+class Delay:
+    """Delay every chunk on ``target``'s (an agent's) TCP link to its teamserver by ``delay``
+    wall seconds in each direction, for the whole match (a delay proxy in between)."""
+
+    target: str
+    delay: float = 0.2
+
+    def describe(self) -> str:
+        return f"{self.target}'s teamserver link delayed {self.delay * 1000:g} ms each way"
+
+
+Fault = Crash | Loss | Delay
 
 
 @dataclass
@@ -80,8 +94,32 @@ class CrashHook:
             self.restarted_at = view.game_time
 
 
+@dataclass
+class RefboxCrashHook(CrashHook):
+    """A ``CrashHook`` on the referee box (``refbox``) that also notes what the referee saw:
+    the team's points when it was killed (the old game's, lost with it), and the wall time at
+    which the restarted referee box listed all of the team's robots again (their beacons)."""
+
+    color: str = "cyan"
+    robots: int = 0
+    points_at_crash: int | None = None
+    robots_back_wall: float | None = None
+
+    async def poll(self, match: Match) -> None:
+        if self.crashed_at is None:
+            self.points_at_crash = match.referee.view.points.get(self.color)
+        await super().poll(match)
+        if self.restarted_wall is not None and self.robots_back_wall is None:
+            # the referee clears its list of robots when it reconnects
+            seen = [n for (c, n), _ in match.referee.view.robots.items() if c == self.color]
+            if match.referee.connected and len(seen) >= self.robots:
+                self.robots_back_wall = time.time()
+
+
 #: relay ports sit above the ports of one environment (``Ports.offset`` uses base+1 .. base+21)
 RELAY_OFFSET = 30
+#: the delay proxies' ports, above the lossy channels' six relays
+PROXY_OFFSET = RELAY_OFFSET + 6
 CHANNELS = ("public", "cyan", "magenta")
 
 
@@ -125,3 +163,28 @@ class LossyChannels:
 
     def stats(self) -> dict[str, RelayStats]:
         return {name: relay.stats for name, relay in self.relays.items()}
+
+
+class SlowLinks:
+    """A delay proxy on the robot's link to its teamserver: it listens at base + 36 and forwards
+    to the teamserver's robot port; ``apply`` points the robot's agent at it."""
+
+    def __init__(self, ports: Ports, delay: Delay) -> None:
+        self.fault = delay
+        _, color, _ = delay.target.split("-")
+        target = ports.teamservers[0 if color == "cyan" else 1]
+        listen = ports.refbox_tcp - 4 + PROXY_OFFSET
+        self.proxy = TcpDelayProxy(("127.0.0.1", listen), ("127.0.0.1", target), delay.delay)
+
+    def apply(self, match: Match) -> None:
+        """The agent's ``--teamserver`` becomes the proxy."""
+        agent = match.child(self.fault.target)
+        at = agent.args.index("--teamserver") + 1
+        host = agent.args[at].rsplit(":", 1)[0]
+        agent.args[at] = f"{host}:{self.proxy.listen[1]}"
+
+    async def start(self) -> None:
+        await self.proxy.start()
+
+    async def close(self) -> None:
+        await self.proxy.close()

@@ -154,6 +154,8 @@ class Match:
         await self._wait_for_robots()
         if s.refbox is None:
             await self.referee.start(s.startup_timeout)
+            # the emulator was given them at its start; kept for a restarted one's restore
+            self.referee.wanted.names = {t.color: t.name for t in s.teams}
         else:  # the emulator was given the names at its start; an external one is named now
             for team in s.teams:
                 self.referee.name_team(team.color, team.name)

@@ -1,7 +1,14 @@
 """The runner's seat at the referee box's TCP port: it names the teams, starts the game and
 switches phases as a referee does, and reads what a referee tool may read (GameState,
 full-detail MachineInfo with the report verdicts, RobotInfo, OrderInfo). Nothing read here
-reaches a team: the teams hear the referee box only on their UDP channels."""
+reaches a team: the teams hear the referee box only on their UDP channels.
+
+A referee box that goes away (its process restarted, the link cut) is reconnected to by itself
+(at most ``BACKOFF.maximum`` seconds between attempts). Once it answers again, its first
+GameState is compared with what the referee asked for (``Wanted``) and what it lacks is asked
+again, as a referee at a restarted referee box does: the team names, then the game state and
+the phase (``restore``). A restarted referee box remembers nothing else: its points, reports
+and game time start anew."""
 
 from __future__ import annotations
 
@@ -18,11 +25,13 @@ from wireformat.msgs.llsf_msgs import (
     RobotInfo_pb2,
     Team_pb2,
 )
-from wireformat.transport import Received, StreamClient
+from wireformat.transport import Backoff, NotConnected, Received, StreamClient
 
 GS = GameState_pb2.GameState
 COLORS = {"cyan": Team_pb2.CYAN, "magenta": Team_pb2.MAGENTA}
 PHASE_NUMBERS = {"exploration": GS.EXPLORATION, "production": GS.PRODUCTION}
+#: reconnection attempts to a referee box that went away: at most a second apart
+BACKOFF = Backoff(initial=0.1, maximum=1.0)
 
 
 @dataclass
@@ -77,6 +86,34 @@ class RefereeView:
             }
 
 
+@dataclass
+class Wanted:
+    """What the referee asked of the referee box: the team names, RUNNING, the phase."""
+
+    names: dict[str, str] = field(default_factory=dict)
+    running: bool = False
+    phase: str | None = None  # exploration, production, post_game
+
+
+def restore(wanted: Wanted, state: GameState_pb2.GameState) -> list[object]:
+    """What to ask again of a referee box whose GameState is ``state`` (its first after a
+    reconnect): the names it lacks, then RUNNING and the phase if it is not in them."""
+    names = {"cyan": state.team_cyan, "magenta": state.team_magenta}
+    messages: list[object] = [
+        GameInfo_pb2.SetTeamName(team_name=name, team_color=COLORS[color])
+        for color, name in sorted(wanted.names.items())
+        if names[color] != name
+    ]
+    if wanted.phase is None:
+        return messages
+    phase = PHASE_NUMBERS.get(wanted.phase, GS.POST_GAME)
+    if wanted.running and state.state != GS.RUNNING and state.phase != GS.POST_GAME:
+        messages.append(GameState_pb2.SetGameState(state=GS.RUNNING))
+    if state.phase != phase:
+        messages.append(GameState_pb2.SetGamePhase(phase=phase))
+    return messages
+
+
 class Referee:
     """A TCP client of the referee box that plays the referee."""
 
@@ -84,7 +121,14 @@ class Referee:
         self.view = RefereeView()
         self.record = TcpRecord()
         self.address = f"{host}:{port}"
-        self._client = StreamClient(host, port, on_message=self._on_message)
+        self.wanted = Wanted()
+        #: wall times (``time.time()``) the link came up, and of each restore after a reconnect
+        self.connects: list[float] = []
+        self.restores: list[tuple[float, list[str]]] = []
+        self._restoring = False
+        self._client = StreamClient(
+            host, port, on_message=self._on_message, on_connect=self._on_connect, backoff=BACKOFF
+        )
 
     async def start(self, timeout: float) -> None:
         """Connect (raises ``TimeoutError`` if the referee box does not answer in time)."""
@@ -110,19 +154,43 @@ class Referee:
     def connected(self) -> bool:
         return self._client.connected
 
+    def _on_connect(self) -> None:
+        self.connects.append(time.time())
+        if len(self.connects) > 1:  # a reconnect: a restarted referee box knows nothing
+            self._restoring = True
+            self.view.robots.clear()
+
     def _on_message(self, received: Received) -> None:
-        self.view.update(received.message)
-        self.record.take(received.message, self.view)
+        message = received.message
+        if self._restoring and isinstance(message, GameState_pb2.GameState):
+            self._restoring = False
+            again = restore(self.wanted, message)
+            for m in again:
+                self._send(m)
+            self.restores.append((time.time(), [type(m).__name__ for m in again]))
+        self.view.update(message)
+        self.record.take(message, self.view)
+
+    def _send(self, message: object) -> None:
+        """Send if connected; without a link the request waits in ``wanted`` for the
+        reconnect's restore."""
+        try:
+            self._client.send(message)  # type: ignore[arg-type]
+        except NotConnected:
+            pass
 
     def name_team(self, color: str, name: str) -> None:
         """SetTeamName: the referee box then names the team in GameState."""
-        self._client.send(GameInfo_pb2.SetTeamName(team_name=name, team_color=COLORS[color]))
+        self.wanted.names[color] = name
+        self._send(GameInfo_pb2.SetTeamName(team_name=name, team_color=COLORS[color]))
 
     def start_game(self) -> None:
         """SetGameState RUNNING."""
-        self._client.send(GameState_pb2.SetGameState(state=GS.RUNNING))
+        self.wanted.running = True
+        self._send(GameState_pb2.SetGameState(state=GS.RUNNING))
 
     def set_phase(self, phase: str) -> None:
         """SetGamePhase: ``exploration``, ``production`` or ``post_game``."""
+        self.wanted.phase = phase
         number = PHASE_NUMBERS.get(phase, GS.POST_GAME)
-        self._client.send(GameState_pb2.SetGamePhase(phase=number))
+        self._send(GameState_pb2.SetGamePhase(phase=number))

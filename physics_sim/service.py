@@ -25,6 +25,7 @@ from wireformat.errors import ProtocolError, UsageError
 from wireformat.msgs.llsf_msgs import GameState_pb2, MachineInfo_pb2, SimTimeSync_pb2
 from wireformat.msgs.rcll_sim import SimRobotLink_pb2
 from wireformat.transport import (
+    Backoff,
     Received,
     StreamClient,
     StreamConnection,
@@ -36,6 +37,9 @@ from wireformat.transport.throttle import RateLimitedWarnings
 
 log = structlog.get_logger("physics_sim")
 DEFAULT_LIMITS = StreamLimits()
+#: reconnection to a referee box that went away (restarted, link cut): attempts at most 1 s
+#: apart, so the link is back within about a second of the referee box listening again
+REFBOX_BACKOFF = Backoff(initial=0.1, maximum=1.0)
 
 
 @dataclass(frozen=True)
@@ -76,6 +80,7 @@ class SimService:
                 on_connect=self._on_refbox_connect,
                 on_disconnect=self._on_refbox_lost,
                 on_error=self._on_protocol_error,
+                backoff=REFBOX_BACKOFF,
             )
         self._sessions: dict[StreamConnection, int] = {}
         self._connections: dict[int, StreamConnection] = {}

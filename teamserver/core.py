@@ -340,6 +340,12 @@ class TeamCore:
                     self.recorder.record_report(entry, now)
             self.reports.add(entries)
             report = self.reports.due(now, self.view.reported)
+            if self.reports.resent:
+                log.warning(
+                    "reports sent again: the referee box no longer lists them",
+                    machines=self.reports.resent, game_time=now,
+                )  # fmt: skip
+                self.reports.resent = []
             if report is not None:
                 out.to_refbox.append(report)
         live = {t.task_id for t in self.dispatcher.running()}

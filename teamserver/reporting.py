@@ -7,6 +7,10 @@ UDP loses datagrams, so both books re-send (I/O-free: they return the messages d
   scores the first value of each field, so repeating an entry cannot change the score). Entries
   due together for one machine travel as one entry (a MachineReport naming a machine twice counts
   only the first).
+  A machine MachineReportInfo listed and no longer lists was forgotten by the referee box (it
+  restarted: a new game, no records): every entry sent for it goes out again, unchanged, until
+  listed (``resent`` names those machines for the log). A clock that went back (the restarted
+  referee box's game time starts anew) makes every pending entry due at once.
 * :class:`PrepareBook`: a PrepareMachine is re-sent until a team MachineInfo received after the
   first send shows the machine busy with it (PREPARED or later, or BROKEN), or the task it was for
   is over. It is re-sent only on evidence that it did not take: a MachineInfo received after the
@@ -39,18 +43,32 @@ class ReportBook:
         self.period = period
         self.repeats = repeats
         self.pending: list[_Report] = []
+        #: every entry sent, by machine, and the machines MachineReportInfo last listed
+        self.history: dict[str, list[ReportEntry]] = {}
+        self.listed: set[str] = set()
+        #: machines whose entries went out again since the caller last cleared this
+        self.resent: list[str] = []
 
     def add(self, entries: list[ReportEntry]) -> None:
         self.pending.extend(_Report(e) for e in entries)
+        for e in entries:
+            self.history.setdefault(e.machine, []).append(e)
 
     def due(self, now: float, acknowledged: set[str]) -> MachineReport_pb2.MachineReport | None:
         """The MachineReport to send now, or None."""
+        forgotten = sorted(self.listed - acknowledged)
+        self.listed = set(acknowledged)
+        waiting = {r.entry.machine for r in self.pending}
+        for machine in forgotten:
+            if machine not in waiting:
+                self.pending.extend(_Report(e) for e in self.history.get(machine, []))
+                self.resent.append(machine)
         self.pending = [
             r
             for r in self.pending
             if not (r.sends >= self.repeats and r.entry.machine in acknowledged)
         ]
-        due = [r for r in self.pending if now - r.last_sent >= self.period]
+        due = [r for r in self.pending if now - r.last_sent >= self.period or now < r.last_sent]
         if not due:
             return None
         merged: dict[str, MachineReport_pb2.MachineReportEntry] = {}

@@ -48,7 +48,8 @@ pytestmark = [pytest.mark.e2e]
 
 
 def free_port_base() -> int:
-    """A base whose ten ports (base .. base+10) are free for TCP and UDP right now."""
+    """A base whose ports base .. base+40 are free for TCP and UDP right now (the environment's
+    own, and the drills' relays and delay proxy at base+30 .. base+36)."""
     for _ in range(50):
         with socket.socket() as probe:
             probe.bind(("127.0.0.1", 0))
@@ -56,7 +57,7 @@ def free_port_base() -> int:
         if base < 20000 or base > 60000:
             continue
         try:
-            for port in range(base, base + 11):
+            for port in range(base, base + 41):
                 for kind in (socket.SOCK_STREAM, socket.SOCK_DGRAM):
                     with socket.socket(socket.AF_INET, kind) as s:
                         s.bind(("127.0.0.1", port))

@@ -72,3 +72,56 @@ def test_settings_refuse_what_cannot_be_a_match(tmp_path: Path) -> None:
         MatchSettings(run_dir=tmp_path, teams=(cyan, TeamEntry("A", "magenta")))
     with pytest.raises(ValueError, match="phases"):
         MatchSettings(run_dir=tmp_path, phases=())
+
+
+def _state(phase: int, state: int, cyan: str = "", magenta: str = "") -> object:
+    from wireformat.msgs.llsf_msgs import GameState_pb2
+
+    return GameState_pb2.GameState(phase=phase, state=state, team_cyan=cyan, team_magenta=magenta)
+
+
+def test_a_restarted_referee_box_is_asked_again_for_names_state_and_phase() -> None:
+    from match_runner.referee import GS, Wanted, restore
+
+    wanted = Wanted(names={"cyan": "Carologistics"}, running=True, phase="exploration")
+    fresh = restore(wanted, _state(GS.PRE_GAME, GS.INIT))  # type: ignore[arg-type]
+    assert [type(m).__name__ for m in fresh] == ["SetTeamName", "SetGameState", "SetGamePhase"]
+    name, state, phase = fresh
+    assert (name.team_name, name.team_color) == ("Carologistics", 0)  # type: ignore[attr-defined]
+    assert state.state == GS.RUNNING and phase.phase == GS.EXPLORATION  # type: ignore[attr-defined]
+    # a referee box that kept the game (the link was cut, not the process): nothing to ask
+    kept = _state(GS.EXPLORATION, GS.RUNNING, cyan="Carologistics")
+    assert restore(wanted, kept) == []  # type: ignore[arg-type]
+    # a referee who had not started yet asks nothing but the names
+    assert len(restore(Wanted(names={"cyan": "X"}), _state(GS.PRE_GAME, GS.INIT))) == 1  # type: ignore[arg-type]
+
+
+def test_the_referee_asks_for_what_it_wanted_when_the_link_is_back(tmp_path: Path) -> None:
+    from match_runner.referee import GS, Referee
+    from wireformat.transport import Received
+
+    referee = Referee("127.0.0.1", 1)
+    sent: list[object] = []
+    referee._client.send = sent.append  # type: ignore[method-assign]
+    referee.name_team("cyan", "Carologistics")
+    referee.start_game()
+    referee.set_phase("exploration")
+    sent.clear()
+    referee._on_connect()  # the first connection: no restore
+    referee._on_connect()  # a reconnect
+    referee.view.robots[("cyan", 1)] = "ACTIVE"
+    referee._on_message(Received(_state(GS.PRE_GAME, GS.INIT), ("127.0.0.1", 1)))  # type: ignore[arg-type]
+    assert [type(m).__name__ for m in sent] == ["SetTeamName", "SetGameState", "SetGamePhase"]
+    assert [names for _, names in referee.restores] == [
+        ["SetTeamName", "SetGameState", "SetGamePhase"]
+    ]
+    referee._on_message(Received(_state(GS.PRE_GAME, GS.INIT), ("127.0.0.1", 1)))  # type: ignore[arg-type]
+    assert len(sent) == 3  # once per reconnect
+
+
+def test_requests_without_a_link_wait_for_the_restore() -> None:
+    from match_runner.referee import Referee
+
+    referee = Referee("127.0.0.1", 1)  # never started: not connected
+    referee.set_phase("post_game")  # no NotConnected: kept in wanted
+    assert referee.wanted.phase == "post_game"
