@@ -200,3 +200,108 @@ def test_a_lossy_channel_row_judges_the_prepares_that_had_time_to_take(tmp_path:
         db.execute("INSERT INTO prepares VALUES (230.0, NULL)")  # lost, with time to take
     row = lossy_row(spec, store, _summary(50, 6, 6), _summary(50, 6, 6), stats)
     assert row["checks"]["every prepare took effect"] is False
+
+
+def _refbox_hook(**times: float | None) -> Any:
+    from match_runner.faults import RefboxCrashHook
+
+    hook = RefboxCrashHook(DRILLS["refbox-restart"].fault, robots=3)  # type: ignore[arg-type]
+    hook.crashed_at, hook.restarted_at, hook.points_at_crash = 40.0, 40.0, 27
+    hook.crashed_wall, hook.restarted_wall = DAY + 100.0, DAY + 100.3
+    hook.robots_back_wall = times.get("robots", DAY + 103.0)
+    return hook
+
+
+def test_a_refbox_restart_row_times_each_link_from_the_new_referee_box_listening() -> None:
+    from match_runner.drill_link_rows import refbox_restart_row
+
+    spec = DRILLS["refbox-restart"]
+    refbox_log = [_at(10.0, event="refbox started"), _at(101.5, event="refbox started")]
+    sim_log = [
+        _at(10.5, event="referee box connected"),
+        _at(100.1, event="referee box lost"),
+        _at(102.0, event="referee box connected"),
+    ]
+    restored = [(DAY + 102.2, ["SetTeamName", "SetGameState", "SetGamePhase"])]
+    faulted = {**_summary(30, 6, 0), "exit_codes": {"refbox": 0, "simulator": 0, "agent": 0}}
+    row = refbox_restart_row(
+        spec, _refbox_hook(), refbox_log, sim_log, [DAY + 11.0, DAY + 101.9], restored,
+        faulted, _summary(48, 6, 0),
+    )  # fmt: skip
+    assert row["detection"] == pytest.approx(0.1)
+    assert row["links_back"] == pytest.approx({"simulator": 0.5, "referee": 0.4, "robot beacons": 1.5})
+    assert row["recovery"] == pytest.approx(1.5)
+    assert row["lost"] == {"points of the old game": 27}
+    assert row["restored"] == ["SetTeamName", "SetGameState", "SetGamePhase"]
+    assert all(row["checks"].values()), row["checks"]
+    # robots not seen again, a child that did not exit cleanly, nothing scored in the new game
+    late = refbox_restart_row(
+        spec, _refbox_hook(robots=None), refbox_log, sim_log, [DAY + 101.9], [],
+        {**_summary(0, 0, 0), "exit_codes": {"refbox": 0, "simulator": -9}},
+        _summary(48, 6, 0),
+    )  # fmt: skip
+    failed = {k for k, ok in late["checks"].items() if not ok}
+    assert failed == {
+        "robot beacons link back in bound",
+        "referee restored state and phase",
+        "no other process crashed",
+        "reports score in the new game",
+    }
+    assert late["recovery"] is None
+
+
+def _stask(robot: int, sent: float, finished: float | None, status: str) -> dict[str, Any]:
+    return {"task": 1, "robot": robot, "sent_at": sent, "status": status, "finished_at": finished}
+
+
+def test_a_slow_link_row_counts_the_robots_work_and_the_designed_timeouts() -> None:
+    from match_runner.drill_link_rows import slow_link_row
+
+    spec = DRILLS["slow-robot-link"]
+    base = [_stask(1, 0.0, 60.0, "succeeded"), _stask(2, 0.0, 20.0, "failed")]
+    tasks = [
+        _stask(1, 0.0, 30.0, "succeeded"),
+        _stask(1, 30.0, 35.0, "requeued"),
+        _stask(1, 40.0, 100.0, "failed"),
+        _stask(2, 0.0, 120.0, "succeeded"),
+    ]
+    log = [{"event": "robot lost", "robot": 1}, {"event": "robot lost", "robot": 2}]
+    decisions = [_decision(35.0, "requeue", 1), _decision(36.0, "stale", 1)]
+    row = slow_link_row(spec, log, decisions, tasks, _summary(40, 6, 0), _summary(48, 6, 0),
+                        base, connections=2)  # fmt: skip
+    assert row["tasks"] == {
+        "sent": 3, "succeeded": 1, "failed": 1, "requeued": 1, "baseline sent": 1,
+    }  # fmt: skip
+    assert (row["robot_lost"], row["requeues"], row["late_results_ignored"]) == (1, 1, 1)
+    assert (row["longest_task"], row["hang_bound"]) == (60.0, 90.0)
+    assert all(row["checks"].values()), row["checks"]
+    # a task that ran far longer than any of the baseline's, work only at the start, no proxy
+    hung = [_stask(1, 0.0, 100.0, "succeeded"), _stask(2, 90.0, 95.0, "succeeded")]
+    bad = slow_link_row(spec, [], [], hung, _summary(0, 4, 0), _summary(48, 6, 0), base, 0)
+    assert {k for k, ok in bad["checks"].items() if not ok} == {
+        "the link went through the delay proxy",
+        "no task of it hung",
+        "it got work throughout",
+        "exploration completed (six machines reported)",
+    }
+
+
+@pytest.mark.asyncio
+async def test_the_slow_link_points_the_robots_agent_at_the_delay_proxy(tmp_path: Path) -> None:
+    from match_runner.faults import PROXY_OFFSET, SlowLinks
+    from match_runner.match import Match
+    from match_runner.match_settings import MatchSettings, TeamEntry
+    from match_runner.sim_env import Ports
+
+    ports = Ports.offset(30000)
+    settings = MatchSettings(
+        run_dir=tmp_path, teams=(TeamEntry("Carologistics", "cyan", robots=2),), ports=ports
+    )
+    match = Match(settings)
+    slow = SlowLinks(ports, DRILLS["slow-robot-link"].fault)  # type: ignore[arg-type]
+    slow.apply(match)
+    args = match.child("agent-cyan-1").args
+    assert args[args.index("--teamserver") + 1] == f"127.0.0.1:{30000 + PROXY_OFFSET}"
+    other = match.child("agent-cyan-2").args
+    assert other[other.index("--teamserver") + 1] == f"127.0.0.1:{ports.teamservers[0]}"
+    assert slow.proxy.target == ("127.0.0.1", ports.teamservers[0]) and slow.proxy.delay == 0.2
