@@ -1,6 +1,7 @@
 """The table rows of the link drills, read from the processes' JSON logs, the teamserver's store,
-what the referee saw and both summaries: the referee box restarted (``refbox-restart``) and one
-robot's slow teamserver link (``slow-robot-link``). Pure: no processes, no sockets.
+what the referee saw and both summaries: the referee box restarted (``refbox-restart``), the
+simulator's link to it cut (``refbox-link-loss``) and one robot's slow teamserver link
+(``slow-robot-link``). Pure: no processes, no sockets.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from typing import Any
 
 from match_runner.drill_rows import _common_row, _team, _wall, _within, after
 from match_runner.drill_specs import DrillSpec
-from match_runner.faults import RefboxCrashHook
+from match_runner.faults import LinkCutHook, RefboxCrashHook
 
 
 def _first_wall(entries: Sequence[Mapping[str, Any]], event: str) -> float | None:
@@ -71,11 +72,48 @@ def refbox_restart_row(
         "referee box restarted": ready is not None,
         "the simulator noticed the lost link": lost is not None,
         **{f"{name} link back in bound": _within(v, bound) for name, v in links.items()},
-        "referee restored state and phase": bool(asked_again)
-        and "SetGamePhase" in asked_again[0],
+        "referee restored state and phase": bool(asked_again) and "SetGamePhase" in asked_again[0],
         # the match stops when a child dies; every child (the new referee box too) exits 0
         "no other process crashed": bool(codes) and all(c == 0 for c in codes.values()),
         "reports score in the new game": exploration.get("Rz", 0) > 0,
+    }
+    return row
+
+
+def link_cut_row(
+    spec: DrillSpec,
+    hook: LinkCutHook,
+    sim_log: list[dict[str, Any]],
+    faulted: Mapping[str, Any],
+    baseline: Mapping[str, Any],
+) -> dict[str, Any]:
+    """The row of the simulator's referee-box link cut (the referee box up). Wall seconds:
+    detection from the cut to the simulator's ``referee box lost``, recovery from the link
+    being possible again (the proxy listens) to its ``referee box connected``."""
+    lost = _first_wall(after(sim_log, hook.cut_wall), "referee box lost")
+    back = _first_wall(after(sim_log, hook.resumed_wall), "referee box connected")
+    recovery = _seconds(back, hook.resumed_wall)
+    row = _common_row(spec, None, faulted, baseline, spec.color)
+    row.update(
+        when=hook.crashed_at,
+        restarted=hook.restarted_at,
+        detection=_seconds(lost, hook.cut_wall),
+        recovery=recovery,
+        last_game_time=hook.last_game_time,
+    )
+    codes = faulted.get("exit_codes", {})
+    exploration = _team(faulted, spec.color).get("exploration", {})
+    went_on = (
+        hook.last_game_time is not None
+        and hook.crashed_at is not None
+        and hook.last_game_time > hook.crashed_at
+    )
+    row["checks"] = {
+        "the simulator noticed the cut": lost is not None,
+        "simulator link back in bound": _within(recovery, spec.recovery_bound),
+        "the game went on": went_on,
+        "no process crashed": bool(codes) and all(c == 0 for c in codes.values()),
+        "exploration completed (six machines reported)": exploration.get("Rz") == 6,
     }
     return row
 
@@ -85,13 +123,30 @@ def refbox_restart_row(
 HANG_MARGIN = 30.0
 
 
-def _longest(team_tasks: Sequence[Mapping[str, Any]], robot: int | None = None) -> float:
+def _longest(team_tasks: Sequence[Mapping[str, Any]]) -> float:
+    """The longest task that ended with a result (a task re-queued at the match's end, its
+    robot stopped, is no measure of a task's length)."""
     durations = [
         t["finished_at"] - t["sent_at"]
         for t in team_tasks
-        if t["finished_at"] is not None and (robot is None or t["robot"] == robot)
+        if t["finished_at"] is not None and t["status"] in ("succeeded", "failed")
     ]
     return max(durations, default=0.0)
+
+
+def _lost_by_silence(team_log: Sequence[Mapping[str, Any]], robot: int) -> int:
+    """How often the teamserver lost ``robot`` with its link up (silent for the robot timeout);
+    a ``robot lost`` right after its ``robot link down`` is the agent gone (at the match's end)."""
+    down: set[float] = set()
+    lost = 0
+    for e in team_log:
+        if e.get("robot") != robot:
+            continue
+        if e.get("event") == "robot link down":
+            down.add(e.get("game_time", -1.0))
+        elif e.get("event") == "robot lost" and e.get("game_time", -2.0) not in down:
+            lost += 1
+    return lost
 
 
 def slow_link_row(
@@ -109,16 +164,16 @@ def slow_link_row(
     task of the baseline match (any robot) plus ``HANG_MARGIN``, and it is still given work in
     the second half of the time tasks were given. Where the delay made the robot look silent for
     the robot timeout, the design's answer is counted: the robot lost, its task re-queued, its
-    late result ignored, and it attached again."""
+    late result ignored (``robot_lost`` counts only losses with the link up)."""
     robot = int(spec.fault.target.rsplit("-", 1)[1])  # type: ignore[union-attr]
     own = [t for t in team_tasks if t["robot"] == robot]
     ended = [t for t in own if t["status"] in ("succeeded", "failed")]
     last_sent = max((t["sent_at"] for t in team_tasks), default=0.0)
     own_last = max((t["sent_at"] for t in own), default=None)
-    longest = _longest(own, robot)
+    longest = _longest(own)
     bound = None if baseline_tasks is None else _longest(baseline_tasks) + HANG_MARGIN
     mine = [d for d in team_decisions if d["robot"] == robot]
-    lost = sum(1 for e in team_log if e.get("event") == "robot lost" and e.get("robot") == robot)
+    lost = _lost_by_silence(team_log, robot)
     row = _common_row(spec, None, faulted, baseline, spec.color)
     base_own = [t for t in baseline_tasks or [] if t["robot"] == robot]
     row.update(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from match_runner.faults import Crash, Delay, Fault, Loss
+from match_runner.faults import Crash, Delay, Fault, LinkCut, Loss
 from match_runner.match_settings import Color, Phase
 
 
@@ -21,7 +21,7 @@ class DrillSpec:
     @property
     def phase(self) -> Phase:
         """The last phase its match must play."""
-        if isinstance(self.fault, Crash):
+        if isinstance(self.fault, Crash | LinkCut):
             return self.fault.phase
         if isinstance(self.fault, Delay):
             return "exploration"
@@ -77,4 +77,12 @@ DRILLS["slow-robot-link"] = DrillSpec(
     "exploration still completes",
     Delay("agent-cyan-1", delay=0.2),
     recovery_bound=None,
+)
+DRILLS["refbox-link-loss"] = DrillSpec(
+    "refbox-link-loss",
+    "the simulator's TCP link to the referee box cut mid-exploration for 3 s (wall), the "
+    "referee box up: the simulator notices, reconnects within 5 s (wall) of the link being "
+    "possible again, the game goes on, nothing crashes, exploration completes",
+    LinkCut("exploration", at=40.0, down_for=3.0),
+    recovery_bound=5.0,
 )

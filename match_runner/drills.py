@@ -11,6 +11,7 @@ import json
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from match_runner.drill_link_rows import link_cut_row, refbox_restart_row, slow_link_row
 from match_runner.drill_rows import (
     decisions,
     log_entries,
@@ -19,9 +20,18 @@ from match_runner.drill_rows import (
     tasks,
     teamserver_crash_row,
 )
-from match_runner.drill_link_rows import refbox_restart_row, slow_link_row
 from match_runner.drill_specs import DrillSpec
-from match_runner.faults import Crash, CrashHook, Delay, LossyChannels, RefboxCrashHook, SlowLinks
+from match_runner.faults import (
+    Crash,
+    CrashHook,
+    Delay,
+    LinkCut,
+    LinkCutHook,
+    LossyChannels,
+    RefboxCrashHook,
+    SlowLinks,
+    refbox_link_proxy,
+)
 from match_runner.match import Match, MatchError, MatchHook
 from match_runner.match_settings import MatchSettings
 from match_runner.progress import MatchProgress
@@ -50,6 +60,7 @@ async def run_drill(
     fault = spec.fault
     lossy: LossyChannels | None = None
     slow: SlowLinks | None = None
+    cut: LinkCutHook | None = None
     team = settings.team(spec.color)
     robots = team.robots if team is not None else 0
     if isinstance(fault, Crash):
@@ -62,6 +73,10 @@ async def run_drill(
     elif isinstance(fault, Delay):
         slow = SlowLinks(settings.ports, fault)
         await slow.start()
+    elif isinstance(fault, LinkCut):
+        cut = LinkCutHook(fault, refbox_link_proxy(settings.ports))
+        await cut.proxy.start()
+        hooks.append(cut)
     else:
         lossy = LossyChannels(settings.ports, settings.udp_host, fault)
         fault_settings = dataclasses.replace(
@@ -71,6 +86,8 @@ async def run_drill(
     match = Match(fault_settings, on_progress=shown("fault"), stop=stop, hooks=hooks)
     if slow is not None:
         slow.apply(match)
+    if cut is not None:
+        cut.apply(match)
     try:
         faulted = await match.play()
     finally:
@@ -78,6 +95,8 @@ async def run_drill(
             lossy.close()
         if slow is not None:
             await slow.close()
+        if cut is not None:
+            await cut.proxy.close()
     for label, summary in (("baseline", baseline), ("fault", faulted)):
         if not summary["played"]:
             raise MatchError(f"the {label} match was not played: {summary['stopped_because']}")
@@ -93,6 +112,8 @@ async def run_drill(
             spec, team_log, decisions(store), tasks(store), faulted, baseline,
             tasks(base_store) if base_store.exists() else None, slow.proxy.connections,
         )  # fmt: skip
+    elif cut is not None:
+        row = link_cut_row(spec, cut, log_entries(run / "simulator.log.jsonl"), faulted, baseline)
     elif isinstance(hook, RefboxCrashHook):
         row = refbox_restart_row(
             spec, hook, log_entries(run / "refbox.log.jsonl"),

@@ -57,7 +57,21 @@ class Delay:
         return f"{self.target}'s teamserver link delayed {self.delay * 1000:g} ms each way"
 
 
-Fault = Crash | Loss | Delay
+@dataclass(frozen=True)
+class LinkCut:
+    """Cut the simulator's TCP link to the referee box (a proxy in between, the referee box
+    itself stays up) once ``phase`` has run ``at`` game seconds, for ``down_for`` wall seconds:
+    the connection is closed and reconnects are refused, then it listens again."""
+
+    phase: Phase
+    at: float
+    down_for: float = 3.0
+
+    def describe(self) -> str:
+        return f"simulator's refbox link cut at {self.phase} +{self.at:g} s for {self.down_for:g} s"
+
+
+Fault = Crash | Loss | Delay | LinkCut
 
 
 @dataclass
@@ -114,6 +128,57 @@ class RefboxCrashHook(CrashHook):
             seen = [n for (c, n), _ in match.referee.view.robots.items() if c == self.color]
             if match.referee.connected and len(seen) >= self.robots:
                 self.robots_back_wall = time.time()
+
+
+@dataclass
+class LinkCutHook:
+    """Injects one ``LinkCut`` into a running match through ``proxy`` (the simulator's link to
+    the referee box runs through it); records the game time at the cut (the referee's view)
+    and the wall times of the cut and of the proxy listening again, and the game time seen last
+    (the game must go on after the link is back)."""
+
+    fault: LinkCut
+    proxy: TcpDelayProxy
+    phase_started: float | None = None
+    crashed_at: float | None = None  # the game time of the cut (named as a crash's)
+    restarted_at: float | None = None
+    cut_wall: float | None = None
+    resumed_wall: float | None = None
+    last_game_time: float | None = None
+
+    async def poll(self, match: Match) -> None:
+        view, f = match.referee.view, self.fault
+        if self.resumed_wall is not None:
+            self.last_game_time = view.game_time
+        if view.phase != f.phase.upper() or view.state != "RUNNING":
+            return
+        if self.phase_started is None:
+            self.phase_started = view.game_time
+        if self.cut_wall is None and view.game_time - self.phase_started >= f.at:
+            self.cut_wall = time.time()
+            await self.proxy.cut()
+            self.crashed_at = view.game_time
+        elif (
+            self.cut_wall is not None
+            and self.resumed_wall is None
+            and time.time() >= self.cut_wall + f.down_for
+        ):
+            await self.proxy.start()
+            self.resumed_wall = time.time()
+            self.restarted_at = view.game_time
+
+    def apply(self, match: Match) -> None:
+        """The simulator's ``--refbox`` becomes the proxy."""
+        sim = match.child("simulator")
+        at = sim.args.index("--refbox") + 1
+        host = sim.args[at].rsplit(":", 1)[0]
+        sim.args[at] = f"{host}:{self.proxy.listen[1]}"
+
+
+def refbox_link_proxy(ports: Ports) -> TcpDelayProxy:
+    """The proxy between the simulator and the referee box (no delay), at base + 37."""
+    listen = ports.refbox_tcp - 4 + PROXY_OFFSET + 1
+    return TcpDelayProxy(("127.0.0.1", listen), ("127.0.0.1", ports.refbox_tcp), 0.0)
 
 
 #: relay ports sit above the ports of one environment (``Ports.offset`` uses base+1 .. base+21)

@@ -13,6 +13,7 @@ and game time start anew."""
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import time
 from dataclasses import dataclass, field
 
@@ -174,10 +175,8 @@ class Referee:
     def _send(self, message: object) -> None:
         """Send if connected; without a link the request waits in ``wanted`` for the
         reconnect's restore."""
-        try:
+        with contextlib.suppress(NotConnected):
             self._client.send(message)  # type: ignore[arg-type]
-        except NotConnected:
-            pass
 
     def name_team(self, color: str, name: str) -> None:
         """SetTeamName: the referee box then names the team in GameState."""

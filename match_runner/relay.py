@@ -116,6 +116,16 @@ class TcpDelayProxy:
     async def start(self) -> None:
         self._server = await asyncio.start_server(self._client, *self.listen)
 
+    async def cut(self) -> None:
+        """Cut the link: stop listening and close every relayed connection (both sides see it
+        closed; a client's reconnect is refused) until ``start`` listens again."""
+        if self._server is not None:
+            self._server.close()
+            self._server = None
+        for task in list(self._tasks):
+            task.cancel()
+        await asyncio.sleep(0)  # the cancelled pumps end; their connections close
+
     @property
     def port(self) -> int:
         assert self._server is not None, "not started"

@@ -229,7 +229,9 @@ def test_a_refbox_restart_row_times_each_link_from_the_new_referee_box_listening
         faulted, _summary(48, 6, 0),
     )  # fmt: skip
     assert row["detection"] == pytest.approx(0.1)
-    assert row["links_back"] == pytest.approx({"simulator": 0.5, "referee": 0.4, "robot beacons": 1.5})
+    assert row["links_back"] == pytest.approx(
+        {"simulator": 0.5, "referee": 0.4, "robot beacons": 1.5}
+    )
     assert row["recovery"] == pytest.approx(1.5)
     assert row["lost"] == {"points of the old game": 27}
     assert row["restored"] == ["SetTeamName", "SetGameState", "SetGamePhase"]
@@ -258,14 +260,23 @@ def test_a_slow_link_row_counts_the_robots_work_and_the_designed_timeouts() -> N
     from match_runner.drill_link_rows import slow_link_row
 
     spec = DRILLS["slow-robot-link"]
-    base = [_stask(1, 0.0, 60.0, "succeeded"), _stask(2, 0.0, 20.0, "failed")]
+    base = [
+        _stask(1, 0.0, 60.0, "succeeded"),
+        _stask(2, 0.0, 20.0, "failed"),
+        _stask(2, 20.0, 150.0, "requeued"),  # its robot stopped at the end: not a length
+    ]
     tasks = [
         _stask(1, 0.0, 30.0, "succeeded"),
         _stask(1, 30.0, 35.0, "requeued"),
         _stask(1, 40.0, 100.0, "failed"),
         _stask(2, 0.0, 120.0, "succeeded"),
     ]
-    log = [{"event": "robot lost", "robot": 1}, {"event": "robot lost", "robot": 2}]
+    log = [
+        {"event": "robot lost", "robot": 1, "game_time": 34.0},  # silent, its link up
+        {"event": "robot lost", "robot": 2, "game_time": 50.0},
+        {"event": "robot link down", "robot": 1, "game_time": 150.0},  # the agent stopped
+        {"event": "robot lost", "robot": 1, "game_time": 150.0},
+    ]
     decisions = [_decision(35.0, "requeue", 1), _decision(36.0, "stale", 1)]
     row = slow_link_row(spec, log, decisions, tasks, _summary(40, 6, 0), _summary(48, 6, 0),
                         base, connections=2)  # fmt: skip

@@ -120,6 +120,36 @@ async def test_the_tcp_proxy_delays_every_chunk_both_ways_in_order() -> None:
 
 
 @pytest.mark.network
+@ASYNC
+@pytest.mark.network
+async def test_a_cut_closes_the_relayed_link_and_refuses_until_it_listens_again() -> None:
+    upstream = await asyncio.start_server(_echo, "127.0.0.1", 0)
+    target = ("127.0.0.1", int(upstream.sockets[0].getsockname()[1]))
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    proxy = TcpDelayProxy(("127.0.0.1", port), target, delay=0.0)
+    await proxy.start()
+    try:
+        reader, writer = await asyncio.open_connection("127.0.0.1", port)
+        writer.write(b"ping")
+        assert await asyncio.wait_for(reader.readexactly(4), 30 * UNIT) == b"ping"
+        await proxy.cut()
+        assert await asyncio.wait_for(reader.read(), 30 * UNIT) == b""  # closed on us
+        writer.close()
+        with pytest.raises(OSError):
+            await asyncio.open_connection("127.0.0.1", port)  # refused while cut
+        await proxy.start()
+        reader, writer = await asyncio.open_connection("127.0.0.1", port)
+        writer.write(b"back")
+        assert await asyncio.wait_for(reader.readexactly(4), 30 * UNIT) == b"back"
+        writer.close()
+    finally:
+        await proxy.close()
+        upstream.close()
+    assert proxy.connections == 2
+
+
 def test_rcll_relay_udp_relays_until_stopped_and_says_what_it_did() -> None:
     port, target = _free_udp_port(), _free_udp_port()
     receiver = _receiver(target)
