@@ -3,7 +3,8 @@ F16, one team of three robots. The drills of one phase selection share one basel
 same seeded match without a fault). Each test prints its drill table row; the verdicts are the
 drills' checks (docs/robustness.md). The robot crash in production is the same fault and checks
 as in exploration, later in the game; it is run by ``rcll drill robot-crash-production``, not
-here, to keep CI short."""
+here, to keep CI short. The referee-box restart, the cut simulator link and the slow robot link
+share the exploration baseline too."""
 
 from __future__ import annotations
 
@@ -90,3 +91,23 @@ def test_lossy_team_channel(tmp_path: Path, production_baseline: dict[str, Any])
     dropped = sum(r["dropped"] for r in row["relays"].values())
     received = sum(r["received"] for r in row["relays"].values())
     assert 0.15 < dropped / received < 0.25  # the seeded 20 %, each way
+
+
+def test_refbox_restart_mid_exploration(
+    tmp_path: Path, exploration_baseline: dict[str, Any]
+) -> None:
+    row = _drill("refbox-restart", tmp_path, exploration_baseline)
+    assert row["restored"] is not None and "SetGamePhase" in row["restored"]
+    assert set(row["links_back"]) == {"simulator", "referee", "robot beacons"}
+
+
+def test_refbox_link_loss_mid_exploration(
+    tmp_path: Path, exploration_baseline: dict[str, Any]
+) -> None:
+    row = _drill("refbox-link-loss", tmp_path, exploration_baseline)
+    assert row["when"] is not None and row["recovery"] is not None
+
+
+def test_slow_robot_link(tmp_path: Path, exploration_baseline: dict[str, Any]) -> None:
+    row = _drill("slow-robot-link", tmp_path, exploration_baseline)
+    assert row["tasks"]["succeeded"] + row["tasks"]["failed"] > 0

@@ -316,3 +316,34 @@ async def test_the_slow_link_points_the_robots_agent_at_the_delay_proxy(tmp_path
     other = match.child("agent-cyan-2").args
     assert other[other.index("--teamserver") + 1] == f"127.0.0.1:{ports.teamservers[0]}"
     assert slow.proxy.target == ("127.0.0.1", ports.teamservers[0]) and slow.proxy.delay == 0.2
+
+
+def test_a_link_cut_row_times_the_simulators_reconnect_from_the_link_being_possible() -> None:
+    from match_runner.drill_link_rows import link_cut_row
+    from match_runner.faults import LinkCutHook, refbox_link_proxy
+    from match_runner.sim_env import Ports
+
+    spec = DRILLS["refbox-link-loss"]
+    hook = LinkCutHook(spec.fault, refbox_link_proxy(Ports.offset(30000)))  # type: ignore[arg-type]
+    hook.crashed_at, hook.restarted_at, hook.last_game_time = 40.0, 52.0, 150.0
+    hook.cut_wall, hook.resumed_wall = DAY + 100.0, DAY + 103.0
+    sim_log = [
+        _at(10.0, event="referee box connected"),
+        _at(100.2, event="referee box lost"),
+        _at(103.8, event="referee box connected"),
+    ]
+    faulted = {**_summary(48, 6, 0), "exit_codes": {"refbox": 0, "simulator": 0}}
+    row = link_cut_row(spec, hook, sim_log, faulted, _summary(48, 6, 0))
+    assert (row["detection"], row["recovery"]) == (pytest.approx(0.2), pytest.approx(0.8))
+    assert (row["when"], row["lost"]) == (40.0, {})
+    assert all(row["checks"].values()), row["checks"]
+    # never back, the game stood still, exploration incomplete
+    hook.last_game_time = 40.0
+    bad = link_cut_row(spec, hook, sim_log[:2], _summary(30, 4, 0), _summary(48, 6, 0))
+    assert {k for k, ok in bad["checks"].items() if not ok} == {
+        "simulator link back in bound",
+        "the game went on",
+        "no process crashed",
+        "exploration completed (six machines reported)",
+    }
+    assert hook.proxy.listen == ("127.0.0.1", 30000 + 37)
