@@ -190,8 +190,13 @@ class TeamCore:
             if phase in (Phase.PRE_GAME, Phase.SETUP) and self._phase in (
                 Phase.EXPLORATION, Phase.PRODUCTION, Phase.POST_GAME,
             ):  # fmt: skip
-                # one teamserver process (and store match) per game: the runner starts a new one
-                log.warning("the referee box started a new game; restart the teamserver for it")
+                # one teamserver process (and store match) per game: the runner starts a new one.
+                # A referee box restarted mid-game is the same game to us: we carry on, and what
+                # it no longer lists is reported again (ReportBook)
+                log.warning(
+                    "the referee box started a new game: carrying on (restart the teamserver "
+                    "for a new match)"
+                )
             self._phase = phase
             if self.recorder is not None:
                 self.recorder.record_phase(phase, finished=phase == Phase.POST_GAME)
