@@ -9,6 +9,7 @@ import asyncio
 import dataclasses
 import json
 from collections.abc import Callable, Mapping
+from pathlib import Path
 from typing import Any
 
 from match_runner.drill_link_rows import link_cut_row, refbox_restart_row, slow_link_row
@@ -107,7 +108,9 @@ async def run_drill(
     if lossy is not None:
         row = lossy_row(spec, store, faulted, baseline, lossy.stats())
     elif slow is not None:
-        base_store = base_settings.run_dir / f"teamserver-{color}.sqlite"
+        # the baseline's own folder: a baseline given by the caller was played elsewhere
+        base_dir = Path(baseline.get("run_dir", base_settings.run_dir))
+        base_store = base_dir / f"teamserver-{color}.sqlite"
         row = slow_link_row(
             spec, team_log, decisions(store), tasks(store), faulted, baseline,
             tasks(base_store) if base_store.exists() else None, slow.proxy.connections,
