@@ -26,10 +26,11 @@ NAMES = sorted(DRILLS)
 @click.command(
     name="drill",
     help="Run a robustness drill: the same seeded match without and with one fault injected "
-    "(a process killed and restarted), then print the drill table: fault, when, detection and "
-    "recovery time (game seconds), points with and without the fault, what was lost, and the "
-    f"drill's checks. NAME is one of: {', '.join(NAMES)}, or 'all'. Exit 1 when a check fails "
-    "or a match could not be played.",
+    "(a process killed and restarted, lossy UDP channels, a link cut or delayed), then print the "
+    "drill table: fault, when, detection and recovery time (game seconds; wall seconds for the "
+    "referee-box drills, whose game clock restarts or stands), points with and without the "
+    f"fault, what was lost, and the drill's checks. NAME is one of: {', '.join(NAMES)}, or "
+    "'all'. Exit 1 when a check fails or a match could not be played.",
 )
 @click.argument("name", type=click.Choice([*NAMES, "all"]))
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of both matches.")
