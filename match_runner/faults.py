@@ -124,9 +124,12 @@ class RefboxCrashHook(CrashHook):
             self.points_at_crash = match.referee.view.points.get(self.color)
         await super().poll(match)
         if self.restarted_wall is not None and self.robots_back_wall is None:
-            # the referee clears its list of robots when it reconnects
-            seen = [n for (c, n), _ in match.referee.view.robots.items() if c == self.color]
-            if match.referee.connected and len(seen) >= self.robots:
+            # the referee clears its list of robots when it reconnects (to the new referee box:
+            # a connect after the restart; until then the list may be the old one's)
+            referee = match.referee
+            again = any(t >= self.restarted_wall for t in referee.connects)
+            seen = [n for (c, n), _ in referee.view.robots.items() if c == self.color]
+            if again and referee.connected and len(seen) >= self.robots:
                 self.robots_back_wall = time.time()
 
 

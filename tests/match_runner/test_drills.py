@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import datetime
 import sqlite3
+import time
 from pathlib import Path
 from typing import Any
 
@@ -347,3 +348,31 @@ def test_a_link_cut_row_times_the_simulators_reconnect_from_the_link_being_possi
         "exploration completed (six machines reported)",
     }
     assert hook.proxy.listen == ("127.0.0.1", 30000 + 37)
+
+
+@pytest.mark.asyncio
+async def test_the_refbox_hook_notes_the_old_games_points_and_the_robots_seen_again() -> None:
+    from match_runner.faults import RefboxCrashHook
+
+    hook = RefboxCrashHook(DRILLS["refbox-restart"].fault, robots=2)  # type: ignore[arg-type]
+    match = _Match()
+    match.referee.connected = True  # type: ignore[attr-defined]
+    match.referee.connects = []  # type: ignore[attr-defined]
+    view = match.referee.view
+    view.phase, view.state, view.game_time = "EXPLORATION", "RUNNING", 0.0
+    view.points["cyan"] = 5
+    await hook.poll(match)  # type: ignore[arg-type]
+    view.game_time, view.points["cyan"] = 40.0, 27
+    view.robots = {("cyan", 1): "ACTIVE", ("cyan", 2): "ACTIVE"}
+    await hook.poll(match)  # type: ignore[arg-type]  # killed
+    await hook.poll(match)  # type: ignore[arg-type]  # started again at once
+    assert [a[:2] for a in match.acts] == [("crash", "refbox"), ("restart", "refbox")]
+    assert hook.points_at_crash == 27
+    await hook.poll(match)  # type: ignore[arg-type]
+    assert hook.robots_back_wall is None  # the old referee box's list: no reconnect yet
+    match.referee.connects = [time.time() + 1.0]  # type: ignore[attr-defined]
+    await hook.poll(match)  # type: ignore[arg-type]
+    assert hook.robots_back_wall is not None
+    view.points["cyan"] = 0  # the new game: the old game's points are kept
+    await hook.poll(match)  # type: ignore[arg-type]
+    assert hook.points_at_crash == 27
