@@ -136,15 +136,16 @@ def _longest(team_tasks: Sequence[Mapping[str, Any]]) -> float:
 
 def _lost_by_silence(team_log: Sequence[Mapping[str, Any]], robot: int) -> int:
     """How often the teamserver lost ``robot`` with its link up (silent for the robot timeout);
-    a ``robot lost`` right after its ``robot link down`` is the agent gone (at the match's end)."""
-    down: set[float] = set()
-    lost = 0
+    a ``robot lost`` after its ``robot link down`` is the agent gone (at the match's end)."""
+    up, lost = True, 0
     for e in team_log:
         if e.get("robot") != robot:
             continue
         if e.get("event") == "robot link down":
-            down.add(e.get("game_time", -1.0))
-        elif e.get("event") == "robot lost" and e.get("game_time", -2.0) not in down:
+            up = False
+        elif e.get("event") == "robot link up":
+            up = True
+        elif e.get("event") == "robot lost" and up:
             lost += 1
     return lost
 

@@ -276,7 +276,7 @@ def test_a_slow_link_row_counts_the_robots_work_and_the_designed_timeouts() -> N
         {"event": "robot lost", "robot": 1, "game_time": 34.0},  # silent, its link up
         {"event": "robot lost", "robot": 2, "game_time": 50.0},
         {"event": "robot link down", "robot": 1, "game_time": 150.0},  # the agent stopped
-        {"event": "robot lost", "robot": 1, "game_time": 150.0},
+        {"event": "robot lost", "robot": 1, "game_time": 150.1},
     ]
     decisions = [_decision(35.0, "requeue", 1), _decision(36.0, "stale", 1)]
     row = slow_link_row(spec, log, decisions, tasks, _summary(40, 6, 0), _summary(48, 6, 0),
