@@ -33,6 +33,7 @@ def refbox_restart_row(
     sim_log: list[dict[str, Any]],
     referee_connects: Sequence[float],
     restores: Sequence[tuple[float, list[str]]],
+    final_reports: Mapping[str, tuple[str, int, int]],
     faulted: Mapping[str, Any],
     baseline: Mapping[str, Any],
 ) -> dict[str, Any]:
@@ -41,7 +42,9 @@ def refbox_restart_row(
     referee box's ``refbox started`` (it listens) to the simulator's ``referee box connected``,
     the referee's reconnect and the referee box listing all the team's robots again (their
     beacons); recovery the last of the three. The game restarts with the referee box: what
-    the old one had scored (``points_at_crash``) is lost."""
+    the old one had scored (``points_at_crash``) is lost; every report the old one had must
+    have the same verdict in the new game at its end (``final_reports``, the referee's view:
+    name -> colour, zone state, type state)."""
     ready = _first_wall(after(refbox_log, hook.restarted_wall), "refbox started")
     lost = _first_wall(after(sim_log, hook.crashed_wall), "referee box lost")
     sim_back = _first_wall(after(sim_log, ready), "referee box connected")
@@ -54,6 +57,12 @@ def refbox_restart_row(
     back = [v for v in links.values() if v is not None]
     recovery = max(back) if len(back) == len(links) else None
     asked_again = [names for t, names in restores if ready is not None and t >= ready]
+    not_again = sorted(
+        name
+        for name, (zone, kind) in hook.reports_at_crash.items()
+        if (zone and final_reports.get(name, ("", 0, 0))[1] != zone)
+        or (kind and final_reports.get(name, ("", 0, 0))[2] != kind)
+    )
     row = _common_row(spec, hook, faulted, baseline, spec.color)
     if hook.points_at_crash:
         row["lost"]["points of the old game"] = hook.points_at_crash
@@ -65,6 +74,8 @@ def refbox_restart_row(
         links_back=links,
         restored=asked_again[0] if asked_again else None,
         points_at_crash=hook.points_at_crash,
+        reports_at_crash=sorted(hook.reports_at_crash),
+        not_reported_again=not_again,
         exit_codes=codes,
     )
     bound = spec.recovery_bound
@@ -76,6 +87,7 @@ def refbox_restart_row(
         # the match stops when a child dies; every child (the new referee box too) exits 0
         "no other process crashed": bool(codes) and all(c == 0 for c in codes.values()),
         "reports score in the new game": exploration.get("Rz", 0) > 0,
+        "the old game's reports made again": not not_again,
     }
     return row
 

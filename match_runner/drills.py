@@ -121,7 +121,7 @@ async def run_drill(
         row = refbox_restart_row(
             spec, hook, log_entries(run / "refbox.log.jsonl"),
             log_entries(run / "simulator.log.jsonl"), match.referee.connects,
-            match.referee.restores, faulted, baseline,
+            match.referee.restores, match.referee.view.reports, faulted, baseline,
         )  # fmt: skip
     elif spec.name.startswith("robot-crash"):
         row = robot_crash_row(

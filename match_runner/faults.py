@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from match_runner.match import Match
 from match_runner.match_settings import Phase
@@ -111,17 +111,26 @@ class CrashHook:
 @dataclass
 class RefboxCrashHook(CrashHook):
     """A ``CrashHook`` on the referee box (``refbox``) that also notes what the referee saw:
-    the team's points when it was killed (the old game's, lost with it), and the wall time at
-    which the restarted referee box listed all of the team's robots again (their beacons)."""
+    the team's points and reports when it was killed (the old game's, lost with it), and the
+    wall time at which the restarted referee box listed all of the team's robots again (their
+    beacons)."""
 
     color: str = "cyan"
     robots: int = 0
     points_at_crash: int | None = None
     robots_back_wall: float | None = None
+    #: the team's machines the old referee box had a report of: name -> (zone, type) state
+    reports_at_crash: dict[str, tuple[int, int]] = field(default_factory=dict)
 
     async def poll(self, match: Match) -> None:
         if self.crashed_at is None:
-            self.points_at_crash = match.referee.view.points.get(self.color)
+            view = match.referee.view
+            self.points_at_crash = view.points.get(self.color)
+            self.reports_at_crash = {
+                name: (zone, kind)
+                for name, (color, zone, kind) in view.reports.items()
+                if color == self.color and (zone or kind)
+            }
         await super().poll(match)
         if self.restarted_wall is not None and self.robots_back_wall is None:
             # the referee clears its list of robots when it reconnects (to the new referee box:

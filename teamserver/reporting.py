@@ -58,10 +58,11 @@ class ReportBook:
         """The MachineReport to send now, or None."""
         forgotten = sorted(self.listed - acknowledged)
         self.listed = set(acknowledged)
-        waiting = {r.entry.machine for r in self.pending}
+        waiting = {id(r.entry) for r in self.pending}  # entries still going out: kept as is
         for machine in forgotten:
-            if machine not in waiting:
-                self.pending.extend(_Report(e) for e in self.history.get(machine, []))
+            again = [e for e in self.history.get(machine, []) if id(e) not in waiting]
+            self.pending.extend(_Report(e) for e in again)
+            if again:
                 self.resent.append(machine)
         self.pending = [
             r

@@ -210,6 +210,7 @@ def _refbox_hook(**times: float | None) -> Any:
     hook.crashed_at, hook.restarted_at, hook.points_at_crash = 40.0, 40.0, 27
     hook.crashed_wall, hook.restarted_wall = DAY + 100.0, DAY + 100.3
     hook.robots_back_wall = times.get("robots", DAY + 103.0)
+    hook.reports_at_crash = {"C-BS": (1, 1), "C-DS": (1, 0)}
     return hook
 
 
@@ -227,7 +228,7 @@ def test_a_refbox_restart_row_times_each_link_from_the_new_referee_box_listening
     faulted = {**_summary(30, 6, 0), "exit_codes": {"refbox": 0, "simulator": 0, "agent": 0}}
     row = refbox_restart_row(
         spec, _refbox_hook(), refbox_log, sim_log, [DAY + 11.0, DAY + 101.9], restored,
-        faulted, _summary(48, 6, 0),
+        {"C-BS": ("cyan", 1, 1), "C-DS": ("cyan", 1, 1)}, faulted, _summary(48, 6, 0),
     )  # fmt: skip
     assert row["detection"] == pytest.approx(0.1)
     assert row["links_back"] == pytest.approx(
@@ -240,6 +241,7 @@ def test_a_refbox_restart_row_times_each_link_from_the_new_referee_box_listening
     # robots not seen again, a child that did not exit cleanly, nothing scored in the new game
     late = refbox_restart_row(
         spec, _refbox_hook(robots=None), refbox_log, sim_log, [DAY + 101.9], [],
+        {"C-BS": ("cyan", 1, 1), "C-DS": ("cyan", 0, 1)},  # C-DS's zone not made again
         {**_summary(0, 0, 0), "exit_codes": {"refbox": 0, "simulator": -9}},
         _summary(48, 6, 0),
     )  # fmt: skip
@@ -249,7 +251,9 @@ def test_a_refbox_restart_row_times_each_link_from_the_new_referee_box_listening
         "referee restored state and phase",
         "no other process crashed",
         "reports score in the new game",
+        "the old game's reports made again",
     }
+    assert late["not_reported_again"] == ["C-DS"]
     assert late["recovery"] is None
 
 
@@ -364,7 +368,9 @@ async def test_the_refbox_hook_notes_the_old_games_points_and_the_robots_seen_ag
     await hook.poll(match)  # type: ignore[arg-type]
     view.game_time, view.points["cyan"] = 40.0, 27
     view.robots = {("cyan", 1): "ACTIVE", ("cyan", 2): "ACTIVE"}
+    view.reports = {"C-BS": ("cyan", 1, 0), "M-BS": ("magenta", 1, 1), "C-DS": ("cyan", 0, 0)}
     await hook.poll(match)  # type: ignore[arg-type]  # killed
+    assert hook.reports_at_crash == {"C-BS": (1, 0)}
     await hook.poll(match)  # type: ignore[arg-type]  # started again at once
     assert [a[:2] for a in match.acts] == [("crash", "refbox"), ("restart", "refbox")]
     assert hook.points_at_crash == 27

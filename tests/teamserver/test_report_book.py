@@ -47,3 +47,19 @@ def test_a_clock_that_went_back_makes_pending_entries_due() -> None:
     assert _names(book, 0.5, set()) == ["C-BS"]
     assert _names(book, 1.0, set()) == []
     assert _names(book, 1.5, set()) == ["C-BS"]
+
+
+def test_a_machine_forgotten_while_a_later_entry_of_it_is_pending_gets_its_earlier_one_too() -> (
+    None
+):
+    # the rr3 drill run: C-DS's zone listed by the old referee box, its type proposed while the
+    # referee box was down; the new one lists nothing: both must go to it, not the type alone
+    book = ReportBook(Team.CYAN, period=1.0, repeats=1)
+    book.add([ReportEntry("C-DS", 4, None, "seen")])
+    assert _names(book, 36.0, set()) == ["C-DS"]
+    assert _names(book, 37.0, {"C-DS"}) == []
+    book.add([ReportEntry("C-DS", None, "DStype01", "read")])  # the referee box is down
+    msg = book.due(42.0, set())  # the new referee box's first MachineReportInfo
+    assert msg is not None
+    assert [(m.name, m.zone, m.type) for m in msg.machines] == [("C-DS", 4, "DStype01")]
+    assert book.resent == ["C-DS"]
