@@ -9,8 +9,8 @@ UDP loses datagrams, so both books re-send (I/O-free: they return the messages d
   only the first).
   A machine MachineReportInfo listed and no longer lists was forgotten by the referee box (it
   restarted: a new game, no records): every entry sent for it goes out again, unchanged, until
-  listed (``resent`` names those machines for the log). A clock that went back (the restarted
-  referee box's game time starts anew) makes every pending entry due at once.
+  listed (``resent`` names those machines for the log). A clock that went back makes every
+  pending entry due at once (a guard: the teamserver's match clock is monotonic).
 * :class:`PrepareBook`: a PrepareMachine is re-sent until a team MachineInfo received after the
   first send shows the machine busy with it (PREPARED or later, or BROKEN), or the task it was for
   is over. It is re-sent only on evidence that it did not take: a MachineInfo received after the

@@ -1,5 +1,5 @@
 """The report book's re-sends when the referee box forgets (a restarted referee box starts a new
-game with no records) and when the clock goes back (its game time starts anew)."""
+game with no records), and when the clock it is given goes back (a guard)."""
 
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ def test_a_clock_that_went_back_makes_pending_entries_due() -> None:
     book = ReportBook(Team.CYAN, period=1.0, repeats=3)
     book.add([ReportEntry("C-BS", 9, None, "seen")])
     assert _names(book, 40.0, set()) == ["C-BS"]
-    # the new game's clock starts at 0: without this the entry would wait until 41 s
+    # without the guard the entry would wait until 41 s
     assert _names(book, 0.5, set()) == ["C-BS"]
     assert _names(book, 1.0, set()) == []
     assert _names(book, 1.5, set()) == ["C-BS"]
