@@ -9,8 +9,10 @@ import asyncio
 import dataclasses
 import json
 from collections.abc import Callable, Mapping
+from pathlib import Path
 from typing import Any
 
+from match_runner.drill_link_rows import link_cut_row, refbox_restart_row, slow_link_row
 from match_runner.drill_rows import (
     decisions,
     log_entries,
@@ -20,7 +22,17 @@ from match_runner.drill_rows import (
     teamserver_crash_row,
 )
 from match_runner.drill_specs import DrillSpec
-from match_runner.faults import Crash, CrashHook, LossyChannels
+from match_runner.faults import (
+    Crash,
+    CrashHook,
+    Delay,
+    LinkCut,
+    LinkCutHook,
+    LossyChannels,
+    RefboxCrashHook,
+    SlowLinks,
+    refbox_link_proxy,
+)
 from match_runner.match import Match, MatchError, MatchHook
 from match_runner.match_settings import MatchSettings
 from match_runner.progress import MatchProgress
@@ -48,22 +60,44 @@ async def run_drill(
     hooks: list[MatchHook] = []
     fault = spec.fault
     lossy: LossyChannels | None = None
+    slow: SlowLinks | None = None
+    cut: LinkCutHook | None = None
+    team = settings.team(spec.color)
+    robots = team.robots if team is not None else 0
     if isinstance(fault, Crash):
-        hook = CrashHook(fault)
+        hook = (
+            RefboxCrashHook(fault, color=spec.color, robots=robots)
+            if fault.target == "refbox"
+            else CrashHook(fault)
+        )
         hooks.append(hook)
+    elif isinstance(fault, Delay):
+        slow = SlowLinks(settings.ports, fault)
+        await slow.start()
+    elif isinstance(fault, LinkCut):
+        cut = LinkCutHook(fault, refbox_link_proxy(settings.ports))
+        await cut.proxy.start()
+        hooks.append(cut)
     else:
         lossy = LossyChannels(settings.ports, settings.udp_host, fault)
         fault_settings = dataclasses.replace(
             fault_settings, ports=lossy.team_ports, emulator_ports=lossy.emulator_ports
         )
         await lossy.start()
+    match = Match(fault_settings, on_progress=shown("fault"), stop=stop, hooks=hooks)
+    if slow is not None:
+        slow.apply(match)
+    if cut is not None:
+        cut.apply(match)
     try:
-        faulted = await Match(
-            fault_settings, on_progress=shown("fault"), stop=stop, hooks=hooks
-        ).play()
+        faulted = await match.play()
     finally:
         if lossy is not None:
             lossy.close()
+        if slow is not None:
+            await slow.close()
+        if cut is not None:
+            await cut.proxy.close()
     for label, summary in (("baseline", baseline), ("fault", faulted)):
         if not summary["played"]:
             raise MatchError(f"the {label} match was not played: {summary['stopped_because']}")
@@ -73,13 +107,27 @@ async def run_drill(
     store = run / f"teamserver-{color}.sqlite"
     if lossy is not None:
         row = lossy_row(spec, store, faulted, baseline, lossy.stats())
+    elif slow is not None:
+        # the baseline's own folder: a baseline given by the caller was played elsewhere
+        base_dir = Path(baseline.get("run_dir", base_settings.run_dir))
+        base_store = base_dir / f"teamserver-{color}.sqlite"
+        row = slow_link_row(
+            spec, team_log, decisions(store), tasks(store), faulted, baseline,
+            tasks(base_store) if base_store.exists() else None, slow.proxy.connections,
+        )  # fmt: skip
+    elif cut is not None:
+        row = link_cut_row(spec, cut, log_entries(run / "simulator.log.jsonl"), faulted, baseline)
+    elif isinstance(hook, RefboxCrashHook):
+        row = refbox_restart_row(
+            spec, hook, log_entries(run / "refbox.log.jsonl"),
+            log_entries(run / "simulator.log.jsonl"), match.referee.connects,
+            match.referee.restores, match.referee.view.reports, faulted, baseline,
+        )  # fmt: skip
     elif spec.name.startswith("robot-crash"):
         row = robot_crash_row(
             spec, hook, team_log, decisions(store), tasks(store), faulted, baseline
         )
     else:
-        team = settings.team(color)
-        robots = team.robots if team is not None else 0
         row = teamserver_crash_row(spec, hook, team_log, store, faulted, baseline, robots)
     (settings.run_dir / "drill.json").write_text(json.dumps(row, indent=2))
     return row

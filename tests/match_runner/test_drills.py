@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import datetime
 import sqlite3
+import time
 from pathlib import Path
 from typing import Any
 
@@ -200,3 +201,184 @@ def test_a_lossy_channel_row_judges_the_prepares_that_had_time_to_take(tmp_path:
         db.execute("INSERT INTO prepares VALUES (230.0, NULL)")  # lost, with time to take
     row = lossy_row(spec, store, _summary(50, 6, 6), _summary(50, 6, 6), stats)
     assert row["checks"]["every prepare took effect"] is False
+
+
+def _refbox_hook(**times: float | None) -> Any:
+    from match_runner.faults import RefboxCrashHook
+
+    hook = RefboxCrashHook(DRILLS["refbox-restart"].fault, robots=3)  # type: ignore[arg-type]
+    hook.crashed_at, hook.restarted_at, hook.points_at_crash = 40.0, 40.0, 27
+    hook.crashed_wall, hook.restarted_wall = DAY + 100.0, DAY + 100.3
+    hook.robots_back_wall = times.get("robots", DAY + 103.0)
+    hook.reports_at_crash = {"C-BS": (1, 1), "C-DS": (1, 0)}
+    return hook
+
+
+def test_a_refbox_restart_row_times_each_link_from_the_new_referee_box_listening() -> None:
+    from match_runner.drill_link_rows import refbox_restart_row
+
+    spec = DRILLS["refbox-restart"]
+    refbox_log = [_at(10.0, event="refbox started"), _at(101.5, event="refbox started")]
+    sim_log = [
+        _at(10.5, event="referee box connected"),
+        _at(100.1, event="referee box lost"),
+        _at(102.0, event="referee box connected"),
+    ]
+    restored = [(DAY + 102.2, ["SetTeamName", "SetGameState", "SetGamePhase"])]
+    faulted = {**_summary(30, 6, 0), "exit_codes": {"refbox": 0, "simulator": 0, "agent": 0}}
+    row = refbox_restart_row(
+        spec, _refbox_hook(), refbox_log, sim_log, [DAY + 11.0, DAY + 101.9], restored,
+        {"C-BS": ("cyan", 1, 1), "C-DS": ("cyan", 1, 1)}, faulted, _summary(48, 6, 0),
+    )  # fmt: skip
+    assert row["detection"] == pytest.approx(0.1)
+    assert row["links_back"] == pytest.approx(
+        {"simulator": 0.5, "referee": 0.4, "robot beacons": 1.5}
+    )
+    assert row["recovery"] == pytest.approx(1.5)
+    assert row["lost"] == {"points of the old game": 27}
+    assert row["restored"] == ["SetTeamName", "SetGameState", "SetGamePhase"]
+    assert all(row["checks"].values()), row["checks"]
+    # robots not seen again, a child that did not exit cleanly, nothing scored in the new game
+    late = refbox_restart_row(
+        spec, _refbox_hook(robots=None), refbox_log, sim_log, [DAY + 101.9], [],
+        {"C-BS": ("cyan", 1, 1), "C-DS": ("cyan", 0, 1)},  # C-DS's zone not made again
+        {**_summary(0, 0, 0), "exit_codes": {"refbox": 0, "simulator": -9}},
+        _summary(48, 6, 0),
+    )  # fmt: skip
+    failed = {k for k, ok in late["checks"].items() if not ok}
+    assert failed == {
+        "robot beacons link back in bound",
+        "referee restored state and phase",
+        "no other process crashed",
+        "reports score in the new game",
+        "the old game's reports made again",
+    }
+    assert late["not_reported_again"] == ["C-DS"]
+    assert late["recovery"] is None
+
+
+def _stask(robot: int, sent: float, finished: float | None, status: str) -> dict[str, Any]:
+    return {"task": 1, "robot": robot, "sent_at": sent, "status": status, "finished_at": finished}
+
+
+def test_a_slow_link_row_counts_the_robots_work_and_the_designed_timeouts() -> None:
+    from match_runner.drill_link_rows import slow_link_row
+
+    spec = DRILLS["slow-robot-link"]
+    base = [
+        _stask(1, 0.0, 60.0, "succeeded"),
+        _stask(2, 0.0, 20.0, "failed"),
+        _stask(2, 20.0, 150.0, "requeued"),  # its robot stopped at the end: not a length
+    ]
+    tasks = [
+        _stask(1, 0.0, 30.0, "succeeded"),
+        _stask(1, 30.0, 35.0, "requeued"),
+        _stask(1, 40.0, 100.0, "failed"),
+        _stask(2, 0.0, 120.0, "succeeded"),
+    ]
+    log = [
+        {"event": "robot lost", "robot": 1, "game_time": 34.0},  # silent, its link up
+        {"event": "robot lost", "robot": 2, "game_time": 50.0},
+        {"event": "robot link down", "robot": 1, "game_time": 150.0},  # the agent stopped
+        {"event": "robot lost", "robot": 1, "game_time": 150.1},
+    ]
+    decisions = [_decision(35.0, "requeue", 1), _decision(36.0, "stale", 1)]
+    row = slow_link_row(spec, log, decisions, tasks, _summary(40, 6, 0), _summary(48, 6, 0),
+                        base, connections=2)  # fmt: skip
+    assert row["tasks"] == {
+        "sent": 3, "succeeded": 1, "failed": 1, "requeued": 1, "baseline sent": 1,
+    }  # fmt: skip
+    assert (row["robot_lost"], row["requeues"], row["late_results_ignored"]) == (1, 1, 1)
+    assert (row["longest_task"], row["hang_bound"]) == (60.0, 90.0)
+    assert all(row["checks"].values()), row["checks"]
+    # a task that ran far longer than any of the baseline's, work only at the start, no proxy
+    hung = [_stask(1, 0.0, 100.0, "succeeded"), _stask(2, 90.0, 95.0, "succeeded")]
+    bad = slow_link_row(spec, [], [], hung, _summary(0, 4, 0), _summary(48, 6, 0), base, 0)
+    assert {k for k, ok in bad["checks"].items() if not ok} == {
+        "the link went through the delay proxy",
+        "no task of it hung",
+        "it got work throughout",
+        "exploration completed (six machines reported)",
+    }
+
+
+@pytest.mark.asyncio
+async def test_the_slow_link_points_the_robots_agent_at_the_delay_proxy(tmp_path: Path) -> None:
+    from match_runner.faults import PROXY_OFFSET, SlowLinks
+    from match_runner.match import Match
+    from match_runner.match_settings import MatchSettings, TeamEntry
+    from match_runner.sim_env import Ports
+
+    ports = Ports.offset(30000)
+    settings = MatchSettings(
+        run_dir=tmp_path, teams=(TeamEntry("Carologistics", "cyan", robots=2),), ports=ports
+    )
+    match = Match(settings)
+    slow = SlowLinks(ports, DRILLS["slow-robot-link"].fault)  # type: ignore[arg-type]
+    slow.apply(match)
+    args = match.child("agent-cyan-1").args
+    assert args[args.index("--teamserver") + 1] == f"127.0.0.1:{30000 + PROXY_OFFSET}"
+    other = match.child("agent-cyan-2").args
+    assert other[other.index("--teamserver") + 1] == f"127.0.0.1:{ports.teamservers[0]}"
+    assert slow.proxy.target == ("127.0.0.1", ports.teamservers[0]) and slow.proxy.delay == 0.2
+
+
+def test_a_link_cut_row_times_the_simulators_reconnect_from_the_link_being_possible() -> None:
+    from match_runner.drill_link_rows import link_cut_row
+    from match_runner.faults import LinkCutHook, refbox_link_proxy
+    from match_runner.sim_env import Ports
+
+    spec = DRILLS["refbox-link-loss"]
+    hook = LinkCutHook(spec.fault, refbox_link_proxy(Ports.offset(30000)))  # type: ignore[arg-type]
+    hook.crashed_at, hook.restarted_at, hook.last_game_time = 40.0, 52.0, 150.0
+    hook.cut_wall, hook.resumed_wall = DAY + 100.0, DAY + 103.0
+    sim_log = [
+        _at(10.0, event="referee box connected"),
+        _at(100.2, event="referee box lost"),
+        _at(103.8, event="referee box connected"),
+    ]
+    faulted = {**_summary(48, 6, 0), "exit_codes": {"refbox": 0, "simulator": 0}}
+    row = link_cut_row(spec, hook, sim_log, faulted, _summary(48, 6, 0))
+    assert (row["detection"], row["recovery"]) == (pytest.approx(0.2), pytest.approx(0.8))
+    assert (row["when"], row["lost"]) == (40.0, {})
+    assert all(row["checks"].values()), row["checks"]
+    # never back, the game stood still, exploration incomplete
+    hook.last_game_time = 40.0
+    bad = link_cut_row(spec, hook, sim_log[:2], _summary(30, 4, 0), _summary(48, 6, 0))
+    assert {k for k, ok in bad["checks"].items() if not ok} == {
+        "simulator link back in bound",
+        "the game went on",
+        "no process crashed",
+        "exploration completed (six machines reported)",
+    }
+    assert hook.proxy.listen == ("127.0.0.1", 30000 + 37)
+
+
+@pytest.mark.asyncio
+async def test_the_refbox_hook_notes_the_old_games_points_and_the_robots_seen_again() -> None:
+    from match_runner.faults import RefboxCrashHook
+
+    hook = RefboxCrashHook(DRILLS["refbox-restart"].fault, robots=2)  # type: ignore[arg-type]
+    match = _Match()
+    match.referee.connected = True  # type: ignore[attr-defined]
+    match.referee.connects = []  # type: ignore[attr-defined]
+    view = match.referee.view
+    view.phase, view.state, view.game_time = "EXPLORATION", "RUNNING", 0.0
+    view.points["cyan"] = 5
+    await hook.poll(match)  # type: ignore[arg-type]
+    view.game_time, view.points["cyan"] = 40.0, 27
+    view.robots = {("cyan", 1): "ACTIVE", ("cyan", 2): "ACTIVE"}
+    view.reports = {"C-BS": ("cyan", 1, 0), "M-BS": ("magenta", 1, 1), "C-DS": ("cyan", 0, 0)}
+    await hook.poll(match)  # type: ignore[arg-type]  # killed
+    assert hook.reports_at_crash == {"C-BS": (1, 0)}
+    await hook.poll(match)  # type: ignore[arg-type]  # started again at once
+    assert [a[:2] for a in match.acts] == [("crash", "refbox"), ("restart", "refbox")]
+    assert hook.points_at_crash == 27
+    await hook.poll(match)  # type: ignore[arg-type]
+    assert hook.robots_back_wall is None  # the old referee box's list: no reconnect yet
+    match.referee.connects = [time.time() + 1.0]  # type: ignore[attr-defined]
+    await hook.poll(match)  # type: ignore[arg-type]
+    assert hook.robots_back_wall is not None
+    view.points["cyan"] = 0  # the new game: the old game's points are kept
+    await hook.poll(match)  # type: ignore[arg-type]
+    assert hook.points_at_crash == 27
