@@ -9,7 +9,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from match_runner.drill_rows import _common_row, _team, _wall, _within, after
+from match_runner.cpu_wait import CpuWait
+from match_runner.drill_rows import _common_row, _team, _wall, _within, after, cpu_waited
 from match_runner.drill_specs import DrillSpec
 from match_runner.faults import LinkCutHook, RefboxCrashHook
 
@@ -36,6 +37,7 @@ def refbox_restart_row(
     final_reports: Mapping[str, tuple[str, int, int]],
     faulted: Mapping[str, Any],
     baseline: Mapping[str, Any],
+    cpu: CpuWait | None = None,
 ) -> dict[str, Any]:
     """The row of the referee box killed and restarted. Times are wall seconds: detection from
     the kill to the simulator's ``referee box lost``; each link's return from the restarted
@@ -44,7 +46,8 @@ def refbox_restart_row(
     beacons); recovery the last of the three. The game restarts with the referee box: what
     the old one had scored (``points_at_crash``) is lost; every report the old one had must
     have the same verdict in the new game at its end (``final_reports``, the referee's view:
-    name -> colour, zone state, type state)."""
+    name -> colour, zone state, type state). Each link's bound is judged less what the
+    processes waited for a CPU meanwhile (``cpu``)."""
     ready = _first_wall(after(refbox_log, hook.restarted_wall), "refbox started")
     lost = _first_wall(after(sim_log, hook.crashed_wall), "referee box lost")
     sim_back = _first_wall(after(sim_log, ready), "referee box connected")
@@ -79,10 +82,15 @@ def refbox_restart_row(
         exit_codes=codes,
     )
     bound = spec.recovery_bound
+    waits = {name: cpu_waited(cpu, ready, v) for name, v in links.items()}
+    row["cpu_wait"] = waits
     row["checks"] = {
         "referee box restarted": ready is not None,
         "the simulator noticed the lost link": lost is not None,
-        **{f"{name} link back in bound": _within(v, bound) for name, v in links.items()},
+        **{
+            f"{name} link back in bound": _within(v, bound, waits[name])
+            for name, v in links.items()
+        },
         "referee restored state and phase": bool(asked_again) and "SetGamePhase" in asked_again[0],
         # the match stops when a child dies; every child (the new referee box too) exits 0
         "no other process crashed": bool(codes) and all(c == 0 for c in codes.values()),
@@ -98,10 +106,12 @@ def link_cut_row(
     sim_log: list[dict[str, Any]],
     faulted: Mapping[str, Any],
     baseline: Mapping[str, Any],
+    cpu: CpuWait | None = None,
 ) -> dict[str, Any]:
     """The row of the simulator's referee-box link cut (the referee box up). Wall seconds:
     detection from the cut to the simulator's ``referee box lost``, recovery from the link
-    being possible again (the proxy listens) to its ``referee box connected``."""
+    being possible again (the proxy listens) to its ``referee box connected``, judged less
+    what the processes waited for a CPU meanwhile (``cpu``)."""
     lost = _first_wall(after(sim_log, hook.cut_wall), "referee box lost")
     back = _first_wall(after(sim_log, hook.resumed_wall), "referee box connected")
     recovery = _seconds(back, hook.resumed_wall)
@@ -112,6 +122,7 @@ def link_cut_row(
         detection=_seconds(lost, hook.cut_wall),
         recovery=recovery,
         last_game_time=hook.last_game_time,
+        cpu_wait=cpu_waited(cpu, hook.resumed_wall, recovery),
     )
     codes = faulted.get("exit_codes", {})
     exploration = _team(faulted, spec.color).get("exploration", {})
@@ -122,7 +133,7 @@ def link_cut_row(
     )
     row["checks"] = {
         "the simulator noticed the cut": lost is not None,
-        "simulator link back in bound": _within(recovery, spec.recovery_bound),
+        "simulator link back in bound": _within(recovery, spec.recovery_bound, row["cpu_wait"]),
         "the game went on": went_on,
         "no process crashed": bool(codes) and all(c == 0 for c in codes.values()),
         "exploration completed (six machines reported)": exploration.get("Rz") == 6,

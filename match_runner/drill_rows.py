@@ -12,6 +12,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+from match_runner.cpu_wait import CpuWait
 from match_runner.drill_specs import DrillSpec
 from match_runner.faults import CrashHook
 from match_runner.relay import RelayStats
@@ -81,8 +82,18 @@ def _team(summary: Mapping[str, Any], color: str) -> Mapping[str, Any]:
     return summary.get("teams", {}).get(color, {})  # type: ignore[no-any-return]
 
 
-def _within(value: float | None, bound: float | None) -> bool:
-    return value is not None and (bound is None or value <= bound)
+def _within(value: float | None, bound: float | None, waited: float | None = None) -> bool:
+    """``value`` came (not None) and is within ``bound``: a wall time less ``waited``, what the
+    match's processes waited for a CPU meanwhile (match_runner/cpu_wait.py)."""
+    return value is not None and (bound is None or value - (waited or 0.0) <= bound)
+
+
+def cpu_waited(cpu: CpuWait | None, start: float | None, seconds: float | None) -> float | None:
+    """What the processes waited for a CPU in the ``seconds`` after ``start`` (wall)."""
+    if cpu is None or start is None or seconds is None:
+        return None
+    waited = cpu.waited(start, start + seconds)
+    return None if waited is None else round(waited, 3)
 
 
 def robot_crash_row(
@@ -191,9 +202,11 @@ def teamserver_crash_row(
     faulted: Mapping[str, Any],
     baseline: Mapping[str, Any],
     robots: int,
+    cpu: CpuWait | None = None,
 ) -> dict[str, Any]:
     """The table row of a teamserver crash: resumed on its store, robots re-attached, no
-    machine reported twice and no product prepared twice (from the store)."""
+    machine reported twice and no product prepared twice (from the store). The re-attach bound
+    is judged less what the processes waited for a CPU meanwhile (``cpu``)."""
     color = spec.color
     since_restart = after(team_log, hook.restarted_wall)
     resumed = [
@@ -226,11 +239,12 @@ def teamserver_crash_row(
         else round(max(t - ready for t in links if t is not None), 3)
     )
     row = _common_row(spec, hook, faulted, baseline, color)
-    row.update(detection=None, recovery=reattach, resumed=bool(resumed))
+    waited = cpu_waited(cpu, ready, reattach)
+    row.update(detection=None, recovery=reattach, resumed=bool(resumed), cpu_wait=waited)
     row["checks"] = {
         "resumed its match": bool(resumed),
         "its clock went on": went_on is not None and bool(before) and went_on >= max(before),
-        "robots re-attached in bound": _within(reattach, spec.recovery_bound),
+        "robots re-attached in bound": _within(reattach, spec.recovery_bound, waited),
         "no machine reported twice": twice_reported == 0,
         "no product prepared twice": twice_prepared == 0,
     }
@@ -297,6 +311,11 @@ def table(rows: list[dict[str, Any]]) -> str:
         pts = f"{r['points_with_fault']}/{r['points_without']}"
         failed = [k for k, ok in r["checks"].items() if not ok]
         verdict = "all checks hold" if not failed else "FAILED: " + ", ".join(failed)
+        wait = r.get("cpu_wait")
+        if isinstance(wait, dict):
+            wait = max((w for w in wait.values() if w is not None), default=None)
+        if wait:  # the wall-time bounds were judged less this
+            verdict += f" (processes waited {wait:.2f} s for a CPU meanwhile)"
         lines.append(
             f"{r['drill']:24} {r['fault']:58} {_num(r['when']):>7} {_num(r['detection']):>7} "
             f"{_num(r['recovery']):>7} {pts:>9}  {r['lost'] or 'nothing'}; {verdict}"

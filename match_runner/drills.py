@@ -12,6 +12,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
+from match_runner.cpu_wait import CpuWaitHook
 from match_runner.drill_link_rows import link_cut_row, refbox_restart_row, slow_link_row
 from match_runner.drill_rows import (
     decisions,
@@ -57,7 +58,8 @@ async def run_drill(
     fault_settings = dataclasses.replace(settings, run_dir=settings.run_dir / "fault")
     if baseline is None:
         baseline = await Match(base_settings, on_progress=shown("baseline"), stop=stop).play()
-    hooks: list[MatchHook] = []
+    cpu = CpuWaitHook()  # wall-time bounds are judged less the processes' wait for a CPU
+    hooks: list[MatchHook] = [cpu]
     fault = spec.fault
     lossy: LossyChannels | None = None
     slow: SlowLinks | None = None
@@ -116,18 +118,20 @@ async def run_drill(
             tasks(base_store) if base_store.exists() else None, slow.proxy.connections,
         )  # fmt: skip
     elif cut is not None:
-        row = link_cut_row(spec, cut, log_entries(run / "simulator.log.jsonl"), faulted, baseline)
+        row = link_cut_row(
+            spec, cut, log_entries(run / "simulator.log.jsonl"), faulted, baseline, cpu.wait
+        )
     elif isinstance(hook, RefboxCrashHook):
         row = refbox_restart_row(
             spec, hook, log_entries(run / "refbox.log.jsonl"),
             log_entries(run / "simulator.log.jsonl"), match.referee.connects,
-            match.referee.restores, match.referee.view.reports, faulted, baseline,
+            match.referee.restores, match.referee.view.reports, faulted, baseline, cpu.wait,
         )  # fmt: skip
     elif spec.name.startswith("robot-crash"):
         row = robot_crash_row(
             spec, hook, team_log, decisions(store), tasks(store), faulted, baseline
         )
     else:
-        row = teamserver_crash_row(spec, hook, team_log, store, faulted, baseline, robots)
+        row = teamserver_crash_row(spec, hook, team_log, store, faulted, baseline, robots, cpu.wait)
     (settings.run_dir / "drill.json").write_text(json.dumps(row, indent=2))
     return row
