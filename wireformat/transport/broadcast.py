@@ -23,6 +23,7 @@ from wireformat.crypto import CIPHER_BY_ID
 from wireformat.errors import ProtocolError, UsageError
 from wireformat.frame import decode_datagram_v1, encode_frame_v1
 from wireformat.registry import MessageRegistry
+from wireformat.transport import report
 from wireformat.transport.common import (
     Address,
     ErrorHandler,
@@ -113,11 +114,19 @@ class BroadcastPeer(asyncio.DatagramProtocol):
         loop = asyncio.get_running_loop()
         await loop.create_datagram_endpoint(lambda: self, sock=sock)
         self._sock = sock
+        report.register(self.label, self.stats)
+
+    @property
+    def label(self) -> str:
+        """How the transport stats name this socket: ``udp:RECV_PORT``."""
+        return f"udp:{self.recv_port}"
 
     def close(self) -> None:
         if self._transport is not None:
             self._transport.close()
             self._transport = None
+        if self._sock is not None:
+            report.unregister(self.label, self.stats)
         self._sock = None
 
     def drain(self, limit: int = 1000) -> int:

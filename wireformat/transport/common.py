@@ -35,10 +35,27 @@ class TransportStats:
     received: int = 0
     sent: int = 0
     own: int = 0  # our own broadcasts heard back and not delivered (BroadcastPeer.filter_self)
+    connections: int = 0  # connections accepted (stream servers)
     errors: Counter[str] = field(default_factory=Counter)
 
     def count_error(self, error: Exception) -> None:
         self.errors[type(error).__name__] += 1
+
+    @property
+    def dropped(self) -> int:
+        """Everything refused: bad frames, broken streams, refused connections, failed handlers."""
+        return sum(self.errors.values())
+
+    def as_dict(self) -> dict[str, Any]:
+        """The counters as plain JSON values (for the ``transport stats`` log lines)."""
+        return {
+            "received": self.received,
+            "sent": self.sent,
+            "own": self.own,
+            "connections": self.connections,
+            "dropped": self.dropped,
+            "errors": dict(sorted(self.errors.items())),
+        }
 
 
 ErrorHandler = Callable[[ProtocolError, Address], None]

@@ -6,8 +6,11 @@ processes costs each side 40-45 us of CPU on uvloop against 56-66 us on asyncio'
 from __future__ import annotations
 
 import asyncio
+import contextlib
 from collections.abc import Callable, Coroutine
 from typing import Any, TypeVar
+
+from wireformat.transport import report
 
 T = TypeVar("T")
 
@@ -22,6 +25,19 @@ def loop_factory() -> Callable[[], asyncio.AbstractEventLoop] | None:
 
 
 def run(main: Coroutine[Any, Any, T]) -> T:
-    """Run ``main`` to its end on a new event loop (see the module docstring)."""
+    """Run ``main`` to its end on a new event loop (see the module docstring), writing the
+    listening sockets' counters to the log as it goes (:mod:`wireformat.transport.report`)."""
     with asyncio.Runner(loop_factory=loop_factory()) as runner:
-        return runner.run(main)
+        return runner.run(_with_reports(main, report.interval_from_environment()))
+
+
+async def _with_reports(main: Coroutine[Any, Any, T], interval: float) -> T:
+    if interval <= 0:
+        return await main
+    reporter = asyncio.get_running_loop().create_task(report.report_periodically(interval))
+    try:
+        return await main
+    finally:
+        reporter.cancel()
+        with contextlib.suppress(asyncio.CancelledError):
+            await reporter

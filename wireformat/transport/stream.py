@@ -27,6 +27,7 @@ from wireformat.codec import MessageCodec
 from wireformat.errors import ProtocolError, ResourceLimit, UsageError
 from wireformat.frame import DEFAULT_MAX_STREAM_PAYLOAD, StreamDecoder
 from wireformat.registry import MessageRegistry
+from wireformat.transport import report
 from wireformat.transport.common import (
     Address,
     ErrorHandler,
@@ -108,6 +109,7 @@ class StreamConnection(asyncio.Protocol):
         self._budget = budget if budget is not None else PartialBudget(limits.max_partial_bytes)
         self._held = 0  # what this connection counts against the budget
         self._stall_timer: asyncio.TimerHandle | None = None
+        self._failed = False  # dropped for a counted error: a discarded rest is not counted again
         self._transport: asyncio.Transport | None = None
         self._loop = asyncio.get_running_loop()
         self.closed = self._loop.create_future()
@@ -191,6 +193,7 @@ class StreamConnection(asyncio.Protocol):
 
     def _fail(self, error: ProtocolError) -> None:
         """A broken header: the stream cannot be resynchronised, so the connection goes."""
+        self._failed = True
         self.stats.count_error(error)
         self._on_error(self, error)
         self._abort()
@@ -242,6 +245,8 @@ class StreamConnection(asyncio.Protocol):
         reason = "end of file" if exc is None else str(exc) or type(exc).__name__
         if self._decoder.buffered:
             reason += f" ({self._decoder.buffered} bytes of an unfinished frame discarded)"
+            if not self._failed:  # the peer left mid-frame: that frame is dropped, and counted
+                self.stats.errors["TruncatedFrame"] += 1
         if not self.closed.done():
             self.closed.set_result(reason)
         self._on_close(self, reason)
@@ -309,6 +314,12 @@ class StreamServer:
         self.port = sock.getsockname()[1]
         loop = asyncio.get_running_loop()
         self._server = await loop.create_server(self._make_connection, sock=sock)
+        report.register(self.label, self.stats)
+
+    @property
+    def label(self) -> str:
+        """How the transport stats name this socket: ``tcp:PORT``."""
+        return f"tcp:{self.port}"
 
     def _make_connection(self) -> StreamConnection:
         return StreamConnection(
@@ -331,6 +342,7 @@ class StreamServer:
             self._on_error(error, conn.peer)
             return False
         self.connections.add(conn)
+        self.stats.connections += 1
         if self._on_connect is not None:
             self._on_connect(conn)
         return True
@@ -356,6 +368,7 @@ class StreamServer:
             conn.close()
         await self._server.wait_closed()
         self._server = None
+        report.unregister(self.label, self.stats)
 
     async def __aenter__(self) -> StreamServer:
         await self.start()
