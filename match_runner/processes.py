@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import os
 import signal
 import sys
 from dataclasses import dataclass, field
@@ -19,6 +20,7 @@ class Child:
     args: list[str]
     log_path: Path
     process: asyncio.subprocess.Process | None = None
+    env: dict[str, str] | None = None  # variables set for the child on top of ours
     _log: IO[bytes] | None = field(default=None, repr=False)
 
     async def start(self, append: bool = False) -> None:
@@ -29,8 +31,13 @@ class Child:
         self._log = self.log_path.open("ab" if append else "wb")
         # Its own session: a Ctrl-C in the terminal reaches only the runner, which then stops
         # its children in order, each with one SIGINT (a second one means "exit at once").
+        env = None if self.env is None else {**os.environ, **self.env}
         self.process = await asyncio.create_subprocess_exec(
-            *self.args, stdout=self._log, stderr=asyncio.subprocess.STDOUT, start_new_session=True
+            *self.args,
+            stdout=self._log,
+            stderr=asyncio.subprocess.STDOUT,
+            start_new_session=True,
+            env=env,
         )
 
     @property

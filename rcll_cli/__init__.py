@@ -20,6 +20,7 @@ SUBCOMMANDS: dict[str, str] = {
     "match": "match_runner.match_cli:match",
     "drill": "match_runner.drill_cli:drill",
     "relay": "match_runner.relay_cli:relay",
+    "flood": "match_runner.flood_cli:flood",
     "sweep": "match_runner.sweep_cli:sweep",
     "teamserver": "teamserver.cli:teamserver",
     "agent": "robot_agent.cli:agent",

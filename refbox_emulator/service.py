@@ -64,6 +64,11 @@ class RefboxService:
         )
         # Bad input is logged per peer: the first lines in full, then a count every 5 s.
         self.warnings = RateLimitedWarnings(lambda event, fields: log.warning(event, **fields))
+        # The engine's warnings about what it drops (a control message over UDP, a prepare on
+        # the wrong channel) come from peer input too: bounded the same way, per kind.
+        self.engine_warnings = RateLimitedWarnings(
+            lambda event, fields: log.warning(event, **_without_peer(fields))
+        )
         self.server = StreamServer(
             settings.tcp_port,
             settings.tcp_host,
@@ -133,6 +138,7 @@ class RefboxService:
             peer.close()
         await self.server.close()
         self.warnings.flush()
+        self.engine_warnings.flush()
         self.write_report()
         self._closed.set()
 
@@ -237,6 +243,8 @@ class RefboxService:
                 )
                 self.peers[channel].set_crypto(crypto)
                 log.info("team channel crypto", channel=channel.value, encrypted=crypto.enabled)
+            elif isinstance(effect, LogEntry) and effect.level == "warning":
+                self.engine_warnings.warn(effect.event, effect.event, **effect.fields)
             elif isinstance(effect, LogEntry):
                 log.log(_LEVELS.get(effect.level, 20), effect.event, **effect.fields)
 
@@ -270,6 +278,11 @@ class RefboxService:
 
 
 _LEVELS = {"debug": 10, "info": 20, "warning": 30, "error": 40}
+
+
+def _without_peer(fields: dict[str, Any]) -> dict[str, Any]:
+    """An engine warning's fields (the rate limiter adds the kind as ``peer``)."""
+    return {k: v for k, v in fields.items() if k != "peer"}
 
 
 def _seconds(t: Time_pb2.Time) -> float:

@@ -16,6 +16,8 @@ from google.protobuf.message import Message
 from teamserver.team_link import TeamLinkError
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2
 from wireformat.transport import NotConnected, Received, StreamConnection, StreamServer
+from wireformat.transport.common import format_address
+from wireformat.transport.throttle import RateLimitedWarnings
 
 log = structlog.get_logger("teamserver.robots")
 
@@ -37,6 +39,9 @@ class RobotServer:
         self.by_robot: dict[int, StreamConnection] = {}
         self.robot_of: dict[StreamConnection, int] = {}
         self.errors = 0
+        # A robot (or anyone) sending what we cannot use as fast as it can must not become as
+        # many log lines: per peer the first in full, then a count every 5 s.
+        self.warnings = RateLimitedWarnings(lambda event, fields: log.warning(event, **fields))
         self.server = StreamServer(
             port, host, on_message=self._received, on_disconnect=self._closed
         )
@@ -50,6 +55,7 @@ class RobotServer:
 
     async def close(self) -> None:
         await self.server.close()
+        self.warnings.flush()
 
     def send(self, robot: int, message: Message) -> bool:
         conn = self.by_robot.get(robot)
@@ -71,7 +77,9 @@ class RobotServer:
         if robot is None:
             if not isinstance(msg, BeaconSignal_pb2.BeaconSignal):
                 self.errors += 1
-                log.warning("message before beacon", peer=str(conn.peer), type=msg.DESCRIPTOR.name)
+                self.warnings.warn(
+                    format_address(conn.peer), "message before beacon", type=msg.DESCRIPTOR.name
+                )
                 return
             if (
                 not msg.HasField("team_color")
@@ -79,7 +87,7 @@ class RobotServer:
                 or msg.number < 1
             ):
                 self.errors += 1
-                log.warning("beacon refused", peer=str(conn.peer), number=msg.number)
+                self.warnings.warn(format_address(conn.peer), "beacon refused", number=msg.number)
                 return
             robot = msg.number
             old = self.by_robot.get(robot)
@@ -94,7 +102,7 @@ class RobotServer:
             self._on_message(robot, msg)
         except (TeamLinkError, ValueError) as error:
             self.errors += 1
-            log.warning("bad message from robot", robot=robot, error=str(error))
+            self.warnings.warn(f"robot {robot}", "bad message from robot", error=str(error))
         except Exception:  # a robot's message must never take the server down
             self.errors += 1
             log.exception("message from robot failed", robot=robot, type=msg.DESCRIPTOR.name)

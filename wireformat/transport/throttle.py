@@ -1,9 +1,12 @@
-"""Rate-limited warnings about bad input, per peer.
+"""Rate-limited warnings about bad input, per peer host.
 
 A peer that sends garbage as fast as it can must not turn into as many log lines: each peer's
 first ``burst`` warnings are written in full, then they are counted, and every ``interval``
 seconds one line says how many were left out (with the last of them). A peer that stays quiet
-for ``interval`` starts afresh. No I/O: the log call and the clock are injected.
+for ``interval`` starts afresh. Peers are grouped by host (``group``, default
+:func:`by_host`): a client that opens thousands of short TCP connections, each from a new port,
+is still one peer, so the log stays bounded however many connections it makes. No I/O: the
+log call and the clock are injected.
 """
 
 from __future__ import annotations
@@ -16,6 +19,14 @@ from typing import Any
 
 #: ``emit(event, fields)``: writes one log line.
 Emit = Callable[[str, dict[str, Any]], None]
+
+
+def by_host(peer: str) -> str:
+    """``host`` of ``host:port`` or ``[host]:port`` (anything else as it is)."""
+    host, sep, port = peer.rpartition(":")
+    if not sep or not port.isdigit() or (":" in host and not host.startswith("[")):
+        return peer
+    return host
 
 
 @dataclass
@@ -39,6 +50,7 @@ class RateLimitedWarnings:
         interval: float = 5.0,
         max_peers: int = 1024,
         clock: Callable[[], float] = time.monotonic,
+        group: Callable[[str], str] = by_host,
     ) -> None:
         if burst < 1 or interval <= 0 or max_peers < 1:
             raise ValueError("burst and max_peers must be >= 1 and interval > 0")
@@ -47,14 +59,17 @@ class RateLimitedWarnings:
         self.interval = interval
         self.max_peers = max_peers
         self._clock = clock
+        self._group = group
         self._peers: OrderedDict[str, _PeerState] = OrderedDict()
         self.total = 0  # every warning asked for, written or not
         self.written = 0  # lines actually written (full ones and summaries)
 
     def warn(self, peer: str, event: str, **fields: Any) -> None:
-        """One warning about ``peer``; written, or counted for the next summary."""
+        """One warning about ``peer``; written, or counted for the next summary (of its group)."""
         now = self._clock()
         self.total += 1
+        written_as = peer
+        peer = self._group(peer)
         state = self._peers.get(peer)
         if state is None or now - state.last_seen >= self.interval:
             if state is not None:
@@ -66,7 +81,7 @@ class RateLimitedWarnings:
         state.last_seen = now
         if state.in_burst < self.burst:
             state.in_burst += 1
-            self._write(event, {"peer": peer, **fields})
+            self._write(event, {"peer": written_as, **fields})
             if state.in_burst == self.burst:
                 state.window_start = now
             return
