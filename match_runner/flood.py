@@ -95,9 +95,11 @@ class FrameMaker:
         self.key = key
         self.classes = [self.registry.by_name(name) for name in unexpected]
         keyed = CryptoSettings(key, Cipher.AES_128_CBC) if key else CryptoSettings()
-        self.codec = MessageCodec(self.registry, keyed)
+        # the IVs' counters seeded too: a seed gives the same bytes, encrypted ones included
+        self.codec = MessageCodec(self.registry, keyed, rng.getrandbits(64))
         self.plain = MessageCodec(self.registry)
-        self.wrong = MessageCodec(self.registry, CryptoSettings(WRONG_KEY, Cipher.AES_128_CBC))
+        wrong = CryptoSettings(WRONG_KEY, Cipher.AES_128_CBC)
+        self.wrong = MessageCodec(self.registry, wrong, rng.getrandbits(64))
         kinds = [k for k in Kind if k is not Kind.PLAINTEXT or key]
         self.kinds = kinds
 
@@ -140,10 +142,15 @@ class FrameMaker:
 
     def _mutated(self) -> bytes:
         data = bytearray(self.valid())
-        lo = 8 if self.stream else 0  # on TCP the length stays: the stream goes on
+        lo = 12 if self.stream else 0
+        while len(data) <= lo:  # an empty body: nothing to flip on TCP
+            data = bytearray(self.valid())
+        # On TCP the header and the type stay: the stream goes on, and a flipped type could
+        # make a control command of it (SetTeamName, SetGamePhase) on the unauthenticated
+        # control port, which is input to obey, not to drop. Headers and types are hostile
+        # in the random, oversized and unknown-type kinds there.
         for _ in range(self.rng.randint(1, 8)):
-            i = self.rng.randrange(lo, len(data)) if len(data) > lo else lo - 1
-            data[i] ^= 1 << self.rng.randrange(8)
+            data[self.rng.randrange(lo, len(data))] ^= 1 << self.rng.randrange(8)
         return bytes(data)
 
     def _unexpected(self) -> bytes:

@@ -12,10 +12,11 @@ from wireformat import errors
 #: a stalled half-header peer is dropped by its timeout, or counted cut when it closes first
 EITHER = "ResourceLimit|TruncatedFrame"
 
-#: RSS growth of a service over its whole flood (after settling) that still counts as no leak:
-#: the allocator keeps arenas it once used, so a few MiB stay after 100,000+ frames; a leak of
-#: even 100 bytes per frame would show as more than this over six sockets.
-RSS_BOUND_KIB = 16 * 1024
+#: RSS growth of a service over its whole flood (after settling) that still counts as no leak.
+#: Measured: under 1 MiB for each service after 100,000 frames per socket (the allocator keeps
+#: some arenas it once used, the teamserver's store holds the legitimate observations). A leak
+#: of 84 bytes per frame on a single socket (100,000 frames) would already be over this.
+RSS_BOUND_KIB = 8 * 1024
 
 
 def _protocol_kinds() -> frozenset[str]:
