@@ -15,7 +15,12 @@ from match_runner.flood_run import SOCKETS, FloodSettings, run_flood
 from match_runner.flood_verdict import judge, rss_ok
 from tests.conftest import UNIT
 
-pytestmark = [pytest.mark.network, pytest.mark.timeout(600)]
+# one event loop: the services are processes, the flood's own loop does not matter
+pytestmark = [
+    pytest.mark.network,
+    pytest.mark.timeout(600),
+    pytest.mark.asyncio(loop_factories=["asyncio"]),
+]
 
 FRAMES = 100_000
 
