@@ -12,6 +12,7 @@ from pathlib import Path
 import click
 
 from match_runner.drill_cli import drill
+from match_runner.flood_cli import flood
 from match_runner.match_cli import match
 from match_runner.relay_cli import relay
 from match_runner.sim_env import EnvironmentError_, GameView, Ports, SimEnvironment, SimEnvSettings
@@ -183,6 +184,7 @@ main_group.add_command(sim)
 main_group.add_command(match)
 main_group.add_command(relay)
 main_group.add_command(drill)
+main_group.add_command(flood)
 main_group.add_command(sweep)
 
 
