@@ -205,6 +205,8 @@ class TeamRobot(Legit):
     def __init__(self, host: str, port: int, timeout: float) -> None:
         super().__init__(timeout)
         self.acked: set[int] = set()
+        self.server_time = -1.0  # game time in the teamserver's last beacon on the link
+        self.listeners: list[Callable[[], None]] = []
         self._k = 0
         self.client = StreamClient(host, port, on_message=self._on, on_connect=self._beacon)
 
@@ -225,9 +227,14 @@ class TeamRobot(Legit):
         self._send(beacon)
 
     def _on(self, received: Received) -> None:
-        if isinstance(received.message, TeamObservations_pb2.TeamLinkAck):
-            self.acked.update(received.message.observationIds)
+        msg = received.message
+        if isinstance(msg, TeamObservations_pb2.TeamLinkAck):
+            self.acked.update(msg.observationIds)
             self.notify()
+        elif isinstance(msg, BeaconSignal_pb2.BeaconSignal) and msg.number == 0:
+            self.server_time = msg.time.sec + msg.time.nsec * 1e-9
+            for listener in self.listeners:
+                listener()
 
     async def round(self) -> bool:
         self._k += 1
@@ -241,6 +248,35 @@ class TeamRobot(Legit):
 
     async def close(self) -> None:
         await self.client.close()
+
+
+class TeamserverReferee(Legit):
+    """The referee box towards a teamserver's public channel: each round a GameState whose
+    game time is 10 s on (paused, so the clock does not run by itself), until the
+    teamserver's next beacon on ``robot``'s link shows its clock moved on by as much."""
+
+    name = "referee box (GameState -> the teamserver's clock in its beacon)"
+
+    def __init__(self, peer: BroadcastPeer, robot: TeamRobot, timeout: float) -> None:
+        super().__init__(timeout)
+        self.peer, self.robot = peer, robot
+        robot.listeners.append(self.notify)
+        self._k = 0
+
+    async def round(self) -> bool:
+        self._k += 1
+        state = GameState_pb2.GameState(
+            state=GameState_pb2.GameState.PAUSED,
+            phase=GameState_pb2.GameState.PRE_GAME,
+            team_cyan=TEAM,
+            points_cyan=0,
+            points_magenta=0,
+        )
+        state.game_time.sec, state.game_time.nsec = 10 * self._k, 0
+        self.peer.send(state)
+        self.sent += 1
+        want = 10.0 * (self._k - 1)  # the first GameState sets the clock, the next move it
+        return await self.wait_for(lambda: self.robot.server_time >= want)
 
 
 class SimRobot(Legit):

@@ -2,7 +2,8 @@
 one while its legitimate clients go on, and collect what it counted and how its RSS moved.
 
 Services run one at a time, on loopback, with all ports moved by ``port_base``: the referee
-box (TCP and its three UDP channels), the teamserver (robot port), the simulator (robot port).
+box (TCP and its three UDP channels), the teamserver (robot port and public channel), the
+simulator (robot port).
 Each writes ``transport stats`` lines to its JSON log (every second here, and a last one per
 socket at shutdown); the counts compared are the last lines, written after SIGTERM.
 """
@@ -28,6 +29,7 @@ from match_runner.flood_legit import (
     RobotInfoWatch,
     SimRobot,
     TeamRobot,
+    TeamserverReferee,
 )
 from match_runner.flood_probe import rss_kib, transport_stats
 from match_runner.flood_send import Sent, expected_stall_drops, flood_tcp, flood_udp, stall
@@ -53,6 +55,12 @@ UNEXPECTED = {
     "refbox-tcp": _REFBOX_IGNORES,
     # a control message over UDP is ignored by the refbox (TCP only)
     "refbox-udp": [*_REFBOX_IGNORES, "llsf_msgs.SetGameState", "llsf_msgs.SetTeamName"],
+    # never a GameState: on the public channel that is the referee box's word (no
+    # authentication in the protocol), which the teamserver must follow
+    "teamserver-public": [
+        "llsf_msgs.RobotInfo", "llsf_msgs.VersionInfo", "llsf_msgs.BeaconSignal",
+        "llsf_msgs.OrderInfo", "llsf_msgs.SetGameState", "rcll_sim.SimSensorFrame",
+    ],
     "teamserver-robots": [
         "llsf_msgs.GameState", "llsf_msgs.MachineInfo", "rcll_team.PrsTask",
         "rcll_team.ZoneObservation", "rcll_team.TeamLinkAck", "rcll_sim.SimRobotHello",
@@ -68,6 +76,7 @@ SOCKETS = (
     "refbox-cyan",
     "refbox-magenta",
     "teamserver-robots",
+    "teamserver-public",
     "simulator-robots",
 )
 
@@ -303,13 +312,22 @@ async def _prepare(
         )  # fmt: skip
         service = _Service("teamserver", args, "teamserver ready", run_dir)
         port = ports.teamservers[0]
+        robot = TeamRobot(HOST, port, timeout)
+        # the referee box's public peer: listens where the teamserver sends its beacons
+        refbox = BroadcastPeer(HOST, 4444 + d, 4445 + d, on_message=_ignore, bind_host=HOST)
+        await refbox.start()
         targets = {
             "teamserver-robots": _Target(
-                "teamserver-robots", "tcp", port, TeamRobot(HOST, port, timeout),
+                "teamserver-robots", "tcp", port, robot,
                 FrameMaker(_fork(rng), UNEXPECTED["teamserver-robots"], stream=True),
-            )
+            ),
+            "teamserver-public": _Target(
+                "teamserver-public", "udp", 4444 + d,
+                TeamserverReferee(refbox, robot, timeout),
+                FrameMaker(_fork(rng), UNEXPECTED["teamserver-public"]),
+            ),
         }  # fmt: skip
-        return service, targets, []
+        return service, targets, [refbox.close]
     args = python_module(
         "physics_sim", "--no-refbox", "--robot-port", str(ports.robots), "--seed", "0"
     )
