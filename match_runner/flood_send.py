@@ -148,8 +148,25 @@ async def flood_tcp(
     return out
 
 
+def client_socket() -> socket.socket:
+    """A non-blocking TCP socket with SO_REUSEADDR. The flood closes first, so each of its
+    thousands of connections leaves its port in TIME_WAIT for a minute; without the flag
+    (which the TIME_WAIT entry keeps) that port could not be bound by a server meanwhile, and
+    other programs choosing ports at random would find them taken."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    sock.setblocking(False)
+    return sock
+
+
 async def _one_connection(host: str, port: int, data: bytes, timeout: float) -> None:
-    reader, writer = await asyncio.wait_for(asyncio.open_connection(host, port), timeout)
+    sock = client_socket()
+    try:
+        await asyncio.wait_for(asyncio.get_running_loop().sock_connect(sock, (host, port)), timeout)
+    except BaseException:
+        sock.close()
+        raise
+    reader, writer = await asyncio.open_connection(sock=sock)
     try:
         writer.write(data)
         await writer.drain()
@@ -190,8 +207,7 @@ async def stall(host: str, port: int, count: int) -> Stallers:
     loop = asyncio.get_running_loop()
     for i in range(count):
         kind = STALL_KINDS[i % len(STALL_KINDS)]
-        sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        sock.setblocking(False)
+        sock = client_socket()
         if kind == "never-reads":
             sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1024)
         try:

@@ -1,8 +1,8 @@
 """``rcll flood`` against the real processes: the referee box (TCP and three UDP channels), the
 teamserver (robot port, public channel) and the simulator's robot port, each flooded on
-loopback while its legitimate client goes on; every socket must count what it was sent, stay up, keep its memory and serve
-its client. The frame count per socket is FRAMES (see docs/hostile-input.md for the full
-100,000 per socket run by ``rcll flood``)."""
+loopback while its legitimate client goes on; every socket must count what it was sent, stay
+up, keep its memory and serve its client: the full 100,000 frames per socket, as ``rcll flood``
+runs by default (docs/hostile-input.md)."""
 
 from __future__ import annotations
 
