@@ -154,3 +154,19 @@ async def test_a_flood_of_100000_bad_datagrams_writes_few_log_lines(game: NetGam
     assert sum(e.get("suppressed", 0) for e in lines) + game.service.warnings.burst == 100_000
     print(f"100,000 bad datagrams in {elapsed:.2f} s -> {len(lines)} log lines")
     await assert_still_served(game)
+
+
+async def test_control_messages_over_udp_write_few_log_lines(game: NetGame) -> None:
+    """The engine's warnings about dropped input (here SetGamePhase over UDP, TCP only) are
+    rate-limited like the transport's: 10,000 of them, a handful of lines."""
+    peer = game.service.peers[Channel.PUBLIC]
+    with structlog.testing.capture_logs() as logs:
+        for _ in range(10_000):
+            peer.datagram_received(PHASE_EXPLORATION, ("127.0.0.1", 40000))
+        game.service.engine_warnings.flush()
+    lines = [e for e in logs if e["event"].startswith("TCP-only message received by UDP")]
+    assert len(lines) <= game.service.engine_warnings.burst + 3
+    assert sum(e.get("suppressed", 0) for e in lines) + game.service.engine_warnings.burst == 10_000
+    assert all("peer" not in e for e in lines)
+    assert game.box.flow.phase.name == "PRE_GAME"
+    await assert_still_served(game)
