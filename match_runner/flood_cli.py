@@ -9,7 +9,8 @@ from pathlib import Path
 
 import click
 
-from match_runner.flood_run import SOCKETS, FloodReport, FloodSettings, run_flood
+from match_runner.flood_run import FloodReport, FloodSettings, run_flood
+from match_runner.flood_services import SOCKETS
 from match_runner.flood_verdict import (
     RSS_BOUND_KIB,
     all_ok,
@@ -81,7 +82,8 @@ def table(report: FloodReport) -> str:
     type=click.IntRange(min=1),
     default=100_000,
     show_default=True,
-    help="Hostile frames per socket.",
+    help="Hostile frames per socket. Below about 20,000 a UDP flood may end before the "
+    "legitimate client's first round trip during it, and that socket fails.",
 )
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of every frame.")
 @click.option(

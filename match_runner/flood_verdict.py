@@ -6,7 +6,8 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass
 
-from match_runner.flood_run import FloodReport, ServiceResult, SocketResult
+from match_runner.flood_run import FloodReport, SocketResult
+from match_runner.flood_services import ServiceResult
 from wireformat import errors
 
 #: a stalled half-header peer is dropped by its timeout, or counted cut when it closes first

@@ -11,7 +11,8 @@ from pathlib import Path
 import pytest
 
 from match_runner.flood_cli import table
-from match_runner.flood_run import SOCKETS, FloodSettings, run_flood
+from match_runner.flood_run import FloodSettings, run_flood
+from match_runner.flood_services import SOCKETS
 from match_runner.flood_verdict import judge, rss_ok
 from tests.conftest import UNIT
 

@@ -9,8 +9,8 @@ from pathlib import Path
 
 from match_runner.flood import STREAM_ENDING, FrameMaker, Kind, predict_datagram, predict_stream
 from match_runner.flood_probe import transport_stats, udp_state
-from match_runner.flood_run import UNEXPECTED
 from match_runner.flood_send import expected_stall_drops, stream_plans
+from match_runner.flood_services import UNEXPECTED
 from match_runner.flood_verdict import EITHER, compare
 from wireformat.codec import CryptoSettings, MessageCodec
 from wireformat.crypto import Cipher
