@@ -14,6 +14,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import socket
+import struct
 import time
 from collections import Counter
 from collections.abc import Callable, Iterator
@@ -149,20 +150,37 @@ async def flood_tcp(
 
 
 def client_socket() -> socket.socket:
-    """A non-blocking TCP socket with SO_REUSEADDR. The flood closes first, so each of its
-    thousands of connections leaves its port in TIME_WAIT for a minute; without the flag
-    (which the TIME_WAIT entry keeps) that port could not be bound by a server meanwhile, and
-    other programs choosing ports at random would find them taken."""
+    """A non-blocking TCP socket with SO_REUSEADDR."""
     sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     sock.setblocking(False)
     return sock
 
 
+def reset(sock: socket.socket) -> None:
+    """Close with a reset (SO_LINGER 0), not a FIN, which would leave the port in TIME_WAIT."""
+    with contextlib.suppress(OSError):
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+    sock.close()
+
+
+#: the flood's own source address on loopback (see :func:`_one_connection`)
+FLOOD_SOURCE = "127.0.0.2"
+
+
 async def _one_connection(host: str, port: int, data: bytes, timeout: float) -> None:
+    """Send ``data`` on a new connection, half-close, read until the service closes: then the
+    service has taken in every byte. Closing first leaves the port in TIME_WAIT for a minute;
+    the connections come from 127.0.0.2 with SO_REUSEADDR, so that the thousands of them do
+    not block other programs binding 127.0.0.1 ports, or any address with SO_REUSEADDR.
+    (A reset instead of the FIN would not leave TIME_WAIT, but the referee box, writing to
+    the connection, can see the reset before it has read what came before it.)"""
+    loop = asyncio.get_running_loop()
     sock = client_socket()
+    if host == "127.0.0.1":
+        sock.bind((FLOOD_SOURCE, 0))
     try:
-        await asyncio.wait_for(asyncio.get_running_loop().sock_connect(sock, (host, port)), timeout)
+        await asyncio.wait_for(loop.sock_connect(sock, (host, port)), timeout)
     except BaseException:
         sock.close()
         raise
@@ -194,7 +212,7 @@ class Stallers:
 
     def close(self) -> None:
         for _, sock in self.sockets:
-            sock.close()
+            reset(sock)
         self.sockets.clear()
 
 
