@@ -55,7 +55,7 @@ def table(report: FloodReport) -> str:
             f"  RSS         {_mib(r.rss_before)} -> {_mib(r.rss_after)} MiB "
             f"({(r.rss_after - r.rss_before) / 1024:+.1f})",
             f"  legit       {r.legit.name}: {rounds.ok['during']} during, {rounds.ok['after']}"
-            f" after, {rounds.failed} failed",
+            f" after, {rounds.failed} failed, slowest {rounds.slowest:.2f} s",
         ]
         lines += [f"  problem     {p}" for p in verdict.problems]
     for s in report.services:
@@ -127,9 +127,10 @@ def table(report: FloodReport) -> str:
 @click.option(
     "--round-timeout",
     type=click.FloatRange(min=0, min_open=True),
-    default=5.0,
+    default=30.0,
     show_default=True,
-    help="Seconds a legitimate round trip may take before it counts as failed.",
+    help="Seconds a legitimate round trip may go unanswered before it counts as failed "
+    "(a liveness bound; the slowest answered one is printed).",
 )
 def flood(
     frames: int,

@@ -39,8 +39,11 @@ class Rounds:
     """Round trips by phase of the flood: ``before``, ``during``, ``after``."""
 
     ok: dict[str, int] = field(default_factory=lambda: {"before": 0, "during": 0, "after": 0})
+    #: rounds not answered within the client's timeout (a liveness bound, not a speed limit)
     failed: int = 0
     phase: str = "before"
+    #: the slowest answered round trip (wall seconds), printed: it depends on the machine's load
+    slowest: float = 0.0
 
 
 class Legit:
@@ -74,12 +77,14 @@ class Legit:
 
     async def _loop(self) -> None:
         while True:
+            started = time.monotonic()
             try:
                 ok = await self.round()
             except (NotConnected, OSError):
                 ok = False
             if ok:
                 self.rounds.ok[self.rounds.phase] += 1
+                self.rounds.slowest = max(self.rounds.slowest, time.monotonic() - started)
             else:
                 self.rounds.failed += 1
             await asyncio.sleep(self.period)

@@ -46,7 +46,7 @@ class FloodSettings:
     stallers: int = 200
     stall_seconds: float = 12.0  # over the 10 s partial-frame timeout of every stream server
     settle: float = 3.0
-    round_timeout: float = 5.0
+    round_timeout: float = 30.0
     startup_timeout: float = 30.0
 
 
@@ -150,12 +150,12 @@ async def _flood_one(
         result.sent = await flood_tcp(target.maker, HOST, target.port, settings.frames, step)
         stallers = await stall(HOST, target.port, settings.stallers)
         result.stallers = stallers.counts
+        # those that connected (a connect the kernel did not complete in time is none)
+        expected = expected_stall_drops(stallers.kinds, MAX_CONNECTIONS - 1)
         progress(f"{target.name}: {len(stallers.sockets)} stalling peers", 0, 0)
         await asyncio.sleep(settings.stall_seconds)
         stallers.close()
-        result.sent.expected.add(
-            expected_stall_drops(result.stallers, settings.stallers, MAX_CONNECTIONS - 1)
-        )
+        result.sent.expected.add(expected)
     result.rss_after = rss_kib(service.pid)
     result.alive_after = service.child.running
     legit.rounds.phase = "after"

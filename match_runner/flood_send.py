@@ -17,7 +17,7 @@ import socket
 import struct
 import time
 from collections import Counter
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 
 from match_runner.flood import (
@@ -210,6 +210,11 @@ class Stallers:
     def counts(self) -> Counter[str]:
         return Counter(kind for kind, _ in self.sockets)
 
+    @property
+    def kinds(self) -> list[str]:
+        """The kind of each staller, in the order they connected."""
+        return [kind for kind, _ in self.sockets]
+
     def close(self) -> None:
         for _, sock in self.sockets:
             reset(sock)
@@ -217,6 +222,8 @@ class Stallers:
 
 
 STALL_KINDS = ("silent", "half-header", "never-reads")
+#: seconds a stalling peer's connect may take; one that does not connect is not a staller
+STALL_CONNECT_TIMEOUT = 2.0
 
 
 async def stall(host: str, port: int, count: int) -> Stallers:
@@ -229,25 +236,25 @@ async def stall(host: str, port: int, count: int) -> Stallers:
         if kind == "never-reads":
             sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1024)
         try:
-            await loop.sock_connect(sock, (host, port))
+            await asyncio.wait_for(loop.sock_connect(sock, (host, port)), STALL_CONNECT_TIMEOUT)
             if kind == "half-header":
                 await loop.sock_sendall(sock, bytes([2, 0, 0, 0]))
-        except OSError:
+        except (OSError, TimeoutError):  # a full accept queue: the kernel retries for minutes
             sock.close()
             continue
         out.sockets.append((kind, sock))
     return out
 
 
-def expected_stall_drops(stallers: Counter[str], count: int, room: int) -> Prediction:
-    """What a stream server with ``room`` free connection slots counts for ``count``
-    stallers opened in :data:`STALL_KINDS` order: the ones over the cap are refused, the
-    accepted half-header ones are dropped (timed out, or cut when closed)."""
-    accepted = min(count, room)
-    half = sum(1 for i in range(accepted) if STALL_KINDS[i % len(STALL_KINDS)] == "half-header")
+def expected_stall_drops(kinds: Sequence[str], room: int) -> Prediction:
+    """What a stream server with ``room`` free connection slots counts for the stallers that
+    connected, of ``kinds`` in the order they connected: the ones over the cap are refused,
+    the accepted half-header ones are dropped (timed out, or cut when closed)."""
+    accepted = kinds[:room]
+    half = sum(1 for kind in accepted if kind == "half-header")
     drops: Counter[str] = Counter()
-    if count > accepted:
-        drops["ResourceLimit"] += count - accepted
+    if len(kinds) > len(accepted):
+        drops["ResourceLimit"] += len(kinds) - len(accepted)
     if half:
         drops["ResourceLimit|TruncatedFrame"] += half
     return Prediction(0, drops)

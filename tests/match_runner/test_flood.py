@@ -34,7 +34,7 @@ async def test_every_socket_holds_under_a_flood(tmp_path: Path) -> None:
         port_base=7340,
         stallers=200,
         stall_seconds=12.0,  # over the services' 10 s partial-frame timeout
-        round_timeout=5 * UNIT,
+        round_timeout=60 * UNIT,  # liveness only: every round must be answered
         startup_timeout=30 * UNIT,
     )
     report = await run_flood(settings, lambda name, done, total: None)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from match_runner.flood import STREAM_ENDING, FrameMaker, Kind, predict_datagram, predict_stream
 from match_runner.flood_probe import transport_stats, udp_state
-from match_runner.flood_send import expected_stall_drops, stream_plans
+from match_runner.flood_send import STALL_KINDS, expected_stall_drops, stream_plans
 from match_runner.flood_services import UNEXPECTED
 from match_runner.flood_verdict import EITHER, compare
 from wireformat.codec import CryptoSettings, MessageCodec
@@ -87,9 +87,14 @@ def test_a_prediction_does_not_depend_on_how_the_bytes_arrive() -> None:
 
 
 def test_stalling_peers_over_the_cap_are_refused() -> None:
-    p = expected_stall_drops(Counter(), 200, 127)
+    in_turn = [STALL_KINDS[i % 3] for i in range(200)]
+    p = expected_stall_drops(in_turn, 127)
     assert p.drops == {"ResourceLimit": 73, EITHER: 42}  # 127 accepted, every third half
-    assert expected_stall_drops(Counter(), 6, 127).drops == {EITHER: 2}
+    assert expected_stall_drops(in_turn[:6], 127).drops == {EITHER: 2}
+    # one that did not connect is no staller: the kinds are those that did, in their order
+    assert expected_stall_drops(["silent", "never-reads", "half-header"], 2).drops == {
+        "ResourceLimit": 1
+    }
 
 
 def test_compare_allows_either_kind_for_the_half_headers() -> None:

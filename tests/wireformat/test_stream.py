@@ -235,3 +235,46 @@ async def test_client_closing_its_socket_is_reported_as_end_of_file() -> None:
         writer.close()
         await eventually(lambda: seen.disconnects == ["end of file"])
         assert server.connections == set()
+
+
+BIG = team_name("x" * 60_000)  # about 60 kB a frame: a few fill any socket buffer
+
+
+async def test_closing_a_server_does_not_wait_for_a_peer_that_never_reads() -> None:
+    seen = Recorder()
+    server = seen.server()
+    await server.start()
+    stalled = socket.create_connection(("127.0.0.1", server.port))
+    stalled.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+    try:
+        await eventually(lambda: len(seen.connects) == 1)
+        conn = seen.connects[0]
+        for _ in range(100):  # 6 MB: far more than the kernel buffers, well under the drop limit
+            conn.send(BIG)
+        await asyncio.wait_for(server.close(), 10 * UNIT)  # liveness; before: forever
+        assert conn.closed.done() and not conn.is_open
+    finally:
+        stalled.close()
+
+
+async def test_closing_a_client_does_not_wait_for_a_server_that_never_reads() -> None:
+    accepted: list[socket.socket] = []
+    listener = socket.socket()
+    listener.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)  # inherited by the accepted
+    listener.bind(("127.0.0.1", 0))
+    listener.listen()
+    port = listener.getsockname()[1]
+    client = StreamClient("127.0.0.1", port, on_message=lambda r: None)
+    await client.start()
+    try:
+        await client.wait_connected(5 * UNIT)
+        peer, _ = listener.accept()  # accepted, never read
+        accepted.append(peer)
+        for _ in range(200):  # 12 MB: far more than the kernel buffers, under the drop limit
+            client.send(BIG)
+        await asyncio.wait_for(client.close(), 10 * UNIT)
+        assert not client.connected
+    finally:
+        for s in accepted:
+            s.close()
+        listener.close()

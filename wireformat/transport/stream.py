@@ -42,6 +42,9 @@ logger = logging.getLogger("wireformat.transport")
 
 #: A connection whose unsent output exceeds this is too slow to keep up and is dropped.
 MAX_WRITE_BUFFER = 16 * 1024 * 1024
+#: Seconds a closing connection may take to hand its unsent output to a peer that does not
+#: read; then it is cut (a close must not wait forever on a stalled peer).
+CLOSE_GRACE = 0.5
 
 
 @dataclass(frozen=True)
@@ -151,8 +154,27 @@ class StreamConnection(asyncio.Protocol):
             self._transport.abort()
 
     def close(self) -> None:
+        """Close once the unsent output is written (see ``close_within`` for a bound)."""
         if self._transport is not None:
             self._transport.close()
+
+    def abort(self) -> None:
+        """Close at once; unsent output is discarded."""
+        if self._transport is not None:
+            self._transport.abort()
+
+    async def close_within(self, grace: float = CLOSE_GRACE) -> None:
+        """Close, and cut the connection if its unsent output is not written within ``grace``
+        seconds (a peer that does not read); returns once it is closed."""
+        if self._transport is None and not self.closed.done():
+            return  # never connected
+        self.close()
+        try:
+            await asyncio.wait_for(asyncio.shield(self.closed), grace)
+        except TimeoutError:
+            self.abort()
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(asyncio.shield(self.closed), grace)
 
     # -- asyncio protocol ------------------------------------------------------------------
     def connection_made(self, transport: asyncio.BaseTransport) -> None:
@@ -364,8 +386,7 @@ class StreamServer:
         if self._server is None:
             return
         self._server.close()
-        for conn in list(self.connections):
-            conn.close()
+        await asyncio.gather(*(conn.close_within() for conn in list(self.connections)))
         await self._server.wait_closed()
         self._server = None
         report.unregister(self.label, self.stats)
@@ -464,9 +485,8 @@ class StreamClient:
                 await self._task
             self._task = None
         if self._conn is not None:
-            self._conn.close()
             with contextlib.suppress(asyncio.CancelledError):
-                await self._conn.closed
+                await self._conn.close_within()
             self._conn = None
 
     async def __aenter__(self) -> StreamClient:
