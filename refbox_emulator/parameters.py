@@ -124,7 +124,7 @@ def generate_parameters(rng: random.Random) -> GameParameters:
     down = draw_down_periods(rng)
     return GameParameters(
         zones=zones,
-        cyan_yaw_deg=draw_yaws(rng),
+        cyan_yaw_deg=draw_yaws(rng, zones),
         light_codes=light_codes,
         type_strings=type_strings,
         rs_colors=rs_colors,

@@ -1,10 +1,23 @@
 """Machine placement (rules-2016.md section 2.1) and the emulator's metric machine poses.
 
-The 2016 refbox assigns a zone per machine only. As a documented emulator extension, every
-machine also gets a metric pose for the simulator: the zone centre, a yaw that is a multiple
-of 45 degrees (drawn per cyan machine), and for each magenta machine the mirror pose of its
-cyan namesake (x -> -x, yaw -> 180 deg - yaw; field_model.mirror_pose). Because the zones are
-mirrored too, the mirrored pose is the centre of the magenta machine's zone.
+The 2016 refbox assigns a zone per machine only; the referee puts the machine anywhere in its
+zone, in any orientation (rules-2016.md 1.3). As a documented emulator extension, every machine
+also gets a metric pose for the simulator, placed as a referee would, so that a robot can serve
+both faces:
+
+* a yaw that is a multiple of 45 degrees, drawn per cyan machine among the yaws that *fit*
+  its zone (below); the magenta machine gets the mirror pose of its cyan namesake (x -> -x,
+  yaw -> 180 deg - yaw; field_model.mirror_pose), which fits the mirror zone by symmetry;
+* the zone centre, moved inwards just as far as needed (at most ``MAX_SHIFT``) so that in front
+  of the input and the output face there is room for a robot: a disc of ``ROBOT_RADIUS`` whose
+  centre stands ``SERVE_DISTANCE`` from the face must stay ``EDGE_MARGIN`` inside the field's
+  edges (the walls). The footprint always stays inside the zone.
+
+A yaw fits a zone if such a position exists. In the inner zones every yaw fits at the centre;
+at the field's edges a face pointing at the wall does not fit, and a diagonal one fits with a
+few centimetres of shift. Before this rule, zone centres with any yaw could leave a cap
+station's input 0.58 m from a wall, where no robot can stand (seed 1). A fixture's yaw that
+does not fit (only possible by hand) keeps the zone centre.
 """
 
 from __future__ import annotations
@@ -12,7 +25,19 @@ from __future__ import annotations
 import math
 import random
 
-from field_model import Pose2D, Team, counterpart, mirror_pose, mirror_zone, zone_center
+from field_model import (
+    FIELD_X,
+    FIELD_Y,
+    MACHINE_DEPTH,
+    MACHINE_WIDTH,
+    Pose2D,
+    Team,
+    counterpart,
+    mirror_pose,
+    mirror_zone,
+    zone_bounds,
+    zone_center,
+)
 from field_model.geometry import normalize_angle
 
 PAIRS: tuple[str, ...] = ("BS", "DS", "RS1", "RS2", "CS1", "CS2")
@@ -55,23 +80,85 @@ def place_machines(rng: random.Random) -> dict[str, int]:
     return placement
 
 
-def draw_yaws(rng: random.Random) -> dict[str, float]:
-    """A yaw (degrees, multiple of 45) per cyan machine; the magenta ones follow by mirroring."""
-    return {machine_name(Team.CYAN, pair): 45.0 * rng.randrange(8) for pair in PAIRS}
+YAWS_DEG: tuple[float, ...] = tuple(45.0 * k for k in range(8))
+SERVE_DISTANCE = 0.55  # face to robot centre where a robot stands to serve a face
+ROBOT_RADIUS = 0.23
+EDGE_MARGIN = 0.1  # between that robot and the field's edge (the robots' planner keeps 0.1)
+MAX_SHIFT = 0.1  # how far a machine may move from its zone centre, per axis
+_FACE_TO_ROBOT = MACHINE_DEPTH / 2 + SERVE_DISTANCE  # machine centre to the serving robot
+_ROOM = ROBOT_RADIUS + EDGE_MARGIN
+
+
+def _axis_range(
+    centre: float,
+    zone: tuple[float, float],
+    field: tuple[float, float],
+    extent: float,
+    reach: float,
+) -> tuple[float, float] | None:
+    """Where on one axis a machine centre may stand: footprint (half-``extent``) inside the
+    zone, serving robots (``reach`` from the centre, both ways) ``_ROOM`` inside the field,
+    at most ``MAX_SHIFT`` from the zone centre; None if nowhere."""
+    lo = max(zone[0] + extent, field[0] + _ROOM + reach, centre - MAX_SHIFT)
+    hi = min(zone[1] - extent, field[1] - _ROOM - reach, centre + MAX_SHIFT)
+    return (lo, hi) if lo <= hi + 1e-9 else None
+
+
+def fit_pose(zone: int, yaw_deg: float) -> Pose2D | None:
+    """The pose nearest the zone centre with room to serve both faces, or None if ``yaw_deg``
+    does not fit the zone (module docstring)."""
+    yaw = normalize_angle(math.radians(yaw_deg))
+    c, s = abs(math.cos(yaw)), abs(math.sin(yaw))
+    x0, x1, y0, y1 = zone_bounds(zone)
+    cx, cy = zone_center(zone)
+    hd, hw = MACHINE_DEPTH / 2, MACHINE_WIDTH / 2
+    xs = _axis_range(cx, (x0, x1), FIELD_X, hd * c + hw * s, _FACE_TO_ROBOT * c)
+    ys = _axis_range(cy, (y0, y1), FIELD_Y, hd * s + hw * c, _FACE_TO_ROBOT * s)
+    if xs is None or ys is None:
+        return None
+    return Pose2D(min(max(cx, xs[0]), xs[1]), min(max(cy, ys[0]), ys[1]), yaw)
+
+
+def fitting_yaws(zone: int) -> list[float]:
+    """The yaws (degrees, of ``YAWS_DEG``) that fit a zone."""
+    return [yaw for yaw in YAWS_DEG if fit_pose(zone, yaw) is not None]
+
+
+def draw_yaws(rng: random.Random, zones: dict[str, int]) -> dict[str, float]:
+    """A yaw per cyan machine, uniform among those that fit its zone; the magenta ones follow
+    by mirroring."""
+    yaws: dict[str, float] = {}
+    for pair in PAIRS:
+        cyan = machine_name(Team.CYAN, pair)
+        choices = fitting_yaws(zones[cyan])
+        yaws[cyan] = choices[rng.randrange(len(choices))]
+    return yaws
 
 
 def machine_poses(zones: dict[str, int], cyan_yaw_deg: dict[str, float]) -> dict[str, Pose2D]:
-    """Metric pose of every machine: zone centre and yaw for cyan, mirror pose for magenta.
+    """Metric pose of every machine: the fitted pose (or, for a yaw that does not fit, the zone
+    centre) for cyan, its mirror pose for magenta.
 
     A magenta machine whose zone is not the mirror of its namesake's (possible only with a
-    hand-written fixture) still gets its own zone centre, with the mirrored yaw.
+    hand-written fixture) gets the pose fitted to its own zone with the mirrored yaw.
     """
     poses: dict[str, Pose2D] = {}
     for pair in PAIRS:
         cyan, magenta = machine_name(Team.CYAN, pair), machine_name(Team.MAGENTA, pair)
-        x, y = zone_center(zones[cyan])
-        pose = Pose2D(x, y, normalize_angle(math.radians(cyan_yaw_deg.get(cyan, 0.0))))
+        yaw_deg = cyan_yaw_deg.get(cyan, 0.0)
+        pose = _pose_in(zones[cyan], yaw_deg)
         poses[cyan] = pose
-        mx, my = zone_center(zones[magenta])
-        poses[magenta] = Pose2D(mx, my, mirror_pose(pose).yaw)
+        mirrored = mirror_pose(pose)
+        if zones[magenta] == mirror_zone(zones[cyan]):
+            poses[magenta] = mirrored
+        else:
+            poses[magenta] = _pose_in(zones[magenta], math.degrees(mirrored.yaw))
     return poses
+
+
+def _pose_in(zone: int, yaw_deg: float) -> Pose2D:
+    fitted = fit_pose(zone, yaw_deg)
+    if fitted is not None:
+        return fitted
+    x, y = zone_center(zone)
+    return Pose2D(x, y, normalize_angle(math.radians(yaw_deg)))

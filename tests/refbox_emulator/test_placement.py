@@ -9,15 +9,27 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from field_model import (
+    MACHINE_DEPTH,
     MACHINE_NAMES,
+    MACHINE_WIDTH,
+    Pose2D,
     Team,
     counterpart,
     machine_team,
     mirror_zone,
-    zone_of,
+    zone_bounds,
+    zone_center,
     zone_team,
 )
-from refbox_emulator.placement import PAIRS, draw_yaws, machine_poses, place_machines
+from refbox_emulator.placement import (
+    PAIRS,
+    YAWS_DEG,
+    draw_yaws,
+    fit_pose,
+    fitting_yaws,
+    machine_poses,
+    place_machines,
+)
 
 seeds = st.integers(min_value=0, max_value=2**32 - 1)
 
@@ -50,14 +62,40 @@ def test_placement_is_reproducible_and_varies_with_the_seed() -> None:
     assert len(fields) > 10
 
 
+def _serving_spots(pose: Pose2D) -> list[tuple[float, float]]:
+    """Where a robot stands to serve the input (local +x) and the output face (local -x)."""
+    reach = MACHINE_DEPTH / 2 + 0.55
+    return [
+        (pose.x + sign * reach * math.cos(pose.yaw), pose.y + sign * reach * math.sin(pose.yaw))
+        for sign in (1.0, -1.0)
+    ]
+
+
+def _corners(pose: Pose2D) -> list[tuple[float, float]]:
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    return [
+        (pose.x + dx * c - dy * s, pose.y + dx * s + dy * c)
+        for dx in (MACHINE_DEPTH / 2, -MACHINE_DEPTH / 2)
+        for dy in (MACHINE_WIDTH / 2, -MACHINE_WIDTH / 2)
+    ]
+
+
 @settings(deadline=None)
 @given(seeds)
-def test_poses_are_zone_centres_with_45_degree_yaw_mirrored(seed: int) -> None:
+def test_poses_leave_room_to_serve_both_faces_and_mirror(seed: int) -> None:
     rng = random.Random(seed)
     zones = place_machines(rng)
-    poses = machine_poses(zones, draw_yaws(rng))
+    poses = machine_poses(zones, draw_yaws(rng, zones))
+    room = 0.23 + 0.1  # robot radius and the margin to the field's edge
     for name, pose in poses.items():
-        assert zone_of(pose.x, pose.y) == zones[name]
+        x0, x1, y0, y1 = zone_bounds(zones[name])
+        for cx, cy in _corners(pose):  # the footprint stays in the zone
+            assert x0 - 1e-9 <= cx <= x1 + 1e-9 and y0 - 1e-9 <= cy <= y1 + 1e-9, name
+        for sx, sy in _serving_spots(pose):  # a robot fits in front of either face
+            assert -6 + room - 1e-9 <= sx <= 6 - room + 1e-9, (name, pose)
+            assert room - 1e-9 <= sy <= 6 - room + 1e-9, (name, pose)
+        zx, zy = zone_center(zones[name])
+        assert abs(pose.x - zx) <= 0.1 + 1e-9 and abs(pose.y - zy) <= 0.1 + 1e-9
         steps = math.degrees(pose.yaw) / 45
         assert abs(steps - round(steps)) < 1e-9
     for pair in PAIRS:
@@ -65,6 +103,29 @@ def test_poses_are_zone_centres_with_45_degree_yaw_mirrored(seed: int) -> None:
         assert (magenta.x, magenta.y) == (-cyan.x, cyan.y)
         assert math.isclose(math.cos(magenta.yaw), -math.cos(cyan.yaw), abs_tol=1e-9)
         assert math.isclose(math.sin(magenta.yaw), math.sin(cyan.yaw), abs_tol=1e-9)
+
+
+def test_a_face_never_points_at_the_wall_of_an_edge_zone() -> None:
+    assert fitting_yaws(4) == [0.0, 45.0, 135.0, 180.0, 225.0, 315.0]  # far edge: not 90, 270
+    assert fitting_yaws(1) == fitting_yaws(4)  # near edge
+    assert fitting_yaws(6) == list(YAWS_DEG)  # an inner zone: every yaw, at the centre
+    assert fit_pose(6, 90.0) == Pose2D(3.0, 2.25, math.pi / 2)
+    assert fit_pose(4, 90.0) is None
+    corner = fit_pose(9, 0.0)  # the cyan BS's zone: moved 5.5 cm off the side wall
+    assert corner is not None and math.isclose(corner.x, 4.945) and corner.y == 0.75
+
+
+def test_every_fitting_yaw_is_drawn_and_no_other() -> None:
+    zones = {"C-BS": 9, "C-DS": 4, "C-RS1": 2, "C-RS2": 3, "C-CS1": 6, "C-CS2": 7}
+    drawn = [draw_yaws(random.Random(seed), zones) for seed in range(200)]
+    assert {d["C-DS"] for d in drawn} == set(fitting_yaws(4))
+    assert {d["C-CS1"] for d in drawn} == set(YAWS_DEG)
+
+
+def test_a_fixture_yaw_that_does_not_fit_keeps_the_zone_centre() -> None:
+    zones = place_machines(random.Random(1))
+    poses = machine_poses(zones, {"C-DS": 90.0})  # Z4 at the far wall: 90 does not fit
+    assert (poses["C-DS"].x, poses["C-DS"].y) == zone_center(4)
 
 
 def test_fixture_yaw_is_used_for_cyan_and_mirrored_for_magenta() -> None:
