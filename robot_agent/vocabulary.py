@@ -11,7 +11,8 @@ Skills (``act(name, *args)``):
 * ``align(machine, point, stage)`` -- the alignment controller (``AlignStage``) in front of a
   station point (``field_model.StationPoint``).
 * ``gripper(action, machine, point)`` -- ``GripAction`` at a station point; the result is
-  what the gripper holds afterwards.
+  what the gripper holds afterwards; a pick that found the point empty fails with the reason
+  ``NOTHING_THERE``.
 * ``prepare_machine(machine, instruction)`` -- send a PrepareMachine; ``instruction`` is a
   tuple such as ``("BS", Side.OUTPUT, BaseColor.RED)``, ``("RS", RingColor.BLUE)``,
   ``("CS", "RETRIEVE_CAP")`` or ``("DS", gate)``.
@@ -25,6 +26,8 @@ Facts and evaluable predicates/functions the plans read:
 * ``(holding workpiece)`` -- the gripper holds a workpiece.
 * ``(machine_state machine state)`` -- a ``field_model.MachineState`` value per machine.
 * ``(machines_reported)`` -- the referee box acknowledged the machine report.
+* ``(shelf_empty machine point)`` -- the robot took the cap carrier of that shelf place, or
+  found none there (the plans' own memory; the station refills its shelf once all are empty).
 * predicate ``(waypoint_exists waypoint)`` -- the way-point is known (section 6.3.7).
 * predicate ``(facing_machine machine)`` -- a tag of that machine is in view right now.
 * function ``(zone_of_waypoint waypoint zone)`` -- the zone of a way-point (section 6.3.8).
@@ -57,6 +60,9 @@ FACING_MACHINE = "facing_machine"
 ZONE_OF_WAYPOINT = "zone_of_waypoint"
 MACHINE_IN_ZONE = "machine_in_zone"
 BELIEVED_ZONE = "believed_zone"
+SHELF_EMPTY = "shelf_empty"
+
+NOTHING_THERE = "NOTHING_THERE"  # the gripper skill's reason for a pick at an empty point
 
 
 class AlignStage(enum.IntEnum):

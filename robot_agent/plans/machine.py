@@ -36,6 +36,7 @@ from robot_agent.vocabulary import (
     FACING_MACHINE,
     GRIPPER,
     LOOK_AROUND,
+    NOTHING_THERE,
     RUNNING,
     WAYPOINT_EXISTS,
     AlignStage,
@@ -107,8 +108,8 @@ def grip_here(b: Bindings) -> Body:
             gripped = close
             break
         gripped = yield act(GRIPPER, ACTION, MACHINE, POINT, timeout=GRIP_TIMEOUT)
-        if gripped:
-            break
+        if gripped or gripped.reason.endswith(NOTHING_THERE):
+            break  # a pick within tolerance that found nothing finds nothing the second time
         yield act(ALIGN, MACHINE, POINT, AlignStage.SAFE_DISTANCE, timeout=ALIGN_TIMEOUT)
     backed = yield act(ALIGN, MACHINE, POINT, AlignStage.SAFE_DISTANCE, timeout=ALIGN_TIMEOUT)
     what = f"{b[ACTION]} at {b[MACHINE]} {b[POINT].name}"

@@ -20,8 +20,10 @@ from robot_agent.executive import (
     Var,
     achieve,
     act,
+    assert_,
     failure,
     plan,
+    retract,
     success,
     test,
     wait,
@@ -29,7 +31,14 @@ from robot_agent.executive import (
 from robot_agent.plans.task import TaskKind
 from robot_agent.plans.timing import PREPARE_TIMEOUT, READY_TIMEOUT
 from robot_agent.plans.variables import MACHINE, RETRIES, TASK, WORKPIECE
-from robot_agent.vocabulary import HOLDING, MACHINE_STATE, PREPARE_MACHINE, GripAction
+from robot_agent.vocabulary import (
+    HOLDING,
+    MACHINE_STATE,
+    NOTHING_THERE,
+    PREPARE_MACHINE,
+    SHELF_EMPTY,
+    GripAction,
+)
 
 BASE = Var[BaseColor | None]("BASE")
 INSTRUCTION = Var[tuple[Hashable, ...]]("INSTRUCTION")
@@ -125,19 +134,31 @@ def get_workpiece(b: Bindings) -> Body:
 @plan(achieve("perform", TaskKind.PREPARE_CAP, TASK))
 def prepare_cap(b: Bindings) -> Body:
     """Task: take a cap carrier from the cap station's shelf (left, middle, right, whichever
-    holds one), prepare the station to retrieve the cap, put the carrier on the input and wait
-    until the cap is buffered. The capless base stays at the output for a dispose task."""
+    holds one; places this robot emptied or found empty are skipped until all three are, when
+    the station has refilled them), prepare the station to retrieve the cap, put the carrier
+    on the input and wait until the cap is buffered. The capless base stays at the output for a
+    dispose task."""
     task = b[TASK]
     station = task.station
     holding = yield test(HOLDING, WORKPIECE)
     if holding:
         return failure("already holding a workpiece")
-    picked: Outcome = failure("no shelf place tried")
+    places = []  # the shelf places not known to be empty, in shelf order
     for point in SHELF_POINTS:
+        if not (yield test(SHELF_EMPTY, station, point)):
+            places.append(point)
+    if not places:  # all three taken: the station has refilled its shelf
+        for point in SHELF_POINTS:
+            yield retract(SHELF_EMPTY, station, point)
+        places = list(SHELF_POINTS)
+    picked: Outcome = failure("no shelf place tried")
+    for point in places:
         aligned = yield achieve("align", station, Side.INPUT, point, task.retries)
         if not aligned:
             return failure(aligned.reason)
         picked = yield achieve("grip_here", GripAction.PICK, station, point)
+        if picked or picked.reason.endswith(NOTHING_THERE):
+            yield assert_(SHELF_EMPTY, station, point)  # taken now, or another robot took it
         if picked:
             break
     if not picked:

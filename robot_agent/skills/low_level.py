@@ -32,7 +32,7 @@ from robot_agent.skills.motion import Velocity
 from robot_agent.skills.navigation.grid import OccupancyGrid, known_map
 from robot_agent.skills.navigation.navigator import WaypointNavigation
 from robot_agent.skills.scan import LaserScan
-from robot_agent.skills.waypoints import WaypointTable
+from robot_agent.skills.waypoints import ZONE_REACH, WaypointTable
 from robot_agent.vocabulary import (
     ALIGN,
     BELIEVED_ZONE,
@@ -46,6 +46,7 @@ from robot_agent.vocabulary import (
     ZONE_OF_WAYPOINT,
     AlignStage,
     GripAction,
+    parse_zone_waypoint,
 )
 
 _Law = Callable[[Pose2D, "LaserScan | None", float], tuple[Velocity, SkillState]]
@@ -167,7 +168,15 @@ class LowLevel:
         if goal is None:
             raise ValueError(f"unknown way-point {name}")
         nav = WaypointNavigation(goal, self.known_map)
-        return _Driving(self, lambda pose, scan, t: nav.step(pose, scan, t))
+        zone = parse_zone_waypoint(str(name))
+
+        def drive(pose: Pose2D, scan: LaserScan | None, t: float) -> tuple[Velocity, SkillState]:
+            near = math.hypot(goal.x - pose.x, goal.y - pose.y) <= ZONE_REACH
+            if zone is not None and near and self.machines.in_zone(zone):
+                return Velocity.zero(), SkillState.success()  # there: its machine is in sight
+            return nav.step(pose, scan, t)
+
+        return _Driving(self, drive)
 
     def _look_around(self, args: tuple[Hashable, ...], now: float) -> _Driving:
         turned = [0.0, math.nan]  # angle turned so far, last yaw

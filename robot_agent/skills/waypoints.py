@@ -19,6 +19,10 @@ from robot_agent.skills.zones import zone_of_point
 from robot_agent.vocabulary import parse_machine_waypoint, parse_zone_waypoint
 
 SAFE_DISTANCE = 0.55  # face to robot centre; equals AlignmentGains.safe_distance
+ZONE_REACH = 0.9
+"""m: a move to a zone's way-point (its centre) ends this near it once a machine was seen in
+the zone: the centre is where that machine stands (a robot drove 60 s for a zone centre next
+to the machine it was sent to find)."""
 
 
 @dataclass(frozen=True, slots=True)

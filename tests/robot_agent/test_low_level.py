@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from field_model import Pose2D, Side, StationPoint, Team
+from field_model import Pose2D, Side, StationPoint, Team, zone_center
 from robot_agent.executive import (
     ROBOT_POSE,
     FactDatabase,
@@ -116,3 +116,23 @@ def test_bound_skills_refuse_bad_arguments_and_drive_the_robot() -> None:
         grip_results=[GripResult(command.seq, GripOutcome.SUCCEEDED, holding=3)],
     )
     assert table.poll(call, 10.0).result == 3
+
+
+def test_a_move_to_a_zone_ends_near_its_centre_once_its_machine_is_in_sight() -> None:
+    """The zone's centre is where its machine stands: near it, with the machine seen, the robot
+    is there (in a match a robot drove 60 s for a zone centre beside the machine it looked for)."""
+    low = LowLevel(Team.CYAN)
+    table = low.bind(SkillTable())
+    cx, cy = zone_center(6)
+    near = Pose2D(cx - 0.8, cy, 0.0)
+    low.perceive(1.0, near)
+    call = table.start("move_to_waypoint", ("Z6",), 1.0)
+    assert table.poll(call, 1.0).status is SkillStatus.RUNNING  # no machine seen yet: drive on
+    robot = facing(MACHINE, Side.INPUT, 1.0)
+    low.perceive(2.0, robot, tags=[sighting(robot, "C-RS1", MACHINE, Side.INPUT)])
+    assert low.machines.in_zone(6) == ["C-RS1"]
+    low.perceive(3.0, Pose2D(cx - 1.2, cy, 0.0))
+    assert table.poll(call, 3.0).status is SkillStatus.RUNNING  # seen, but not near enough
+    low.perceive(4.0, near)
+    assert table.poll(call, 4.0).status is SkillStatus.SUCCESS
+    assert low.drive.vx == 0.0 and low.drive.vy == 0.0

@@ -270,6 +270,33 @@ def test_prepare_cap_takes_a_carrier_from_the_first_shelf_place_that_holds_one()
     assert robot.executive.database.facts(HOLDING) == []
 
 
+def test_a_pick_that_found_the_place_empty_is_not_tried_again() -> None:
+    robot = FakeRobot(
+        machines=MACHINES, seen={"C-CS1"}, empty_shelf_points={StationPoint.SHELF_LEFT}
+    )
+    robot.run(RobotTask(1, TaskKind.PREPARE_CAP, machine="C-CS1"))
+    picks = [g[2] for g in robot.calls("gripper") if g[0] is GripAction.PICK]
+    assert picks == [StationPoint.SHELF_LEFT, StationPoint.SHELF_MIDDLE]
+
+
+def test_prepare_cap_skips_the_places_it_emptied_until_the_shelf_is_refilled() -> None:
+    robot = FakeRobot(
+        machines=MACHINES, seen={"C-CS1"}, empty_shelf_points={StationPoint.SHELF_LEFT}
+    )
+    for task_id in (1, 2, 3):
+        done = robot.run(RobotTask(task_id, TaskKind.PREPARE_CAP, machine="C-CS1"))
+        assert done.status is Status.SUCCESS
+    picks = [g[2] for g in robot.calls("gripper") if g[0] is GripAction.PICK]
+    left, middle, right = (
+        StationPoint.SHELF_LEFT,
+        StationPoint.SHELF_MIDDLE,
+        StationPoint.SHELF_RIGHT,
+    )
+    # 1: left is empty, middle taken; 2: right, the only place not known empty; 3: all three
+    # known empty, so the station has refilled: from the left again
+    assert picks == [left, middle, right, left, middle]
+
+
 def test_mount_a_ring_on_the_held_workpiece() -> None:
     robot = FakeRobot(machines=MACHINES, seen={"C-RS1"}, holding=True)
     done = robot.run(RobotTask(1, TaskKind.MOUNT_RING, machine="C-RS1", ring_color=RingColor.BLUE))
