@@ -8,10 +8,13 @@ both faces:
 * a yaw that is a multiple of 45 degrees, drawn per cyan machine among the yaws that *fit*
   its zone (below); the magenta machine gets the mirror pose of its cyan namesake (x -> -x,
   yaw -> 180 deg - yaw; field_model.mirror_pose), which fits the mirror zone by symmetry;
+  the yaws of all six are drawn again until a robot can drive from the insertion areas to
+  the front of every face (``refbox_emulator.reachability``: two machines turned towards each
+  other in neighbouring zones can wall in a face);
 * the zone centre, moved inwards just as far as needed (at most ``MAX_SHIFT``) so that in front
-  of the input and the output face there is room for a robot: a disc of ``ROBOT_RADIUS`` whose
-  centre stands ``SERVE_DISTANCE`` from the face must stay ``EDGE_MARGIN`` inside the field's
-  edges (the walls). The footprint always stays inside the zone.
+  of the input and the output face there is room for a robot: its centre, ``SERVE_DISTANCE``
+  from the face, must stay ``EDGE_ROOM`` inside the field's edges (the walls). The footprint
+  always stays inside the zone.
 
 A yaw fits a zone if such a position exists. In the inner zones every yaw fits at the centre;
 at the field's edges a face pointing at the wall does not fit, and a diagonal one fits with a
@@ -39,6 +42,7 @@ from field_model import (
     zone_center,
 )
 from field_model.geometry import normalize_angle
+from refbox_emulator.reachability import EDGE_ROOM, SERVE_DISTANCE, unreachable_faces
 
 PAIRS: tuple[str, ...] = ("BS", "DS", "RS1", "RS2", "CS1", "CS2")
 """Short machine names; C-X and M-X form the pair X."""
@@ -81,12 +85,8 @@ def place_machines(rng: random.Random) -> dict[str, int]:
 
 
 YAWS_DEG: tuple[float, ...] = tuple(45.0 * k for k in range(8))
-SERVE_DISTANCE = 0.55  # face to robot centre where a robot stands to serve a face
-ROBOT_RADIUS = 0.23
-EDGE_MARGIN = 0.1  # between that robot and the field's edge (the robots' planner keeps 0.1)
-MAX_SHIFT = 0.1  # how far a machine may move from its zone centre, per axis
+MAX_SHIFT = 0.15  # how far a machine may move from its zone centre, per axis
 _FACE_TO_ROBOT = MACHINE_DEPTH / 2 + SERVE_DISTANCE  # machine centre to the serving robot
-_ROOM = ROBOT_RADIUS + EDGE_MARGIN
 
 
 def _axis_range(
@@ -97,10 +97,10 @@ def _axis_range(
     reach: float,
 ) -> tuple[float, float] | None:
     """Where on one axis a machine centre may stand: footprint (half-``extent``) inside the
-    zone, serving robots (``reach`` from the centre, both ways) ``_ROOM`` inside the field,
+    zone, serving robots (``reach`` from the centre, both ways) ``EDGE_ROOM`` inside the field,
     at most ``MAX_SHIFT`` from the zone centre; None if nowhere."""
-    lo = max(zone[0] + extent, field[0] + _ROOM + reach, centre - MAX_SHIFT)
-    hi = min(zone[1] - extent, field[1] - _ROOM - reach, centre + MAX_SHIFT)
+    lo = max(zone[0] + extent, field[0] + EDGE_ROOM + reach, centre - MAX_SHIFT)
+    hi = min(zone[1] - extent, field[1] - EDGE_ROOM - reach, centre + MAX_SHIFT)
     return (lo, hi) if lo <= hi + 1e-9 else None
 
 
@@ -124,15 +124,23 @@ def fitting_yaws(zone: int) -> list[float]:
     return [yaw for yaw in YAWS_DEG if fit_pose(zone, yaw) is not None]
 
 
+MAX_DRAWS = 1000  # yaw draws before a field is given up on (1,000 seeds needed at most 65)
+
+
 def draw_yaws(rng: random.Random, zones: dict[str, int]) -> dict[str, float]:
-    """A yaw per cyan machine, uniform among those that fit its zone; the magenta ones follow
-    by mirroring."""
-    yaws: dict[str, float] = {}
-    for pair in PAIRS:
-        cyan = machine_name(Team.CYAN, pair)
-        choices = fitting_yaws(zones[cyan])
-        yaws[cyan] = choices[rng.randrange(len(choices))]
-    return yaws
+    """A yaw per cyan machine, uniform among those that fit its zone (the magenta ones follow
+    by mirroring), drawn again until a robot can reach every face of every machine from the
+    insertion areas (``reachability``); ValueError if no draw of ``MAX_DRAWS`` does."""
+    for _ in range(MAX_DRAWS):
+        yaws: dict[str, float] = {}
+        for pair in PAIRS:
+            cyan = machine_name(Team.CYAN, pair)
+            choices = fitting_yaws(zones[cyan])
+            yaws[cyan] = choices[rng.randrange(len(choices))]
+        blocked = unreachable_faces(machine_poses(zones, yaws))
+        if not blocked:
+            return yaws
+    raise ValueError(f"no yaws in {MAX_DRAWS} draws leave every face reachable: {blocked}")
 
 
 def machine_poses(zones: dict[str, int], cyan_yaw_deg: dict[str, float]) -> dict[str, Pose2D]:

@@ -215,8 +215,8 @@ def test_production_messages_bursts_and_content() -> None:
     assert len(full.machines) == 12
     bs = next(m for m in full.machines if m.name == "M-BS")
     assert [(light.color, light.state) for light in bs.lights] == [(0, 0), (1, 0), (2, 1)]
-    # Z21's centre moved 5.5 cm off the side wall (yaw 0: room for a robot at the face)
-    assert (bs.pose.x, bs.pose.y) == (pytest.approx(-4.945, abs=1e-6), 0.75)
+    # Z21's centre moved 8.5 cm off the side wall (yaw 0: room for a robot at the face)
+    assert (bs.pose.x, bs.pose.y) == (pytest.approx(-4.915, abs=1e-6), 0.75)
     rings = g.sent(RingInfo_pb2.RingInfo, Channel.CYAN)[-1]
     assert {(r.ring_color, r.raw_material) for r in rings.rings} == {(1, 2), (2, 1), (3, 0), (4, 0)}
 

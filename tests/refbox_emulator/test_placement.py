@@ -86,7 +86,7 @@ def test_poses_leave_room_to_serve_both_faces_and_mirror(seed: int) -> None:
     rng = random.Random(seed)
     zones = place_machines(rng)
     poses = machine_poses(zones, draw_yaws(rng, zones))
-    room = 0.23 + 0.1  # robot radius and the margin to the field's edge
+    room = 0.23 + 0.13  # robot radius and the margin the robots' planner keeps to an edge
     for name, pose in poses.items():
         x0, x1, y0, y1 = zone_bounds(zones[name])
         for cx, cy in _corners(pose):  # the footprint stays in the zone
@@ -95,7 +95,7 @@ def test_poses_leave_room_to_serve_both_faces_and_mirror(seed: int) -> None:
             assert -6 + room - 1e-9 <= sx <= 6 - room + 1e-9, (name, pose)
             assert room - 1e-9 <= sy <= 6 - room + 1e-9, (name, pose)
         zx, zy = zone_center(zones[name])
-        assert abs(pose.x - zx) <= 0.1 + 1e-9 and abs(pose.y - zy) <= 0.1 + 1e-9
+        assert abs(pose.x - zx) <= 0.15 + 1e-9 and abs(pose.y - zy) <= 0.15 + 1e-9
         steps = math.degrees(pose.yaw) / 45
         assert abs(steps - round(steps)) < 1e-9
     for pair in PAIRS:
@@ -111,14 +111,18 @@ def test_a_face_never_points_at_the_wall_of_an_edge_zone() -> None:
     assert fitting_yaws(6) == list(YAWS_DEG)  # an inner zone: every yaw, at the centre
     assert fit_pose(6, 90.0) == Pose2D(3.0, 2.25, math.pi / 2)
     assert fit_pose(4, 90.0) is None
-    corner = fit_pose(9, 0.0)  # the cyan BS's zone: moved 5.5 cm off the side wall
-    assert corner is not None and math.isclose(corner.x, 4.945) and corner.y == 0.75
+    corner = fit_pose(9, 0.0)  # the cyan BS's zone: moved 8.5 cm off the side wall
+    assert corner is not None and math.isclose(corner.x, 4.915) and corner.y == 0.75
 
 
 def test_every_fitting_yaw_is_drawn_and_no_other() -> None:
-    zones = {"C-BS": 9, "C-DS": 4, "C-RS1": 2, "C-RS2": 3, "C-CS1": 6, "C-CS2": 7}
+    cyan = {"C-BS": 9, "C-DS": 4, "C-RS1": 2, "C-RS2": 3, "C-CS1": 6, "C-CS2": 7}
+    zones = cyan | {counterpart(n): mirror_zone(z) for n, z in cyan.items()}
     drawn = [draw_yaws(random.Random(seed), zones) for seed in range(200)]
-    assert {d["C-DS"] for d in drawn} == set(fitting_yaws(4))
+    # the draws that leave a face walled in are drawn again: a subset, but most of them
+    assert (
+        set(fitting_yaws(4)) >= {d["C-DS"] for d in drawn} and len({d["C-DS"] for d in drawn}) >= 5
+    )
     assert {d["C-CS1"] for d in drawn} == set(YAWS_DEG)
 
 
