@@ -1,14 +1,14 @@
 """Can a robot serve every machine of a layout? The check a referee makes before a game.
 
 The emulator places machines itself (rules-2016.md 1.3 leaves poses to the referee), so it
-also checks, as a referee would by eye, that a robot can drive from the insertion areas to the
-spot in front of every face of every machine: on a 5 cm grid of the field and both insertion
-areas, a robot centre needs ``EDGE_ROOM`` to the field's edge (the robots' own planner keeps
-0.23 m of body, 0.1 m of clearance and half a cell) and ``MACHINE_ROOM`` to every machine
-footprint (4 cm more: a robot knows a machine's pose only as well as it measured it), and all
-serving spots (``SERVE_DISTANCE`` in front of each face) must lie in the free space connected
-to the insertion areas. Two machines in neighbouring zones, each turned 45 degrees, can leave
-a pocket whose way in is narrower than that: seed 3 put a base station's output there.
+also checks, as a referee would by eye, that a robot can drive from any start spot to every
+other one and to the spot in front of every face of every machine (``SERVE_DISTANCE`` from
+the face). On a 5 cm grid of the field and both insertion areas, a robot centre needs
+``EDGE_ROOM`` to the field's edge (the robots' own planner keeps 0.23 m of body, 0.1 m of
+clearance and half a cell) and ``MACHINE_ROOM`` to every machine footprint (4 cm more: a robot
+knows a machine's pose only as well as it measured it). Two machines in neighbouring zones,
+each turned 45 degrees, can leave a pocket whose way in is narrower than that: seed 3 put a
+base station's output there, and no robot of either team delivered a product.
 
 Pure computation (numpy, OpenCV's connected components): no I/O.
 """
@@ -22,7 +22,16 @@ from collections.abc import Iterable
 import numpy as np
 import numpy.typing as npt
 
-from field_model import FIELD_X, FIELD_Y, MACHINE_DEPTH, MACHINE_WIDTH, Pose2D, Team, insertion_area
+from field_model import (
+    FIELD_X,
+    FIELD_Y,
+    MACHINE_DEPTH,
+    MACHINE_WIDTH,
+    Pose2D,
+    Team,
+    insertion_area,
+    start_positions,
+)
 
 RESOLUTION = 0.05  # m per cell
 EDGE_ROOM = 0.36  # m from a robot's centre to the field's edge it may drive along
@@ -104,18 +113,22 @@ def _flood(free: Mask, seeds: Mask) -> Mask:
 
 
 def unreachable_faces(poses: dict[str, Pose2D]) -> list[str]:
-    """The faces (``C-BS output``) no robot can reach from the insertion areas; [] if all."""
+    """The faces (``C-BS output``) and robot start spots (``C-START2``) not connected, for a
+    robot, with the first cyan start spot; [] if every one is."""
     free, x, y = _free(poses.values())
-    seeds = np.zeros_like(free)
-    for team in Team:
-        seeds |= _inside(x, y, insertion_area(team))
-    reached = _flood(free, seeds)
     x0, y0 = x[0, 0], y[0, 0]
-    bad: list[str] = []
+
+    def cell(px: float, py: float) -> tuple[int, int]:
+        return round((py - y0) / RESOLUTION), round((px - x0) / RESOLUTION)
+
+    wanted: list[tuple[str, tuple[int, int]]] = []
+    for team in Team:
+        for k, spot in enumerate(start_positions(team), start=1):
+            wanted.append((f"{team.prefix}-START{k}", cell(spot.x, spot.y)))
     for name, pose in sorted(poses.items()):
         for face, (sx, sy) in zip(("input", "output"), serving_spots(pose), strict=True):
-            i, j = round((sy - y0) / RESOLUTION), round((sx - x0) / RESOLUTION)
-            inside = 0 <= i < free.shape[0] and 0 <= j < free.shape[1]
-            if not (inside and reached[i, j]):
-                bad.append(f"{name} {face}")
-    return bad
+            wanted.append((f"{name} {face}", cell(sx, sy)))
+    seeds = np.zeros_like(free)
+    seeds[wanted[0][1]] = True
+    reached = _flood(free, seeds)
+    return [name for name, (i, j) in wanted if not reached[i, j]]

@@ -51,3 +51,12 @@ def test_every_drawn_field_leaves_every_face_reachable() -> None:
         rng = random.Random(seed)
         zones = place_machines(rng)
         assert unreachable_faces(machine_poses(zones, draw_yaws(rng, zones))) == [], seed
+
+
+def test_start_spots_walled_in_by_machines_are_named() -> None:
+    """Two machines across the mouth of the cyan insertion area: its robots cannot get out."""
+    mouth = {"C-BS": Pose2D(4.0, 0.45, math.pi / 2), "C-RS1": Pose2D(5.4, 0.45, math.pi / 2)}
+    # seen from the first cyan start spot, shut in with the other two: everything outside
+    assert unreachable_faces(mouth) == [
+        "M-START1", "M-START2", "M-START3", "C-BS input", "C-RS1 input"
+    ]  # fmt: skip
