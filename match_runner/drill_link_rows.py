@@ -10,7 +10,14 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from match_runner.cpu_wait import CpuWait
-from match_runner.drill_rows import _common_row, _team, _wall, _within, after, cpu_waited
+from match_runner.drill_rows import (
+    after,
+    common_row,
+    cpu_waited,
+    team_summary,
+    wall_time,
+    within_bound,
+)
 from match_runner.drill_specs import DrillSpec
 from match_runner.faults import LinkCutHook, RefboxCrashHook
 
@@ -19,7 +26,7 @@ def _first_wall(entries: Sequence[Mapping[str, Any]], event: str) -> float | Non
     """The wall time of the first entry of ``event``."""
     for e in entries:
         if e.get("event") == event and "timestamp" in e:
-            return _wall(e["timestamp"])
+            return wall_time(e["timestamp"])
     return None
 
 
@@ -66,10 +73,10 @@ def refbox_restart_row(
         if (zone and final_reports.get(name, ("", 0, 0))[1] != zone)
         or (kind and final_reports.get(name, ("", 0, 0))[2] != kind)
     )
-    row = _common_row(spec, hook, faulted, baseline, spec.color)
+    row = common_row(spec, hook, faulted, baseline, spec.color)
     if hook.points_at_crash:
         row["lost"]["points of the old game"] = hook.points_at_crash
-    exploration = _team(faulted, spec.color).get("exploration", {})
+    exploration = team_summary(faulted, spec.color).get("exploration", {})
     codes = faulted.get("exit_codes", {})
     row.update(
         detection=_seconds(lost, hook.crashed_wall),
@@ -88,7 +95,7 @@ def refbox_restart_row(
         "referee box restarted": ready is not None,
         "the simulator noticed the lost link": lost is not None,
         **{
-            f"{name} link back in bound": _within(v, bound, waits[name])
+            f"{name} link back in bound": within_bound(v, bound, waits[name])
             for name, v in links.items()
         },
         "referee restored state and phase": bool(asked_again) and "SetGamePhase" in asked_again[0],
@@ -115,7 +122,7 @@ def link_cut_row(
     lost = _first_wall(after(sim_log, hook.cut_wall), "referee box lost")
     back = _first_wall(after(sim_log, hook.resumed_wall), "referee box connected")
     recovery = _seconds(back, hook.resumed_wall)
-    row = _common_row(spec, None, faulted, baseline, spec.color)
+    row = common_row(spec, None, faulted, baseline, spec.color)
     row.update(
         when=hook.crashed_at,
         restarted=hook.restarted_at,
@@ -125,7 +132,7 @@ def link_cut_row(
         cpu_wait=cpu_waited(cpu, hook.resumed_wall, recovery),
     )
     codes = faulted.get("exit_codes", {})
-    exploration = _team(faulted, spec.color).get("exploration", {})
+    exploration = team_summary(faulted, spec.color).get("exploration", {})
     went_on = (
         hook.last_game_time is not None
         and hook.crashed_at is not None
@@ -133,7 +140,9 @@ def link_cut_row(
     )
     row["checks"] = {
         "the simulator noticed the cut": lost is not None,
-        "simulator link back in bound": _within(recovery, spec.recovery_bound, row["cpu_wait"]),
+        "simulator link back in bound": within_bound(
+            recovery, spec.recovery_bound, row["cpu_wait"]
+        ),
         "the game went on": went_on,
         "no process crashed": bool(codes) and all(c == 0 for c in codes.values()),
         "exploration completed (six machines reported)": exploration.get("Rz") == 6,
@@ -198,7 +207,7 @@ def slow_link_row(
     bound = None if baseline_tasks is None else _longest(baseline_tasks) + HANG_MARGIN
     mine = [d for d in team_decisions if d["robot"] == robot]
     lost = _lost_by_silence(team_log, robot)
-    row = _common_row(spec, None, faulted, baseline, spec.color)
+    row = common_row(spec, None, faulted, baseline, spec.color)
     base_own = [t for t in baseline_tasks or [] if t["robot"] == robot]
     row.update(
         detection=None,
@@ -217,7 +226,7 @@ def slow_link_row(
         late_results_ignored=sum(1 for d in mine if d["kind"] == "stale"),
         proxy_connections=connections,
     )
-    exploration = _team(faulted, spec.color).get("exploration", {})
+    exploration = team_summary(faulted, spec.color).get("exploration", {})
     row["checks"] = {
         "the link went through the delay proxy": connections > 0,
         "the slow robot finished tasks": bool(ended),

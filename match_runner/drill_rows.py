@@ -53,10 +53,10 @@ def after(entries: Iterable[Mapping[str, Any]], wall: float | None) -> list[Mapp
     """The log entries written at or after the wall time ``wall`` (None: none)."""
     if wall is None:
         return []
-    return [e for e in entries if "timestamp" in e and _wall(e["timestamp"]) >= wall]
+    return [e for e in entries if "timestamp" in e and wall_time(e["timestamp"]) >= wall]
 
 
-def _wall(stamp: str) -> float:
+def wall_time(stamp: str) -> float:
     return datetime.datetime.fromisoformat(stamp).timestamp()
 
 
@@ -78,11 +78,11 @@ def _since(t: float | None, start: float | None) -> float | None:
     return None if t is None or start is None else round(t - start, 3)
 
 
-def _team(summary: Mapping[str, Any], color: str) -> Mapping[str, Any]:
+def team_summary(summary: Mapping[str, Any], color: str) -> Mapping[str, Any]:
     return summary.get("teams", {}).get(color, {})  # type: ignore[no-any-return]
 
 
-def _within(value: float | None, bound: float | None, waited: float | None = None) -> bool:
+def within_bound(value: float | None, bound: float | None, waited: float | None = None) -> bool:
     """``value`` came (not None) and is within ``bound``: a wall time less ``waited``, what the
     match's processes waited for a CPU meanwhile (match_runner/cpu_wait.py)."""
     return value is not None and (bound is None or value - (waited or 0.0) <= bound)
@@ -134,7 +134,7 @@ def robot_crash_row(
     rejoined = [e for e in since_restart if e.get("game_time") is not None
                 and attached is not None and e["game_time"] >= attached]  # fmt: skip
     work = _first(rejoined, event="task", robot=robot)
-    row = _common_row(spec, hook, faulted, baseline, color)
+    row = common_row(spec, hook, faulted, baseline, color)
     recovery = _since(requeued, t0) if held else None
     row.update(
         detection=_since(detected, t0),
@@ -145,12 +145,12 @@ def robot_crash_row(
     )
     checks = {
         "detected": detected is not None,
-        "re-queued in bound": not held or _within(recovery, spec.recovery_bound),
+        "re-queued in bound": not held or within_bound(recovery, spec.recovery_bound),
         "re-joined and got work": hook.restarted_at is None or work is not None,
     }
     if hook.fault.phase == "exploration":
         checks["all six machines reported"] = (
-            _team(faulted, color).get("exploration", {}).get("Rz") == 6
+            team_summary(faulted, color).get("exploration", {}).get("Rz") == 6
         )
     row["checks"] = checks
     return row
@@ -167,14 +167,14 @@ def _held_task(team_tasks: list[dict[str, Any]], robot: int, at: float) -> bool:
     )
 
 
-def _common_row(
+def common_row(
     spec: DrillSpec,
     hook: CrashHook | None,
     faulted: Mapping[str, Any],
     baseline: Mapping[str, Any],
     color: str,
 ) -> dict[str, Any]:
-    with_fault, without = _team(faulted, color), _team(baseline, color)
+    with_fault, without = team_summary(faulted, color), team_summary(baseline, color)
     lost = {
         key: without.get("exploration", {}).get(key, 0)
         - with_fault.get("exploration", {}).get(key, 0)
@@ -212,11 +212,11 @@ def teamserver_crash_row(
     resumed = [
         e for e in since_restart if e.get("event") == "teamserver ready" and e.get("resumed")
     ]
-    ready = _wall(resumed[0]["timestamp"]) if resumed else None
+    ready = wall_time(resumed[0]["timestamp"]) if resumed else None
     # wall seconds from the restarted teamserver being ready to each robot's link (a robot's
     # beacon on its link attaches it; a resumed robot is not logged as attached again)
     links = [
-        next((_wall(e["timestamp"]) for e in after(since_restart, ready)
+        next((wall_time(e["timestamp"]) for e in after(since_restart, ready)
               if e.get("event") == "robot link up" and e.get("robot") == n), None)
         for n in range(1, robots + 1)
     ]  # fmt: skip
@@ -238,13 +238,13 @@ def teamserver_crash_row(
         if ready is None or any(t is None for t in links)
         else round(max(t - ready for t in links if t is not None), 3)
     )
-    row = _common_row(spec, hook, faulted, baseline, color)
+    row = common_row(spec, hook, faulted, baseline, color)
     waited = cpu_waited(cpu, ready, reattach)
     row.update(detection=None, recovery=reattach, resumed=bool(resumed), cpu_wait=waited)
     row["checks"] = {
         "resumed its match": bool(resumed),
         "its clock went on": went_on is not None and bool(before) and went_on >= max(before),
-        "robots re-attached in bound": _within(reattach, spec.recovery_bound, waited),
+        "robots re-attached in bound": within_bound(reattach, spec.recovery_bound, waited),
         "no machine reported twice": twice_reported == 0,
         "no product prepared twice": twice_prepared == 0,
     }
@@ -281,8 +281,8 @@ def lossy_row(
         )]  # fmt: skip
     judged = [state for t, state in sent if t < end - PREPARE_GRACE]
     prepares, took = len(judged), sum(1 for state in judged if state is not None)
-    row = _common_row(spec, None, faulted, baseline, spec.color)
-    exploration = _team(faulted, spec.color).get("exploration", {})
+    row = common_row(spec, None, faulted, baseline, spec.color)
+    exploration = team_summary(faulted, spec.color).get("exploration", {})
     row.update(
         detection=None,
         recovery=None,

@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 
 from match_runner.cpu_wait import CpuWait, process_wait
-from match_runner.drill_rows import _within, cpu_waited
+from match_runner.drill_rows import cpu_waited, within_bound
 
 
 def _thread(proc: Path, pid: int, tid: int, wait_ns: int) -> None:
@@ -47,9 +47,9 @@ def test_a_window_takes_the_samples_around_it_and_an_ended_process_keeps_its_wai
 
 
 def test_a_wall_time_bound_is_judged_less_the_wait() -> None:
-    assert _within(4.0, 5.0) and not _within(6.0, 5.0)
-    assert _within(6.0, 5.0, waited=1.5) and not _within(7.0, 5.0, waited=1.5)
-    assert not _within(None, 5.0, waited=10.0)  # a link that never came back is no recovery
+    assert within_bound(4.0, 5.0) and not within_bound(6.0, 5.0)
+    assert within_bound(6.0, 5.0, waited=1.5) and not within_bound(7.0, 5.0, waited=1.5)
+    assert not within_bound(None, 5.0, waited=10.0)  # a link that never came back is no recovery
     assert cpu_waited(None, 1.0, 2.0) is None
     cpu = CpuWait(samples=[(0.0, 1.0), (3.0, 2.5)])
     assert cpu_waited(cpu, 0.0, 3.0) == 1.5
