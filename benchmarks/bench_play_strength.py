@@ -188,10 +188,14 @@ def aggregate(all_results: list[list[TeamResult]]) -> None:
             f"all {sorted(r.exploration for r in baseline)}"
         )
         tt, bt = median([r.total for r in tuned]), median([r.total for r in baseline])
+        capped = t_med == b_med == EXPLORATION_TARGET
         print(
             f"tuned vs random: exploration median {t_med} vs {b_med} "
-            f"({'beats' if t_med > b_med else 'does NOT beat'}); total median {tt} vs {bt}; "
-            f"all six reported at median {median_reported(tuned)} vs {median_reported(baseline)}"
+            f"({'beats' if t_med > b_med else 'does NOT beat'}"
+            f"{': both at the phase maximum' if capped else ''}); "
+            f"total median {tt} vs {bt} ({'beats' if tt > bt else 'does NOT beat'}; both teams "
+            f"play the same production scheduler); all six reported at median "
+            f"{median_reported(tuned)} vs {median_reported(baseline)}"
         )
     else:
         print("tuned vs random: no random team played (--random-team none)")
