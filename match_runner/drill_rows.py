@@ -134,6 +134,8 @@ def robot_crash_row(
     rejoined = [e for e in since_restart if e.get("game_time") is not None
                 and attached is not None and e["game_time"] >= attached]  # fmt: skip
     work = _first(rejoined, event="task", robot=robot)
+    # a robot that re-joins when the team has nothing left to do (exploration done) gets none
+    work_left = _first(rejoined, event="task") is not None
     row = common_row(spec, hook, faulted, baseline, color)
     recovery = _since(requeued, t0) if held else None
     row.update(
@@ -142,11 +144,13 @@ def robot_crash_row(
         task_held=held,
         rejoined=_since(attached, t_restart),
         work_after_rejoin=_since(work, t_restart),
+        work_left=work_left,
     )
     checks = {
         "detected": detected is not None,
         "re-queued in bound": not held or within_bound(recovery, spec.recovery_bound),
-        "re-joined and got work": hook.restarted_at is None or work is not None,
+        "re-joined and got work": hook.restarted_at is None
+        or (attached is not None and (work is not None or not work_left)),
     }
     if hook.fault.phase == "exploration":
         checks["all six machines reported"] = (

@@ -126,6 +126,17 @@ def test_a_robot_crash_row_times_detection_requeue_and_rejoin() -> None:
     row = robot_crash_row(spec, hook, log, [], done, _summary(48, 6, 6), _summary(48, 6, 6))
     assert row["task_held"] is False and row["recovery"] is None
     assert row["checks"]["re-queued in bound"] is True
+    # re-joined when nothing was left to do: no robot got a task after it, which is no failure;
+    # re-joined while others got tasks and it got none is one
+    idle = [e for e in log if e.get("event") != "task"]
+    row = robot_crash_row(spec, hook, idle, decisions, held, _summary(48, 6, 6), _summary(48, 6, 6))
+    assert row["work_left"] is False and row["checks"]["re-joined and got work"] is True
+    others = [e for e in log if not (e.get("event") == "task" and e["robot"] == 1)]
+    others.append(_at(133.0, event="task", robot=3, game_time=74.0))
+    row = robot_crash_row(
+        spec, hook, others, decisions, held, _summary(48, 6, 6), _summary(48, 6, 6)
+    )
+    assert row["work_left"] is True and row["checks"]["re-joined and got work"] is False
     # never noticed
     quiet = [e for e in log if e.get("robot") != 1 or e["game_time"] < 40]
     row = robot_crash_row(spec, hook, quiet, [], held, _summary(48, 6, 6), _summary(48, 6, 6))
