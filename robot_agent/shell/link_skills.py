@@ -19,7 +19,7 @@ from __future__ import annotations
 from collections.abc import Callable, Hashable
 from typing import TYPE_CHECKING, Protocol
 
-from field_model import MachineState
+from field_model import MachineState, MachineType, machine_type
 from robot_agent.executive import SkillState
 from robot_agent.shell.outbox import LightReading
 
@@ -30,7 +30,12 @@ if TYPE_CHECKING:
 READ_TIMEOUT = 4.0
 READ_MIN_DURATION = 1.2  # the 5 Hz stream covers the 2 Hz blink cycle in this time
 
-#: machine states that show a prepare took
+#: machine states that show a prepare took: a base station dispenses at once (PREPARED, then
+#: PROCESSING ... READY-AT-OUTPUT); every other machine waits PREPARED for the robot's
+#: workpiece. A ring, cap or delivery station still PROCESSING another robot's workpiece has
+#: ignored the prepare (rules-2016.md 5.5): a robot that took PROCESSING for "prepared" put its
+#: product on a busy delivery station, which never took it, and blocked its input for the rest
+#: of the game.
 PREPARED_STATES = frozenset(
     {
         MachineState.PREPARED.value,
@@ -39,6 +44,12 @@ PREPARED_STATES = frozenset(
         MachineState.READY_AT_OUTPUT.value,
     }
 )
+WAITING_PREPARED = frozenset({MachineState.PREPARED.value})
+
+
+def prepared_states(machine: str) -> frozenset[str]:
+    """The states that show a prepare of ``machine`` took."""
+    return PREPARED_STATES if machine_type(machine) is MachineType.BS else WAITING_PREPARED
 
 
 class ShellSide(Protocol):
@@ -133,7 +144,7 @@ class PreparedCheck:
 
     def update(self, now: float) -> SkillState:
         state = self._state_of(self._machine)
-        if state in PREPARED_STATES:
+        if state in prepared_states(self._machine):
             return SkillState.success(state)
         if state in (MachineState.BROKEN.value, MachineState.DOWN.value):
             return SkillState.fail(f"{self._machine} is {state}")

@@ -9,8 +9,10 @@ import pytest
 
 from field_model import Side, Team
 from field_model.products import BaseColor, CapColor, RingColor
+from robot_agent.executive import SkillStatus
 from robot_agent.plans import RobotTask, TaskError, TaskKind
 from robot_agent.shell.core import AgentCore, Identity, zone_confidence
+from robot_agent.shell.link_skills import PreparedCheck
 from robot_agent.shell.outbox import LightReading, TeamOutbox
 from robot_agent.shell.tasks import FailureReason, failure_reason_of, robot_task_of
 from robot_agent.task_sender import TaskOptions, build_task
@@ -243,3 +245,21 @@ def test_an_idle_robot_at_a_machine_goes_to_park_and_a_task_stops_it() -> None:
     core.on_task(_task(kind="move", zone=6))
     assert core.parking is None
     assert [i.name for i in core.executive.intentions] == ["task-5"]
+
+
+def test_a_prepare_took_only_when_the_station_shows_its_own_result() -> None:
+    """A base station dispenses at once; any other station waits PREPARED. A delivery station
+    still PROCESSING another robot's product has ignored the prepare: not prepared."""
+    states: dict[str, str] = {}
+    ds, bs = PreparedCheck("C-DS", states.get), PreparedCheck("C-BS", states.get)
+    states.update({"C-DS": "PROCESSING", "C-BS": "PROCESSING"})
+    assert ds.update(1.0).status is SkillStatus.RUNNING
+    assert bs.update(1.0).status is SkillStatus.SUCCESS
+    states["C-DS"] = "IDLE"
+    assert ds.update(2.0).status is SkillStatus.RUNNING
+    states["C-DS"] = "PREPARED"
+    assert ds.update(3.0).status is SkillStatus.SUCCESS
+    states["C-RS1"] = "READY-AT-OUTPUT"
+    assert PreparedCheck("C-RS1", states.get).update(4.0).status is SkillStatus.RUNNING
+    states["C-CS1"] = "DOWN"
+    assert PreparedCheck("C-CS1", states.get).update(4.0).status is SkillStatus.FAIL
