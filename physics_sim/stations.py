@@ -234,6 +234,7 @@ class Station:
         if m.refbox_state == MachineState.DOWN:
             return []
         events: list[StationEvent] = []
+        was_busy = self.busy
         if self.job is not None:
             self.job.remaining -= dt
             if self.job.remaining <= 0:
@@ -244,6 +245,10 @@ class Station:
                     events += self._finish(job.workpiece)
         if self.finished is not None:
             events += self._deliver()
+        if was_busy and not self.busy:
+            # the input's sensor sees a workpiece a robot put there while the machine worked
+            # (the referee box may show a delivery station IDLE, so prepared again, at once)
+            events += self._take_input()
         return events
 
     def _dispense(self) -> Workpiece | None:

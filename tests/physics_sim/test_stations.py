@@ -256,3 +256,28 @@ def test_knocking_the_output_workpiece_off_counts_as_retrieved() -> None:
     result = _grip(world, rid, GripperAction.PICK, OUT)
     assert result.outcome is GripOutcome.OUT_OF_TOLERANCE and result.workpiece_fell
     assert _states(world) == [("C-BS", MachineCommands_pb2.RETRIEVED)]
+
+
+def test_a_product_put_on_a_busy_delivery_station_is_taken_when_it_is_done() -> None:
+    """The referee box shows a delivery station IDLE at once (it declares PROCESSED at once) and
+    takes the next prepare while the station still works on the product before; the next
+    product put on its input then waits there and is taken when the station is free."""
+    world = make_world()
+    rid = world.add_robot(Team.MAGENTA, 1)
+    ds = machine_msg("M-DS", "PREPARED")
+    ds.instruction_ds.gate = 2
+    world.on_machine_info(info(ds))
+    _teleport(world, rid, "M-DS", IN)
+    _hold(world, rid, BaseColor.RED, cap=CapColor.BLACK)
+    assert _grip(world, rid, GripperAction.PLACE, IN).outcome is GripOutcome.SUCCEEDED
+    world.on_machine_info(info(machine_msg("M-DS", "IDLE")))
+    world.on_machine_info(info(ds))  # prepared again while the first product is inside
+    _hold(world, rid, BaseColor.BLACK, cap=CapColor.GREY)
+    assert _grip(world, rid, GripperAction.PLACE, IN).outcome is GripOutcome.SUCCEEDED
+    assert world.machines["M-DS"].contents[IN] is not None  # waits at the input
+    world.run(4.5)
+    delivered = [
+        m for m in _messages(world) if isinstance(m, OrderInfo_pb2.SetOrderDeliveredByColor)
+    ]
+    assert [d.base_color for d in delivered] == [1, 2]  # RED, then BLACK
+    assert world.machines["M-DS"].contents[IN] is None
