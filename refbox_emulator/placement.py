@@ -42,7 +42,7 @@ from field_model import (
     zone_center,
 )
 from field_model.geometry import normalize_angle
-from refbox_emulator.reachability import EDGE_ROOM, SERVE_DISTANCE, unreachable_faces
+from refbox_emulator.reachability import EDGE_ROOM, FACE_TO_ROBOT, unreachable_faces
 
 PAIRS: tuple[str, ...] = ("BS", "DS", "RS1", "RS2", "CS1", "CS2")
 """Short machine names; C-X and M-X form the pair X."""
@@ -86,7 +86,6 @@ def place_machines(rng: random.Random) -> dict[str, int]:
 
 YAWS_DEG: tuple[float, ...] = tuple(45.0 * k for k in range(8))
 MAX_SHIFT = 0.15  # how far a machine may move from its zone centre, per axis
-_FACE_TO_ROBOT = MACHINE_DEPTH / 2 + SERVE_DISTANCE  # machine centre to the serving robot
 
 
 def _axis_range(
@@ -112,8 +111,8 @@ def fit_pose(zone: int, yaw_deg: float) -> Pose2D | None:
     x0, x1, y0, y1 = zone_bounds(zone)
     cx, cy = zone_center(zone)
     hd, hw = MACHINE_DEPTH / 2, MACHINE_WIDTH / 2
-    xs = _axis_range(cx, (x0, x1), FIELD_X, hd * c + hw * s, _FACE_TO_ROBOT * c)
-    ys = _axis_range(cy, (y0, y1), FIELD_Y, hd * s + hw * c, _FACE_TO_ROBOT * s)
+    xs = _axis_range(cx, (x0, x1), FIELD_X, hd * c + hw * s, FACE_TO_ROBOT * c)
+    ys = _axis_range(cy, (y0, y1), FIELD_Y, hd * s + hw * c, FACE_TO_ROBOT * s)
     if xs is None or ys is None:
         return None
     return Pose2D(min(max(cx, xs[0]), xs[1]), min(max(cy, ys[0]), ys[1]), yaw)
@@ -131,12 +130,10 @@ def draw_yaws(rng: random.Random, zones: dict[str, int]) -> dict[str, float]:
     """A yaw per cyan machine, uniform among those that fit its zone (the magenta ones follow
     by mirroring), drawn again until a robot can reach every face of every machine from the
     insertion areas (``reachability``); ValueError if no draw of ``MAX_DRAWS`` does."""
+    cyan_machines = [machine_name(Team.CYAN, pair) for pair in PAIRS]
+    choices = {m: fitting_yaws(zones[m]) for m in cyan_machines}
     for _ in range(MAX_DRAWS):
-        yaws: dict[str, float] = {}
-        for pair in PAIRS:
-            cyan = machine_name(Team.CYAN, pair)
-            choices = fitting_yaws(zones[cyan])
-            yaws[cyan] = choices[rng.randrange(len(choices))]
+        yaws = {m: choices[m][rng.randrange(len(choices[m]))] for m in cyan_machines}
         blocked = unreachable_faces(machine_poses(zones, yaws))
         if not blocked:
             return yaws

@@ -37,15 +37,15 @@ RESOLUTION = 0.05  # m per cell
 EDGE_ROOM = 0.36  # m from a robot's centre to the field's edge it may drive along
 MACHINE_ROOM = 0.40  # m from a robot's centre to a machine it may drive past
 SERVE_DISTANCE = 0.55  # m from a face to the robot centre serving it
+FACE_TO_ROBOT = MACHINE_DEPTH / 2 + SERVE_DISTANCE  # m from a machine's centre to that robot
 
 Mask = npt.NDArray[np.bool_]
 
 
 def serving_spots(pose: Pose2D) -> tuple[tuple[float, float], tuple[float, float]]:
     """Where a robot's centre stands to serve the input face (local +x) and the output face."""
-    reach = MACHINE_DEPTH / 2 + SERVE_DISTANCE
-    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
-    return (pose.x + reach * c, pose.y + reach * s), (pose.x - reach * c, pose.y - reach * s)
+    c, s = FACE_TO_ROBOT * math.cos(pose.yaw), FACE_TO_ROBOT * math.sin(pose.yaw)
+    return (pose.x + c, pose.y + s), (pose.x - c, pose.y - s)
 
 
 @functools.cache
