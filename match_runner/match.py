@@ -33,6 +33,7 @@ from match_runner.commands import (
     store_path,
     teamserver_args,
 )
+from match_runner.hearing import HEARING_GAME_TIME, HEARING_WALL_TIME, deafness
 from match_runner.match_settings import MatchSettings
 from match_runner.match_summary import build_summary
 from match_runner.observed_summary import observed_summary
@@ -46,6 +47,7 @@ from match_runner.team_logs import TeamLog
 POLL = 0.25  # wall seconds between looks at the game and the children
 STALL = 120.0  # wall seconds a running game's clock may stand still before the match fails
 SETTLE = 10.0  # wall seconds to wait for the referee box's messages after game over
+TIMED = ("EXPLORATION", "PRODUCTION")  # phases whose teams must hear their referee box
 REPORT_WAIT = 10.0  # wall seconds to wait for an external emulator's game report
 
 
@@ -112,6 +114,7 @@ class Match:
             team_keys=tuple((t.name, t.key) for t in s.teams),
             processing_time_scale=s.processing_time_scale, udp_host=s.udp_host,
             startup_timeout=s.startup_timeout, external_refbox=external,
+            refbox_behaviour=s.refbox_behaviour,
             host=s.refbox[0] if s.refbox else "127.0.0.1",
         )  # fmt: skip
 
@@ -248,10 +251,24 @@ class Match:
         """Play the referee until the game is over; why it ended."""
         view = self.referee.view
         last_time, last_change = -1.0, time.monotonic()
+        running_since: float | None = None  # wall time the game first ran in a timed phase
+        heard = False
         while not self._stop.is_set():
             self._check_children()
             for log in self.team_logs.values():
                 log.poll()
+            if running_since is None and view.state == "RUNNING" and view.phase in TIMED:
+                running_since = time.monotonic()
+            if (
+                not heard
+                and running_since is not None
+                and view.game_time >= HEARING_GAME_TIME
+                and time.monotonic() - running_since >= HEARING_WALL_TIME
+            ):
+                heard = True
+                reason = deafness(self.settings, {c: t.activity for c, t in self.team_logs.items()})
+                if reason is not None:
+                    raise MatchError(reason)
             if self._on_progress is not None:
                 self._on_progress(self.progress)
             for hook in self._hooks:
@@ -314,6 +331,9 @@ class Match:
             **outcome,
             "wall_seconds": round(time.time() - self._started, 3),
             "exit_codes": codes,
+            "robots_lost_while_playing": {
+                c: log.poll().lost_playing for c, log in self.team_logs.items()
+            },
         }
         stores: dict[str, Path] = {
             t.color: store_path(self.run_dir, t.color) for t in self.settings.teams

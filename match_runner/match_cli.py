@@ -134,6 +134,12 @@ def _teams(
 @click.option("--refbox", type=ENDPOINT,
               help="Play against this running referee box (a real 2016-1 refbox) instead of "
               "starting the emulator (its team names and keys: --name, --key).")  # fmt: skip
+@click.option("--refbox-behaviour", type=click.Choice(["emulator", "real-2016-1"]),
+              default="emulator", show_default=True,
+              help="How the emulator behaves: its own timing, or as the real refbox of tag "
+              "2016-1 where a team can tell (rule cycles of 40 ms wall time with the message "
+              "re-fire, GameState once per wall second, exploration verdicts only during "
+              "EXPLORATION, no simulator-link extensions; docs/match.md).")  # fmt: skip
 @click.option("--refbox-udp-host", "udp_host", default=LOOPBACK_BROADCAST, show_default=True,
               help="Where the team programs send the referee box's UDP channels (and the "
               "emulator sends them): a broadcast address, so that every program of a team "

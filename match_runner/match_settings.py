@@ -76,6 +76,9 @@ class MatchSettings:
     udp_host: str = LOOPBACK_BROADCAST
     """Where the team programs send the referee box's UDP channels (and, with the emulator,
     where it sends them): a broadcast address, so that every program of a team hears it."""
+    refbox_behaviour: Literal["emulator", "real-2016-1"] = "emulator"
+    """How the emulator behaves (its ``--behave``): its own timing, or as the real 2016-1
+    refbox where a team can tell. Without an emulator (``refbox``) it must stay "emulator"."""
     emulator_ports: Ports | None = None
     """The emulator's own UDP ports when they differ from what the teams use (``ports``): a
     drill's loss relays sit in between (None: the same)."""
@@ -92,6 +95,8 @@ class MatchSettings:
             raise ValueError("robots per team must be 0 or more")
         if self.refbox is None and (self.referee_only or self.refbox_report is not None):
             raise ValueError("--referee-only and --refbox-report need --refbox HOST:PORT")
+        if self.refbox is not None and self.refbox_behaviour != "emulator":
+            raise ValueError("--refbox-behaviour is the emulator's; --refbox plays a real one")
         if self.refbox is not None and self.refbox[1] != self.ports.refbox_tcp:
             raise ValueError("an external referee box's port is ports.refbox_tcp as well")
 

@@ -67,13 +67,21 @@ class RefereeView:
             self.game_time = message.game_time.sec + message.game_time.nsec * 1e-9
             self.names = {"cyan": message.team_cyan, "magenta": message.team_magenta}
             self.points = {"cyan": message.points_cyan, "magenta": message.points_magenta}
+            if message.phase == GS.PRE_GAME:
+                self.reports.clear()  # a new game (a restarted referee box): no verdicts yet
         elif isinstance(message, MachineInfo_pb2.MachineInfo):
+            # The verdicts as they stand at the end of EXPLORATION: a real 2016-1 refbox sends
+            # them only during that phase (in PRODUCTION the fields are unset, i.e. NO_REPORT),
+            # and a verdict once given is never taken back.
+            if self.phase not in ("PRE_GAME", "SETUP", "EXPLORATION"):
+                return
             for m in message.machines:
                 color = "cyan" if m.team_color == Team_pb2.CYAN else "magenta"
+                old = self.reports.get(m.name, (color, 0, 0))
                 self.reports[m.name] = (
                     color,
-                    m.exploration_zone_state,
-                    m.exploration_type_state,
+                    m.exploration_zone_state or old[1],
+                    m.exploration_type_state or old[2],
                 )
         elif isinstance(message, RobotInfo_pb2.RobotInfo):
             for r in message.robots:

@@ -78,6 +78,7 @@ class SimEnvSettings:
     team_keys: tuple[tuple[str, str], ...] = ()  # (team name, key); default Carologistics
     processing_time_scale: float = 1.0
     sim_link_extensions: bool = True  # False: the emulator's simulator link as a real refbox's
+    refbox_behaviour: str = "emulator"  # the emulator's --behave: emulator or real-2016-1
     external_refbox: bool = False
     """A referee box runs already at ``host``:``ports.refbox_tcp`` (a real 2016-1 refbox): only
     the simulator is started, following it as README's "Attaching a real referee box" says."""
@@ -143,6 +144,7 @@ class SimEnvironment:
         args += ["--fixture", str(s.fixture)] if s.fixture else ["--seed", str(s.seed)]
         if not s.sim_link_extensions:
             args.append("--no-sim-link-extensions")
+        args += ["--behave", s.refbox_behaviour]
         for name, key in s.team_keys:
             args += ["--team-key", f"{name}={key}"]
         for name in {n for n in (s.cyan, s.magenta) if n}:
@@ -162,8 +164,13 @@ class SimEnvironment:
         ]  # fmt: skip
         if s.external_refbox:
             # a real refbox: the simulator's defaults (25 syncs per simulated and per wall
-            # second), its GameState read before the first sync, and no echo to wait for
+            # second, spaced by the re-fire guard), its GameState read before the first
+            # sync, and no echo to wait for
             args.append("--refbox-does-not-echo")
+        elif s.refbox_behaviour == "real-2016-1":
+            # the emulator as a real refbox: the same link as to one, but fresh (no GameState
+            # to read first: this emulator was started for this simulator)
+            args += ["--refbox-does-not-echo", "--fresh-refbox"]
         else:
             args += self._emulator_link_args()
         # the clock starts when the expected robots are there, in every mode

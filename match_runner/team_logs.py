@@ -48,6 +48,12 @@ class TeamActivity:
     failed: int = 0
     reports: int = 0
     errors: list[str] = field(default_factory=list)
+    heard: set[str] = field(default_factory=set)  # referee box channels heard: public, team
+    undecryptable: int = 0  # team-channel datagrams that did not decrypt with the team's key
+    lost_playing: int = 0  # "robot lost" while its link was up and the game not over: a robot
+    # taken away that was still there (an agent stopped at the end is lost after link down)
+    links_down: set[int] = field(default_factory=set)
+    over: bool = False  # the teamserver saw POST_GAME
 
     def take(self, entry: dict[str, Any]) -> None:
         """Apply one log entry."""
@@ -58,10 +64,17 @@ class TeamActivity:
             self.doing.clear()
         elif event == "robot attached" and isinstance(robot, int):
             self.attached.add(robot)
+            self.links_down.discard(robot)
             self.doing.setdefault(robot, "idle")
         elif event in ("robot lost", "robot link down") and isinstance(robot, int):
             self.attached.discard(robot)
             self.doing[robot] = "lost" if event == "robot lost" else "link down"
+            if event == "robot link down":
+                self.links_down.add(robot)
+            elif robot not in self.links_down and not self.over:
+                self.lost_playing += 1
+        elif event == "phase":
+            self.over = self.over or entry.get("phase") == "POST_GAME"
         elif event == "task" and isinstance(robot, int):
             self.tasks += 1
             self.doing[robot] = str(entry.get("what", "?"))
@@ -73,6 +86,10 @@ class TeamActivity:
             self.doing[robot] = f"idle ({what}: {verdict})"
         elif event == "report":
             self.reports += 1
+        elif event == "referee box heard":
+            self.heard.add(str(entry.get("channel")))
+        elif event == "team channel undecryptable":
+            self.undecryptable = max(self.undecryptable, int(entry.get("count", 1)))
         elif entry.get("level") in ("error", "critical"):
             self.errors.append(str(event))
 

@@ -14,6 +14,7 @@ from physics_sim.config import SimConfig
 from physics_sim.hub import ClockMode, HubConfig, SimulationHub
 from physics_sim.placement import PlacementError, load_placement
 from physics_sim.refbox_gate import GateConfig
+from physics_sim.refire_guard import DEFAULT_GAP
 from physics_sim.service import SimService, SimServiceSettings
 from physics_sim.world import World
 from rcll_cli.logs import configure_logging, log_options
@@ -106,6 +107,16 @@ from wireformat.transport.runner import run as run_loop
     "above 1x). The emulator acknowledges and paces the simulator instead.",
 )
 @click.option(
+    "--refire-gap",
+    type=float,
+    default=DEFAULT_GAP,
+    show_default=True,
+    help="For a referee box that does not acknowledge syncs: wall seconds at least between two "
+    "SimTimeSyncs and on each side of a machine event (widened when the referee box stalls). "
+    "A real 2016-1 refbox handles an event once per clock-moving sync in its 40 ms cycle (a "
+    "base counted twice, a station broken by a repeated 'workpiece arrived'). 0: off.",
+)
+@click.option(
     "--fresh-refbox",
     is_flag=True,
     help="The referee box was started for this simulator (as rcll sim does): send the clock "
@@ -145,6 +156,7 @@ def simulator(
     processing_time_scale: float,
     time_sync_hz: float,
     time_sync_wall_hz: float,
+    refire_gap: float,
     fresh_refbox: bool,
     refbox_echoes: bool | None,
     robot_lead_steps: int,
@@ -164,10 +176,11 @@ def simulator(
         or steps_per_tick < 1
         or not time_sync_hz > 0
         or not time_sync_wall_hz >= 0
+        or not refire_gap >= 0
     ):
         click.echo(
             "error: --speed must be >= 0, --processing-time-scale > 0, --steps-per-tick >= 1, "
-            "--time-sync-hz > 0, --time-sync-wall-hz >= 0",
+            "--time-sync-hz > 0, --time-sync-wall-hz >= 0, --refire-gap >= 0",
             err=True,
         )
         sys.exit(2)
@@ -181,6 +194,7 @@ def simulator(
             steps_per_tick=steps_per_tick,
             time_sync_hz=time_sync_hz,
             time_sync_wall_hz=time_sync_wall_hz,
+            refire_gap=refire_gap,
             gate=GateConfig(check_game_clock=not fresh_refbox, echoes=refbox_echoes),
             robot_max_lead=0 if lockstep else robot_lead_steps,
         ),

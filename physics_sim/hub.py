@@ -8,9 +8,11 @@ returns (the aioquic pattern: the core gets the current wall time and reports it
   ``on_refbox_time(ns)`` and ``refbox_lost()`` for the referee box link.
 * ``poll(now)`` advances the world as the clock mode allows and returns the wall time at which
   to call it again (None: only when a message arrives, in lockstep).
-* ``drain_robot_messages()`` -> (session id, message) pairs; ``drain_refbox_messages()`` ->
-  llsf_msgs for the referee box (SetMachineState, MachineAddBase, SetOrderDeliveredByColor,
-  SimTimeSync).
+* ``drain_robot_messages()`` -> (session id, message) pairs; ``drain_refbox_messages(now)``
+  -> llsf_msgs for the referee box (SetMachineState, MachineAddBase, SetOrderDeliveredByColor,
+  SimTimeSync); to a referee box that does not acknowledge syncs, syncs go spaced and machine
+  events with time around them (:mod:`physics_sim.refire_guard`), and ``refbox_release_at``
+  says when the next held message may go.
 
 Modes: real time (speed 1), N times faster (speed N), as fast as possible (speed inf), and
 lockstep: a tick is ``steps_per_tick`` physics steps; after each tick every robot gets its
@@ -44,6 +46,7 @@ from physics_sim.clock import NS_PER_S
 from physics_sim.link import LinkProtocolError, RobotSession, SessionState, output_message
 from physics_sim.refbox_gate import GateConfig, GateState, RefboxClockGate
 from physics_sim.refbox_messages import sim_time_sync, to_refbox_message
+from physics_sim.refire_guard import DEFAULT_GAP, RefireGuard
 from physics_sim.robot import RobotId
 from physics_sim.time_sync import TimeSyncPolicy, TimeSyncSchedule
 from physics_sim.world import World
@@ -81,6 +84,10 @@ class HubConfig:
     # one) and a machine too slow for ``speed`` runs slower instead of leaving its robots
     # behind, so a robot's reaction costs at most this many steps of game time at any load.
     robot_max_lead: int = 0
+    # for a referee box that does not acknowledge syncs: wall s at least between two syncs and
+    # on each side of a machine event (a real 2016-1 refbox handles an event once per sync in
+    # its cycle; physics_sim.refire_guard)
+    refire_gap: float = DEFAULT_GAP
 
 
 @dataclass(slots=True)
@@ -129,6 +136,7 @@ class SimulationHub:
         self.gate = RefboxClockGate(self.config.gate)
         self._last_sync_ns = -1
         self._refbox_acked_ns: int | None = None  # None: the referee box never acknowledged
+        self.refire_guard = RefireGuard(self.config.refire_gap)
         self.paused = False
 
     @property
@@ -224,6 +232,7 @@ class SimulationHub:
         self._machine_info += [(msg, None) for msg in self._unstamped]
         self._unstamped = []
         self._refbox_acked_ns = None
+        self.refire_guard.flush()  # lost with the link, as everything sent to a link that is down
         self.gate.lost()
 
     @property
@@ -461,7 +470,26 @@ class SimulationHub:
         self.stats.robot_messages += len(out)
         return out
 
-    def drain_refbox_messages(self) -> list[Message]:
+    def drain_refbox_messages(self, now: float | None = None) -> list[Message]:
+        """What to send to the referee box at wall time ``now``, in order. A referee box that
+        does not acknowledge syncs gets them through the :class:`RefireGuard` (machine events
+        spaced from the syncs; :attr:`refbox_release_at` says when the next one may go);
+        without ``now`` (tests of the message stream itself) everything goes at once."""
         out, self._refbox_out = self._refbox_out, []
+        if now is not None and self._refbox_acked_ns is None:
+            self.refire_guard.push(out, now)
+            out = self.refire_guard.release(now)
+        elif self.refire_guard.release_at is not None:  # acknowledged since: no cycles to share
+            out = self.refire_guard.flush() + out
         self.stats.refbox_messages += len(out)
         return out
+
+    def refbox_heard(self, now: float) -> None:
+        """The referee box's stream delivered a message at wall time ``now`` (its silences
+        tell the re-fire guard how late the refbox runs)."""
+        self.refire_guard.heard(now)
+
+    @property
+    def refbox_release_at(self) -> float | None:
+        """Wall time at which messages held for the referee box may go (None: none held)."""
+        return self.refire_guard.release_at

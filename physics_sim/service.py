@@ -13,7 +13,7 @@ import asyncio
 import contextlib
 import math
 import traceback
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import structlog
@@ -111,7 +111,12 @@ class SimService:
             with contextlib.suppress(asyncio.CancelledError):
                 await self._task
             self._task = None
-        log.info("simulator stopped", sim_time=self.hub.world.time, syncs_sent=self.hub.syncs_sent)
+        log.info(
+            "simulator stopped",
+            sim_time=self.hub.world.time,
+            syncs_sent=self.hub.syncs_sent,
+            refire_guard=asdict(self.hub.refire_guard.stats),
+        )
         if self.settings.picture_path is not None:
             self.write_picture(self.settings.picture_path)
         if self.refbox is not None:
@@ -130,7 +135,10 @@ class SimService:
         while not self._stopping:
             try:
                 deadline = self.hub.poll(loop.time())
-                self._flush()
+                self._flush(loop.time())
+                release = self.hub.refbox_release_at  # held by the re-fire guard
+                if release is not None and (deadline is None or release < deadline):
+                    deadline = release
             except Exception as exc:  # a bug must not stop the world for good
                 self.warnings.warn(
                     "clock",
@@ -163,10 +171,10 @@ class SimService:
                 async with asyncio.timeout(delay):
                     await self._wake.wait()
 
-    def _flush(self) -> None:
+    def _flush(self, now: float) -> None:
         # The referee box first: it must have the SimTimeSync of a step before any robot can
         # react to that step, or a robot's message could reach it still at the step before.
-        to_refbox = self.hub.drain_refbox_messages()
+        to_refbox = self.hub.drain_refbox_messages(now)
         if self.refbox is not None and self.refbox.connected:
             try:
                 self.refbox.send_all(to_refbox)
@@ -224,6 +232,7 @@ class SimService:
 
     def _on_refbox_message(self, received: Received) -> None:
         msg = received.message
+        self.hub.refbox_heard(asyncio.get_running_loop().time())
         if isinstance(msg, GameState_pb2.GameState):
             self.hub.on_game_state(msg, asyncio.get_running_loop().time())
             self._wake.set()

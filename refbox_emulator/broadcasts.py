@@ -208,6 +208,7 @@ class Broadcasts:
                 verdicts,
                 self._params_time,
                 with_zones=shown,
+                with_verdicts=not box.config.real or phase is Phase.EXPLORATION,
             )
             self._machine_info_cache = (key, msg)
         return self._machine_info_cache[1]

@@ -12,7 +12,13 @@ import click
 
 from rcll_cli.logs import configure_logging, log_options
 from rcll_cli.shutdown import stop_on_signals
-from refbox_emulator.config import EmulatorConfig, MachineDriver, load_config, load_fixture
+from refbox_emulator.config import (
+    Behaviour,
+    EmulatorConfig,
+    MachineDriver,
+    load_config,
+    load_fixture,
+)
 from refbox_emulator.engine import RefereeBox
 from refbox_emulator.service import RefboxService
 from refbox_emulator.settings import PeerSettings, RefboxSettings
@@ -102,6 +108,17 @@ def _peer(host: str, text: str, what: str) -> PeerSettings:
     "every tick it changed (emulator extensions); --no-... behaves as a real 2016 refbox.",
 )
 @click.option(
+    "--behave",
+    "behaviour",
+    type=click.Choice([b.value for b in Behaviour]),
+    default=None,
+    help="emulator (default): the emulator's own timing. real-2016-1: as the real refbox of "
+    "tag 2016-1 where a team can tell: rules in 40 ms wall-time cycles with its message "
+    "re-fire (a SetMachineState, MachineAddBase or SetOrderDeliveredByColor handled once per "
+    "SimTimeSync of its cycle), GameState and every periodic message on the wall clock, "
+    "exploration verdicts only during EXPLORATION, no simulator-link extensions.",
+)
+@click.option(
     "--machines",
     type=click.Choice([d.value for d in MachineDriver]),
     default=None,
@@ -151,6 +168,7 @@ def refbox(
     speed: float,
     wait_for_simulator: bool,
     sim_link_extensions: bool,
+    behaviour: str | None,
     machines: str | None,
     report_path: Path | None,
     quit_after_game: bool,
@@ -176,6 +194,8 @@ def refbox(
             updates["machine_driver"] = MachineDriver(machines)
         if not sim_link_extensions:
             updates["simulator_link_extensions"] = False
+        if behaviour is not None:
+            updates["behaviour"] = Behaviour(behaviour)
         config = EmulatorConfig.model_validate({**config.model_dump(), **updates})
         settings = RefboxSettings(
             tcp_port=tcp_port,

@@ -82,6 +82,21 @@ class MachineDriver(enum.StrEnum):
     as with real PLCs."""
 
 
+class Behaviour(enum.StrEnum):
+    """Which referee box the emulator behaves as, where teams can tell them apart."""
+
+    EMULATOR = "emulator"
+    """The emulator's own timing: a simulator's sync ticks the game at once (echoed, with the
+    MachineInfo pushed), periodic messages on the game clock (GameState once per game
+    second), exploration verdicts in every phase."""
+    REAL_2016_1 = "real-2016-1"
+    """As the real refbox of tag 2016-1 (docs/match.md): rules run in 40 ms wall-time cycles
+    over what arrived meanwhile, with its message re-fire (refbox_emulator.cycles); periodic
+    messages on the wall clock (GameState once per wall second, whatever the game speed);
+    exploration verdicts in MachineInfo only during EXPLORATION; no simulator-link
+    extensions (no echo, no pushed MachineInfo)."""
+
+
 class StrictModes(_Strict):
     """Rulebook behaviour instead of the refbox's quirks; every switch defaults to faithful."""
 
@@ -216,8 +231,20 @@ class EmulatorConfig(_Strict):
     """Emulator extensions for TCP clients that send SimTimeSync (simulators): echo each sync
     after its tick, and send the full MachineInfo in every tick in which it changed. False: the
     simulator link behaves as a real 2016 refbox's (no echo, MachineInfo every 0.25 s)."""
+    behaviour: Behaviour = Behaviour.EMULATOR
+    """REAL_2016_1 turns the simulator-link extensions off whatever the switch above says."""
     strict: StrictModes = StrictModes()
     version: VersionSpec = VersionSpec()
+
+    @property
+    def real(self) -> bool:
+        """Behaves as the real 2016-1 refbox (:class:`Behaviour`)."""
+        return self.behaviour is Behaviour.REAL_2016_1
+
+    @property
+    def sim_link_extensions(self) -> bool:
+        """The simulator-link extensions are in force (asked for, and not the real refbox)."""
+        return self.simulator_link_extensions and not self.real
 
     def key_for(self, team_name: str) -> str | None:
         """The crypto key of a team name, or None (team channel unencrypted)."""

@@ -236,8 +236,10 @@ class RefereeBox:
         """A TCP client went away."""
         self.simulator_clients.discard(client)
 
-    def tick(self, now: float) -> list[Effect]:
-        """Advance the game to the clock time ``now``; call every 40 ms of the clock."""
+    def tick(self, now: float, wall: float | None = None) -> list[Effect]:
+        """Advance the game to the clock time ``now``; call every 40 ms of the clock. Behaving
+        as the real refbox, the periodic messages go by the wall time ``wall`` (as its timer's
+        ``(time)`` fact), not by the game clock."""
         out: list[Effect] = []
         self._last_tick = now
         # Score first: GameState shows what was recomputed here, one tick late (quirk 9).
@@ -260,7 +262,7 @@ class RefereeBox:
         notices = RobotNotices()
         self.robots.tick(now, self.flow.continuous_time, notices)
         self._robot_notices(notices, out)
-        self.broadcasts.send_due(now, out)
+        self.broadcasts.send_due(wall if self.config.real and wall is not None else now, out)
         return out
 
     def game_report(self) -> GameReport:
@@ -404,7 +406,7 @@ class RefereeBox:
     ) -> None:
         # The shell turns SimTimeSync into the clock it passes as ``now``; the engine only
         # notes who the simulators are (see Broadcasts.push_machine_changes).
-        if isinstance(origin, TcpClient) and self.config.simulator_link_extensions:
+        if isinstance(origin, TcpClient) and self.config.sim_link_extensions:
             self.simulator_clients.add(origin.client)
 
     # -- exploration -------------------------------------------------------------------------

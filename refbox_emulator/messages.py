@@ -247,9 +247,12 @@ def machine_info_full(
     verdicts: dict[str, tuple[bool | None, bool | None]],
     stamp: float,
     with_zones: bool = True,
+    with_verdicts: bool = True,
 ) -> MachineInfo_pb2.MachineInfo:
-    """Full detail for TCP clients: zones, lights, loaded bases, prepare instructions, and
-    (emulator extension) metric poses. Before the game starts no zone is shown."""
+    """Full detail for TCP clients: zones, lights, loaded bases, prepare instructions, the
+    exploration verdicts (unless ``with_verdicts`` is False: the real refbox sends them only
+    during EXPLORATION), and (emulator extension) metric poses. Before the game starts no zone
+    is shown."""
     msg = MachineInfo_pb2.MachineInfo()
     for m in machines:
         entry = msg.machines.add(
@@ -264,10 +267,11 @@ def machine_info_full(
             entry.zone = _zone(m.zone)
         _lights(entry.lights, m.lights)
         _instruction(entry, m.instruction)
-        type_ok, zone_ok = verdicts.get(m.name, (None, None))
-        entry.exploration_type_state = _verdict(type_ok)
-        entry.exploration_zone_state = _verdict(zone_ok)
-        entry.correctly_reported = bool(type_ok and zone_ok)
+        if with_verdicts:
+            type_ok, zone_ok = verdicts.get(m.name, (None, None))
+            entry.exploration_type_state = _verdict(type_ok)
+            entry.exploration_zone_state = _verdict(zone_ok)
+            entry.correctly_reported = bool(type_ok and zone_ok)
         if poses is not None:
             _pose(entry.pose, poses[m.name], stamp)
     return msg

@@ -3,6 +3,12 @@
 It owns the sockets (TCP server, public and team UDP peers) and the clock, feeds the engine
 what arrives, ticks it, and carries out the effects it returns. Bad input from the network
 never stops it: the transports drop and count it, the engine drops what the refbox would.
+
+Two timings (``EmulatorConfig.behaviour``): the emulator's own, where a message is handled when
+it arrives and a simulator's SimTimeSync ticks the game at once (echoed); and the real 2016-1
+refbox's, where everything waits for the next 40 ms wall-time rule cycle
+(:mod:`refbox_emulator.cycles`, with the re-fire quirk) and the periodic messages go by the wall
+clock.
 """
 
 from __future__ import annotations
@@ -10,6 +16,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
+import time
 import traceback
 from pathlib import Path
 from typing import Any
@@ -18,6 +25,7 @@ import structlog
 from google.protobuf.message import Message
 
 from refbox_emulator.clock import RefboxClock
+from refbox_emulator.cycles import CycleInbox, sync_time
 from refbox_emulator.engine import RefereeBox
 from refbox_emulator.game_state import Phase
 from refbox_emulator.loop_lag import LoopLag
@@ -98,6 +106,8 @@ class RefboxService:
         self._closed = asyncio.Event()
         self._last_tick = float("-inf")
         self.game_over = asyncio.Event()
+        self.real = engine.config.real
+        self.inbox: CycleInbox[FromUdp | TcpClient] = CycleInbox()  # real-2016-1 only
 
     def _peer(self, channel: Channel, peer: PeerSettings) -> BroadcastPeer:
         def on_message(received: Received) -> None:
@@ -156,11 +166,14 @@ class RefboxService:
 
     # -- time --------------------------------------------------------------------------------
     async def _tick_loop(self) -> None:
-        """Tick on the wall clock while no simulator drives the time."""
+        """Tick on the wall clock while no simulator drives the time; as the real refbox, run a
+        rule cycle every tick whatever drives the time."""
         while True:
             await asyncio.sleep(self.settings.tick_period / self.clock.speed)
-            if not (self.clock.sim_driven or self.clock.wait_for_simulator):
+            if self.real or not (self.clock.sim_driven or self.clock.wait_for_simulator):
                 try:
+                    if self.real:
+                        self._cycle()
                     self._tick(self.clock.now())
                 except Exception as exc:  # a bug must not stop the clock for good
                     self.warnings.warn(
@@ -170,9 +183,23 @@ class RefboxService:
                         traceback=traceback.format_exc(limit=8),
                     )
 
+    def _cycle(self) -> None:
+        """The real refbox's rule cycle: what arrived since the last one, re-fires included."""
+        handled: set[int] = set()
+        for message, origin in self.inbox.take():
+            if isinstance(message, SimTimeSync_pb2.SimTimeSync):
+                self.clock.follow_simulator(sync_time(message))
+            elif id(message) in handled:
+                log.info(
+                    "message handled again in its cycle (re-fire)",
+                    type=message.DESCRIPTOR.name, time=round(self.clock.now(), 3),
+                )  # fmt: skip
+            handled.add(id(message))
+            self._carry_out(self.engine.handle(message, origin, self.clock.now()))
+
     def _tick(self, now: float) -> None:
         self._last_tick = now
-        self._carry_out(self.engine.tick(now))
+        self._carry_out(self.engine.tick(now, time.time()))
         if self.engine.flow.phase is Phase.POST_GAME and not self.game_over.is_set():
             self.game_over.set()
             self.write_report()
@@ -180,6 +207,9 @@ class RefboxService:
 
     # -- input -------------------------------------------------------------------------------
     def _feed(self, message: Message, origin: FromUdp | TcpClient) -> None:
+        if self.real:
+            self.inbox.add(message, origin)  # for the next rule cycle
+            return
         self._carry_out(self.engine.handle(message, origin, self.clock.now()))
 
     def _on_tcp_connect(self, conn: StreamConnection) -> None:
@@ -216,6 +246,9 @@ class RefboxService:
                 )
                 return
             self._sim_clients.add(client)
+            if self.real:
+                self.inbox.add(message, TcpClient(client))
+                return
             # Every datagram that arrived before this sync belongs before its tick (a robot's
             # prepare sent before it acknowledged the step the simulator now announces).
             for peer in self.peers.values():
@@ -228,7 +261,7 @@ class RefboxService:
             # Emulator extension: echo the sync once its tick is done, so that a lockstep
             # simulator can wait for what the refbox sent up to that time (a real refbox does
             # not answer; the simulator then runs without this barrier).
-            if conn.is_open and self.engine.config.simulator_link_extensions:
+            if conn.is_open and self.engine.config.sim_link_extensions:
                 conn.send(message)
             return
         self._feed(message, TcpClient(client))
@@ -280,6 +313,8 @@ class RefboxService:
             "period": self.loop_lag.period,
             "bound": round(self.loop_lag.bound, 4),
         }
+        data["behaviour"] = self.engine.config.behaviour.value
+        data["refired"] = self.inbox.refired  # real-2016-1: messages handled again in a cycle
         return data
 
     def write_report(self) -> Path | None:

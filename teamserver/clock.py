@@ -1,14 +1,23 @@
 """The teamserver's time: the referee box's game time, made continuous across phases.
 
-The referee box's GameState carries its game time once a second, reset on entering EXPLORATION
-and PRODUCTION only. :class:`MatchClock` turns that into one monotonic clock: it advances by the
-game time that passed between GameStates (those two phases add their own time from their start),
-and between GameStates it extrapolates with the wall clock at the observed rate of game time per
-wall second, never by more than ``max_extrapolation`` game seconds. A paused game stops the
-clock. Everything that decides on time (robot timeouts, re-sends, schedulers) reads this clock,
-so the teamserver plays the same at any simulation speed. The clock starts at 0 with the first
-GameState it sees, or, for a teamserver resuming a match from its store, where that match's
-clock stood at its last stored GameState (:meth:`MatchClock.resume`).
+The referee box's GameState carries its game time once a second, reset on entering EXPLORATION and
+PRODUCTION only. :class:`MatchClock` turns that into one monotonic clock: it advances by the game
+time that passed between GameStates (those two phases add their own time from their start), and
+between GameStates it extrapolates with the wall clock at the observed rate of game time per wall
+second. A paused game stops the clock.
+
+How far it extrapolates is learned too: the emulator sends GameState once per *game* second, the
+real 2016-1 refbox once per *wall* second whatever the game speed (9 game seconds apart in a
+lockstep match at 9x). The clock measures the wall time between GameStates and extrapolates up to
+1.5 times the game time one such period holds (at least ``max_extrapolation``), so that it runs on
+between a real refbox's GameStates instead of standing still and jumping. What it could not foresee
+(the game sped up) still comes as a jump at the next GameState: :attr:`jump` tells how many game
+seconds the last update added beyond what the clock had shown, time the teamserver did not see pass
+(the dispatcher does not count it as a robot's silence). Everything that decides on time (robot
+timeouts, re-sends, schedulers) reads this clock, so the teamserver plays the same at any simulation
+speed. The clock starts at 0 with the first GameState it sees, or, for a teamserver resuming a match
+from its store, where that match's clock stood at its last stored GameState
+(:meth:`MatchClock.resume`).
 """
 
 from __future__ import annotations
@@ -22,6 +31,9 @@ RESETTING_PHASES = (GameState_pb2.GameState.EXPLORATION, GameState_pb2.GameState
 
 RATE_WINDOW = 2.0
 """Wall seconds over which the speed of game time is measured."""
+
+PERIOD_MARGIN = 1.5
+"""Extrapolate up to this many GameState periods' worth of game time."""
 
 
 class MatchClock:
@@ -41,6 +53,8 @@ class MatchClock:
         self._at_wall = wall()
         self._last = 0.0
         self._ref: tuple[float, float] | None = None  # (wall, base) where the rate is measured from
+        self.period: float | None = None  # wall s between GameStates of a running game
+        self.jump = 0.0  # game s the last update added beyond what the clock had shown
 
     def resume(self, phase: int, phase_time: float, base: float) -> None:
         """Go on from a clock that stood at ``base`` when the referee box said ``phase_time``
@@ -51,6 +65,10 @@ class MatchClock:
     def update(self, phase: int, phase_time: float, running: bool) -> float:
         """A GameState arrived; returns the clock's time."""
         wall = self._wall()
+        shown = self._reading()
+        if running and self._running:
+            interval = wall - self._at_wall
+            self.period = interval if self.period is None else 0.7 * self.period + 0.3 * interval
         if self._phase is not None:
             # Only entering EXPLORATION or PRODUCTION resets the game time (rules-2016 4.2);
             # POST_GAME, for one, goes on from the production time.
@@ -68,11 +86,24 @@ class MatchClock:
             self._ref = (wall, self._base) if running else None
         self._phase, self._phase_time, self._running = phase, phase_time, running
         self._at_wall = wall
+        self.jump = max(0.0, self._base - shown)
         return self.now()
 
+    @property
+    def extrapolation(self) -> float:
+        """Game seconds the clock may run on beyond the latest GameState (module docstring);
+        0 stays 0 (the clock moves only with GameState)."""
+        if self.max_extrapolation == 0 or self.period is None:
+            return self.max_extrapolation
+        return max(self.max_extrapolation, PERIOD_MARGIN * self.rate * self.period)
+
     def now(self) -> float:
+        self._last = self._reading()
+        return self._last
+
+    def _reading(self) -> float:
+        """What :meth:`now` would show, without moving the clock's floor."""
         extra = 0.0
         if self._running:
-            extra = min(self.max_extrapolation, (self._wall() - self._at_wall) * self.rate)
-        self._last = max(self._last, self._base + extra)
-        return self._last
+            extra = min(self.extrapolation, (self._wall() - self._at_wall) * self.rate)
+        return max(self._last, self._base + extra)

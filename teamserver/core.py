@@ -214,6 +214,11 @@ class TeamCore:
         self.dispatcher.paused = not (playing and self.view.running)
 
     # -- robots ----------------------------------------------------------------------------
+    def clock_jumped(self, seconds: float, before: float) -> None:
+        """The match clock jumped ``seconds`` ahead of ``before`` at a GameState: time no
+        robot could be seen in (teamserver.clock)."""
+        self.dispatcher.time_unseen(seconds, before)
+
     def robot_connected(self, robot: int, now: float) -> None:
         self.dispatcher.link_up(robot, now)
 

@@ -112,6 +112,17 @@ class Dispatcher:
     def is_live(self, record: RobotRecord, now: float) -> bool:
         return record.connected and now - record.last_beacon <= self.robot_timeout
 
+    def time_unseen(self, seconds: float, before: float) -> None:
+        """The clock jumped ``seconds`` ahead at a GameState (game time the teamserver did not
+        see pass, see teamserver.clock); ``before`` is where it stood. A robot live until then
+        is not silent for that time: it could not have beaconed within it. A robot that is
+        silent anyway is lost at the next check, one GameState later at the most."""
+        if seconds <= 0:
+            return
+        for record in self.robots.values():
+            if self.is_live(record, before):
+                record.last_beacon += seconds
+
     def link_up(self, number: int, now: float) -> None:
         self.robot(number).connected = True
 

@@ -4,6 +4,11 @@ The team peer switches to AES-128-CBC with the team's key once the public GameSt
 team, and back to plaintext when the name disappears (as robots do, examples/robot_client.py).
 Until then the referee box may already encrypt: those datagrams are dropped quietly. Nothing here
 talks to the referee box's TCP port.
+
+The first GameState on the public channel and the first message on the team channel are logged
+("referee box heard"), and datagrams on the encrypted team channel that do not decrypt are
+counted and logged ("team channel undecryptable", the first and then every 100th): a team that
+hears nothing can then be told why (``rcll match`` checks it).
 """
 
 from __future__ import annotations
@@ -37,6 +42,8 @@ class RefboxLink:
         self.key = key
         self._on_message = on_message
         self.dropped = 0
+        self.undecryptable = 0  # team-channel datagrams that failed with our key set
+        self.heard: set[str] = set()  # "public" (a GameState), "team" (any message)
         self.public = BroadcastPeer(host, public[0], public[1], on_message=self._on_public)
         self.team = BroadcastPeer(
             host, team[0], team[1], on_message=self._on_team, on_error=self._on_team_error
@@ -54,9 +61,15 @@ class RefboxLink:
         """Send on the team channel (MachineReport, PrepareMachine)."""
         self.team.send(message)
 
+    def _first(self, channel: str, source: Address) -> None:
+        if channel not in self.heard:
+            self.heard.add(channel)
+            log.info("referee box heard", channel=channel, source=f"{source[0]}:{source[1]}")
+
     def _on_public(self, received: Received) -> None:
         msg = received.message
         if isinstance(msg, GameState_pb2.GameState):
+            self._first("public", received.source)
             named = msg.team_cyan if self.team_color == 0 else msg.team_magenta
             want = bool(self.key) and named == self.team_name
             if want != self.team.crypto.enabled:
@@ -65,7 +78,15 @@ class RefboxLink:
         self._on_message(msg)
 
     def _on_team(self, received: Received) -> None:
+        self._first("team", received.source)
         self._on_message(received.message)
 
     def _on_team_error(self, error: ProtocolError, source: Address) -> None:
         self.dropped += 1  # e.g. encrypted before our name was in GameState
+        if self.team.crypto.enabled:
+            self.undecryptable += 1
+            if self.undecryptable % 100 == 1:
+                log.warning(
+                    "team channel undecryptable", count=self.undecryptable, error=str(error),
+                    source=f"{source[0]}:{source[1]}",
+                )  # fmt: skip

@@ -89,6 +89,41 @@ async def test_a_production_run_builds_and_delivers_a_product_chosen_from_the_or
     assert any(d["points"] > 0 for d in order["teams"]["cyan"]["deliveries"])
 
 
+async def test_a_production_against_the_real_2016_1_behaviour_is_counted_once(
+    tmp_path: Path,
+) -> None:
+    """The emulator as the real 2016-1 refbox behaves (``--behave real-2016-1``: rule cycles of
+    40 wall ms that handle a machine message again for every extra clock-moving sync, GameState
+    once per wall second, verdicts only in EXPLORATION). The simulator's re-fire guard keeps
+    every machine message alone with one sync in its cycle, and the teamserver's clock learns
+    the GameState period: nothing is handled twice, no live robot is taken away, and the summary
+    still counts the exploration verdicts."""
+    run = tmp_path / "run"
+    summary = await _play(
+        run,
+        ("exploration", "production"),
+        fixture=ROOT / "refbox_emulator" / "fixtures" / "f16.yaml",
+        exploration_time=120.0,
+        production_time=600.0,
+        end_after_deliveries=1,
+        refbox_behaviour="real-2016-1",
+    )
+    team = summary["teams"]["cyan"]
+    report = json.loads((run / "refbox-report.json").read_text())
+    print(json.dumps({"wall_seconds": summary["wall_seconds"], "refired": report["refired"]}))
+    assert report["behaviour"] == "real-2016-1"
+    assert report["refired"] == 0  # no machine message shared a cycle with two syncs
+    assert team["products_delivered"] >= 1 and team["points_by_phase"]["production"] > 0
+    assert team["points"] == report["score"]["CYAN"]
+    judged = exploration_criteria(report, "CYAN").to_dict()
+    ex = team["exploration"]
+    assert ex["Zr"] + ex["Lr"] > 0  # verdicts kept from EXPLORATION, not wiped by PRODUCTION
+    assert {k: ex[k] for k in ("Zr", "Zw", "Lr", "Lw")} == {
+        k: judged[k] for k in ("Zr", "Zw", "Lr", "Lw")
+    }
+    assert summary["robots_lost_while_playing"] == {"cyan": 0}
+
+
 def _other_port_base(taken: int) -> int:
     """A free port base whose ports (base .. base+21) do not meet ``taken``'s."""
     for _ in range(50):
@@ -102,11 +137,13 @@ async def test_a_match_against_an_external_referee_box_uses_only_what_a_real_one
     tmp_path: Path,
 ) -> None:
     """``rcll match --refbox`` against our emulator in a real refbox's role (its own process,
-    port base and channels, its own clock until the simulator's sync comes;
-    ``--no-sim-link-extensions``: no echo, no pushed MachineInfo): the
-    runner starts no emulator, names the team over TCP, and builds the summary from what it saw
-    there. Paced at 3x: checks are on what does not depend on load, plus the equality of the
-    observed summary with the report this emulator writes (the same game seen twice)."""
+    port base and channels, its own clock until the simulator's sync comes; ``--behave
+    real-2016-1``: no echo, no pushed MachineInfo, rule cycles, GameState per wall second,
+    verdicts only in EXPLORATION): the runner starts no emulator, names the team over TCP, and
+    builds the summary from what it saw there. Paced at 3x, exploration and a short production:
+    checks are on what does not depend on load, plus the equality of the observed summary with
+    the report this emulator writes (the same game seen twice, the verdicts as they stood when
+    EXPLORATION ended)."""
     refbox_base = free_port_base()
     p = Ports.offset(refbox_base)
     refbox_dir = tmp_path / "refbox"
@@ -115,7 +152,7 @@ async def test_a_match_against_an_external_referee_box_uses_only_what_a_real_one
         [sys.executable, "-m", "refbox_emulator", "--tcp-port", str(p.refbox_tcp),
          "--public", f"{p.public[0]}/{p.public[1]}", "--cyan", f"{p.cyan[0]}/{p.cyan[1]}",
          "--magenta", f"{p.magenta[0]}/{p.magenta[1]}", "--host", "127.255.255.255",
-         "--no-sim-link-extensions", "--machines", "simulator",
+         "--behave", "real-2016-1", "--machines", "simulator",
          "--seed", "1", "--team-key", "Carologistics=randomkey",
          "--report", str(refbox_dir / "report.json"),
          "--log-file", str(refbox_dir / "refbox.log.jsonl")],
@@ -137,7 +174,8 @@ async def test_a_match_against_an_external_referee_box_uses_only_what_a_real_one
              "--refbox-magenta", f"{p.magenta[0]}/{p.magenta[1]}",
              "--port-base", str(_other_port_base(refbox_base)),
              "--teams", "1", "--robots", "3", "--seed", "1", "--speed", "3",
-             "--phases", "exploration", "--exploration-time", "45",
+             "--phases", "exploration,production", "--exploration-time", "45",
+             "--production-time", "30",
              "--startup-timeout", str(60 * UNIT), "--run-dir", str(run),
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT,
         )  # fmt: skip
@@ -168,7 +206,9 @@ async def test_a_match_against_an_external_referee_box_uses_only_what_a_real_one
     # what the runner saw over TCP is what the referee box recorded, exactly
     judged = exploration_criteria(report, "CYAN").to_dict()
     assert team["points"] == report["score"]["CYAN"]
-    assert team["points_by_phase"] == {"exploration": report["phase_totals"]["CYAN"]["EXPLORATION"]}
+    assert team["points_by_phase"]["exploration"] == report["phase_totals"]["CYAN"]["EXPLORATION"]
+    assert report["refired"] == 0
+    assert summary["robots_lost_while_playing"] == {"cyan": 0}
     assert {k: ex[k] for k in ("Zr", "Zw", "Lr", "Lw")} == {
         k: judged[k] for k in ("Zr", "Zw", "Lr", "Lw")
     }

@@ -3,18 +3,21 @@ and 6, team-channel encryption, UDP control rejection, and simulator time."""
 
 from __future__ import annotations
 
+import asyncio
 from collections.abc import AsyncIterator
 
 import pytest
 from google.protobuf.message import Message
 
 from refbox_emulator import Channel, EmulatorConfig
-from tests.refbox_emulator.netgame import NetGame, start_net_game, wait_for
+from refbox_emulator.config import Behaviour
+from tests.refbox_emulator.netgame import NetGame, sim_time_sync, start_net_game, wait_for
 from tests.wireformat.netutil import eventually
 from wireformat.msgs.llsf_msgs import (
     BeaconSignal_pb2,
     GameInfo_pb2,
     GameState_pb2,
+    MachineCommands_pb2,
     MachineInfo_pb2,
     MachineInstructions_pb2,
     MachineReport_pb2,
@@ -203,5 +206,84 @@ async def test_without_extensions_the_simulator_link_is_a_real_refboxs() -> None
         await game.advance(0.28)
         infos = [m for m in game.tcp_inbox[mark:] if isinstance(m, MachineInfo_pb2.MachineInfo)]
         assert infos and _bs_state(infos[-1]) == "PROCESSING"
+    finally:
+        await game.close()
+
+
+# -- behaving as the real 2016-1 refbox (--behave real-2016-1) ---------------------------------
+
+
+async def _real_game() -> NetGame:
+    return await start_net_game(EmulatorConfig(behaviour=Behaviour.REAL_2016_1))
+
+
+async def _in_production(game: NetGame) -> None:
+    """Named, RUNNING, PRODUCTION, with the clock base set by a first sync (each TCP message
+    waits for the next 40 ms cycle)."""
+    game.tcp.send(GameInfo_pb2.SetTeamName(team_name="Carologistics", team_color=Team_pb2.CYAN))
+    game.tcp.send(GameState_pb2.SetGameState(state=RUNNING))
+    game.tcp.send(GameState_pb2.SetGamePhase(phase=GameState_pb2.GameState.PRODUCTION))
+    game.tcp.send(sim_time_sync(1.0))
+    await eventually(lambda: game.box.flow.phase.name == "PRODUCTION", timeout=5.0)
+
+
+async def test_real_behaviour_sends_game_state_once_per_wall_second_at_any_game_speed() -> None:
+    """The simulator runs 10x here (0.4 game s per 40 ms); GameState still comes once a wall
+    second, 10 game seconds apart, as from the real refbox (net.clp's period on wall time)."""
+    game = await _real_game()
+    try:
+        await _in_production(game)
+        start = len(game.udp_inbox[Channel.PUBLIC])
+        t = 1.0
+        for _ in range(55):  # 2.2 wall s
+            t += 0.4
+            game.tcp.send(sim_time_sync(t))
+            await asyncio.sleep(0.04)
+        states = [
+            m for m in game.udp_inbox[Channel.PUBLIC][start:]
+            if isinstance(m, GameState_pb2.GameState)
+        ]  # fmt: skip
+        assert 2 <= len(states) <= 3, len(states)  # not 22: one per wall second
+        times = [s.game_time.sec for s in states]
+        assert times[-1] - times[0] >= 8  # about 10 game s between two of them
+        assert not any(isinstance(m, SimTimeSync_pb2.SimTimeSync) for m in game.tcp_inbox)
+    finally:
+        await game.close()
+
+
+async def test_real_behaviour_re_fires_a_slide_base_once_per_sync_of_its_cycle() -> None:
+    """One MachineAddBase with two clock-moving syncs in the same cycle adds two bases (and
+    scores twice), as the real refbox does; alone, with one sync, it adds one."""
+    game = await _real_game()
+    try:
+        await _in_production(game)
+        await asyncio.sleep(0.2)
+        rs = game.box.machines["C-RS1"]
+        add = MachineCommands_pb2.MachineAddBase(machine_name="C-RS1")
+        game.tcp.send_all([sim_time_sync(1.04), add])
+        await eventually(lambda: rs.bases_added == 1, timeout=3.0)
+        await asyncio.sleep(0.2)
+        game.tcp.send_all([add, sim_time_sync(1.08), sim_time_sync(1.12)])
+        await eventually(lambda: rs.bases_added >= 3, timeout=3.0)
+        await asyncio.sleep(0.2)
+        assert rs.bases_added == 3
+        assert game.service.inbox.refired == 1
+        assert game.service.report()["refired"] == 1
+    finally:
+        await game.close()
+
+
+async def test_real_behaviour_sends_exploration_verdicts_only_during_exploration() -> None:
+    game = await _real_game()
+    try:
+        await _in_production(game)
+        mark = len(game.tcp_inbox)
+        await asyncio.sleep(0.6)
+        infos = [m for m in game.tcp_inbox[mark:] if isinstance(m, MachineInfo_pb2.MachineInfo)]
+        assert infos
+        for entry in infos[-1].machines:
+            assert not entry.HasField("exploration_zone_state")
+            assert not entry.HasField("exploration_type_state")
+            assert not entry.HasField("correctly_reported")
     finally:
         await game.close()

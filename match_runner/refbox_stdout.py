@@ -1,0 +1,91 @@
+"""What a real referee box's console says about a game, tallied per team. No I/O.
+
+The real 2016-1 refbox prints every score it gives (``order-print-points`` in orders.clp)::
+
+    07:51:18.072187 C: Awarding 3 points to team CYAN: Correct partial exploration report for
+    C-DS: zone = Z4 (EXPLORATION @ 25.65)
+
+(one line), and its production troubles as plain lines: ``Machine C-CS1 broken: <reason>``,
+``Delivered item for order 3 (too many)``, ``Add base to machine C-RS1``. :func:`tally` reads
+those into a :class:`RefboxTally`, the referee's own account of a match, to compare with what
+``rcll match`` observed over the network (benchmarks/bench_real_refbox.py). Machine names start
+with the team's letter (``C-``/``M-``), which is how a breakage is given to a team.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+_AWARD = re.compile(
+    r"Awarding (?P<points>-?\d+) points to team (?P<team>[A-Z]+): (?P<reason>.*) "
+    r"\((?P<phase>[A-Z_]+) @ (?P<time>[-\d.e]+)\)\s*$"
+)
+_MACHINE_MESSAGE = re.compile(
+    r"^(?P<clock>\d\d):(?P<min>\d\d):(?P<sec>[\d.]+) .*(?P<message>Add base to machine "
+    r"(?P<machine>\S+)|Received state \S+ for machine (?P<of>\S+))"
+)
+_BROKEN = re.compile(r"Machine (?P<machine>[CM]-[A-Z]+\d?) broken: (?P<reason>.*)$")
+_EXPLORED = re.compile(
+    r"^(?P<verdict>Correct|Wrong) partial exploration report for .*: (?P<what>zone|type) ="
+)
+TEAM_OF_LETTER = {"C": "CYAN", "M": "MAGENTA"}
+REFIRE_WINDOW = 0.1
+"""Wall seconds: the same "Add base" or "Received state" line of one machine twice within
+this came from one message (the
+refbox's rule cycle is 40 ms; a robot takes seconds between two bases)."""
+
+
+@dataclass(slots=True)
+class TeamTally:
+    points: int = 0
+    by_phase: dict[str, int] = field(default_factory=dict)
+    verdicts: dict[str, int] = field(
+        default_factory=lambda: {"Zr": 0, "Zw": 0, "Lr": 0, "Lw": 0}
+    )  # exploration reports judged: zone right/wrong, type (light) right/wrong
+    deliveries: int = 0  # "Delivered item for order N" that scored more than 0
+    too_many: int = 0  # deliveries beyond an order's quantity (a repeated delivery shows so)
+    additional_bases: int = 0  # "Added additional base to ..." awards
+    repeated: int = 0  # "Add base to machine" or "Received state" again in one cycle: a re-fire
+    broken: list[str] = field(default_factory=list)  # "C-CS1: <reason>"
+
+
+@dataclass(slots=True)
+class RefboxTally:
+    teams: dict[str, TeamTally] = field(default_factory=dict)
+
+    def team(self, name: str) -> TeamTally:
+        return self.teams.setdefault(name, TeamTally())
+
+
+def tally(lines: Iterable[str]) -> RefboxTally:
+    """Every award and breakage in a refbox console output, per team (``CYAN``/``MAGENTA``)."""
+    result = RefboxTally()
+    last: dict[str, float] = {}  # machine message -> when it was printed last
+    for line in lines:
+        if (said := _MACHINE_MESSAGE.search(line)) is not None:
+            at = int(said["clock"]) * 3600 + int(said["min"]) * 60 + float(said["sec"])
+            machine, message = said["machine"] or said["of"], said["message"]
+            if message in last and abs(at - last[message]) < REFIRE_WINDOW:
+                result.team(TEAM_OF_LETTER.get(machine[0], "?")).repeated += 1
+            last[message] = at
+        elif (award := _AWARD.search(line)) is not None:
+            team = result.team(award["team"])
+            points, reason, phase = int(award["points"]), award["reason"], award["phase"]
+            team.points += points
+            team.by_phase[phase] = team.by_phase.get(phase, 0) + points
+            if (explored := _EXPLORED.match(reason)) is not None:
+                letter = "Z" if explored["what"] == "zone" else "L"
+                team.verdicts[letter + ("r" if explored["verdict"] == "Correct" else "w")] += 1
+            elif reason.startswith("Delivered item for order"):
+                if reason.endswith("(too many)"):
+                    team.too_many += 1
+                elif points > 0:
+                    team.deliveries += 1
+            elif reason.startswith("Added additional base"):
+                team.additional_bases += 1
+        elif (broken := _BROKEN.search(line)) is not None:
+            owner = TEAM_OF_LETTER[broken["machine"][0]]
+            result.team(owner).broken.append(f"{broken['machine']}: {broken['reason'].strip()}")
+    return result

@@ -1,0 +1,75 @@
+"""The match clock against a referee box that sends GameState once per wall second whatever the
+game speed (the real 2016-1 refbox), and the dispatcher's view of it: a robot that beacons is
+never lost because game time jumped between two GameStates."""
+
+from __future__ import annotations
+
+from field_model import Team
+from teamserver.clock import MatchClock
+from teamserver.dispatch import Dispatcher
+from teamserver.knowledge import KnowledgeBase
+from teamserver.schedulers.exploration import ExplorationScheduler
+from wireformat.msgs.llsf_msgs import GameState_pb2
+
+GS = GameState_pb2.GameState
+
+
+def real_refbox_clock(speed: float, seconds: int) -> tuple[MatchClock, list[float]]:
+    """A clock fed one GameState per wall second at ``speed`` game s per wall s."""
+    wall = [0.0]
+    clock = MatchClock(wall=lambda: wall[0], rate=1.0, max_extrapolation=2.0)
+    for i in range(seconds):
+        wall[0] = float(i)
+        clock.update(GS.EXPLORATION, i * speed, True)
+    return clock, wall
+
+
+def test_the_clock_runs_on_between_game_states_a_wall_second_apart() -> None:
+    clock, wall = real_refbox_clock(9.0, 6)
+    assert abs(clock.rate - 9.0) < 1e-9 and abs(clock.period - 1.0) < 1e-9  # type: ignore[operator]
+    assert clock.extrapolation == 13.5  # 1.5 periods of 9 game s
+    wall[0] += 0.5
+    assert abs(clock.now() - (45.0 + 4.5)) < 1e-9  # not stuck at 45 + 2
+    wall[0] += 0.5
+    assert abs(clock.update(GS.EXPLORATION, 54.0, True) - 54.0) < 1e-9
+    assert clock.jump < 1e-9  # nothing unforeseen
+
+
+def test_at_one_game_state_per_game_second_the_bound_stays_as_configured() -> None:
+    wall = [0.0]
+    clock = MatchClock(wall=lambda: wall[0], rate=1.0, max_extrapolation=2.0)
+    for i in range(40):  # the emulator at 8x: GameState every 0.125 wall s
+        wall[0] = i * 0.125
+        clock.update(GS.EXPLORATION, float(i), True)
+    assert clock.extrapolation == 2.0
+
+
+def test_a_jump_the_clock_could_not_foresee_is_reported() -> None:
+    clock, wall = real_refbox_clock(1.0, 4)  # 1x: extrapolates 2 s at most
+    wall[0] = 4.0
+    clock.update(GS.EXPLORATION, 12.0, True)  # the game suddenly went 9 s in one wall s
+    assert abs(clock.jump - 8.0) < 1e-9  # 3 + 1 shown before, 12 now
+
+
+def dispatcher() -> Dispatcher:
+    return Dispatcher(ExplorationScheduler(KnowledgeBase(Team.CYAN), o_min=1), robot_timeout=2.0)
+
+
+def test_a_live_robot_is_not_lost_over_a_jump_of_game_time() -> None:
+    d = dispatcher()
+    d.link_up(1, 0.0)
+    d.beacon(1, 10.0)
+    d.time_unseen(7.0, before=10.5)  # GameState: the clock jumps from 10.5 to 17.5
+    d.beacon(2, 17.5)  # another robot's beacon runs the check
+    assert d.is_live(d.robot(1), 17.5)
+    assert not d.robot(1).lost
+
+
+def test_a_silent_robot_is_still_lost_one_game_state_later() -> None:
+    d = dispatcher()
+    d.link_up(1, 0.0)
+    d.beacon(1, 10.0)
+    d.time_unseen(7.0, before=10.5)
+    assert d.is_live(d.robot(1), 17.5)
+    d.time_unseen(7.0, before=20.0)  # silent through a whole period: not forgiven again
+    assert not d.is_live(d.robot(1), 27.0)
