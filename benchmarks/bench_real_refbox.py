@@ -107,6 +107,7 @@ def play(args: argparse.Namespace, mode: str, seed: int) -> dict[str, Any]:
             **{k: v for k, v in asdict(said).items() if k != "verdicts"},
             "verdicts": said.verdicts,
             "summary_points": seen.get("points"),
+            "summary_delivered": seen.get("products_delivered"),
             "summary_verdicts": seen_verdicts,
             "lost_while_playing": lost.get(colour),
         }
@@ -119,6 +120,11 @@ def play(args: argparse.Namespace, mode: str, seed: int) -> dict[str, Any]:
             )
         if lost.get(colour) != 0:
             problems.append(f"{colour}: {lost.get(colour)} live robots lost")
+        if seen.get("products_delivered") != said.deliveries:
+            problems.append(
+                f"{colour}: summary delivered {seen.get('products_delivered')} != refbox "
+                f"{said.deliveries}"
+            )
         if seen.get("points") != said.points or seen_verdicts != said.verdicts:
             problems.append(
                 f"{colour}: summary {seen.get('points')} {seen_verdicts} != refbox "

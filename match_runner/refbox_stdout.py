@@ -44,7 +44,8 @@ class TeamTally:
     verdicts: dict[str, int] = field(
         default_factory=lambda: {"Zr": 0, "Zw": 0, "Lr": 0, "Lw": 0}
     )  # exploration reports judged: zone right/wrong, type (light) right/wrong
-    deliveries: int = 0  # "Delivered item for order N" that scored more than 0
+    deliveries: int = 0  # products that counted for their order (in time, grace, too late)
+    wrong_gate: int = 0  # delivered to the wrong gate (1 point, the order not served)
     too_many: int = 0  # deliveries beyond an order's quantity (a repeated delivery shows so)
     additional_bases: int = 0  # "Added additional base to ..." awards
     repeated: int = 0  # "Add base to machine" or "Received state" again in one cycle: a re-fire
@@ -81,8 +82,10 @@ def tally(lines: Iterable[str]) -> RefboxTally:
             elif reason.startswith("Delivered item for order"):
                 if reason.endswith("(too many)"):
                     team.too_many += 1
-                elif points > 0:
-                    team.deliveries += 1
+                elif reason.endswith("(wrong delivery gate)"):
+                    team.wrong_gate += 1
+                elif not reason.endswith("(too soon, before time window)"):
+                    team.deliveries += 1  # in time, in the grace time or too late
             elif reason.startswith("Added additional base"):
                 team.additional_bases += 1
         elif (broken := _BROKEN.search(line)) is not None:

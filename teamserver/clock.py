@@ -11,12 +11,14 @@ real 2016-1 refbox once per *wall* second whatever the game speed (9 game second
 lockstep match at 9x). The clock measures the wall time between GameStates and extrapolates up to
 1.5 times the game time one such period holds (at least ``max_extrapolation``), so that it runs on
 between a real refbox's GameStates instead of standing still and jumping. What it could not foresee
-(the game sped up) still comes as a jump at the next GameState: :attr:`jump` tells how many game
-seconds the last update added beyond what the clock had shown, time the teamserver did not see pass
-(the dispatcher does not count it as a robot's silence). Everything that decides on time (robot
-timeouts, re-sends, schedulers) reads this clock, so the teamserver plays the same at any simulation
-speed. The clock starts at 0 with the first GameState it sees, or, for a teamserver resuming a match
-from its store, where that match's clock stood at its last stored GameState
+(the game sped up) still comes as a jump at the next GameState: :attr:`correction` tells where the
+clock stood after the GameState before (``since``), what it showed just before this one (``shown``)
+and where it stands now (``now``); what happened between the two GameStates happened over
+``since``..``now``, not ``since``..``shown`` (the dispatcher re-stamps the beacons of that time, so
+that a robot that beaconed just before the jump is not taken for silent). Everything that decides on
+time (robot timeouts, re-sends, schedulers) reads this clock, so the teamserver plays the same at
+any simulation speed. The clock starts at 0 with the first GameState it sees, or, for a teamserver
+resuming a match from its store, where that match's clock stood at its last stored GameState
 (:meth:`MatchClock.resume`).
 """
 
@@ -54,7 +56,8 @@ class MatchClock:
         self._last = 0.0
         self._ref: tuple[float, float] | None = None  # (wall, base) where the rate is measured from
         self.period: float | None = None  # wall s between GameStates of a running game
-        self.jump = 0.0  # game s the last update added beyond what the clock had shown
+        self.correction: tuple[float, float, float] | None = None  # (since, shown, now)
+        self._since = 0.0  # the clock's time right after the latest update
 
     def resume(self, phase: int, phase_time: float, base: float) -> None:
         """Go on from a clock that stood at ``base`` when the referee box said ``phase_time``
@@ -86,8 +89,10 @@ class MatchClock:
             self._ref = (wall, self._base) if running else None
         self._phase, self._phase_time, self._running = phase, phase_time, running
         self._at_wall = wall
-        self.jump = max(0.0, self._base - shown)
-        return self.now()
+        now = self.now()
+        self.correction = (self._since, shown, now) if now > shown and shown > self._since else None
+        self._since = now
+        return now
 
     @property
     def extrapolation(self) -> float:

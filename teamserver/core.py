@@ -214,10 +214,10 @@ class TeamCore:
         self.dispatcher.paused = not (playing and self.view.running)
 
     # -- robots ----------------------------------------------------------------------------
-    def clock_jumped(self, seconds: float, before: float) -> None:
-        """The match clock jumped ``seconds`` ahead of ``before`` at a GameState: time no
-        robot could be seen in (teamserver.clock)."""
-        self.dispatcher.time_unseen(seconds, before)
+    def clock_corrected(self, since: float, shown: float, now: float) -> None:
+        """A GameState moved the match clock from ``shown`` to ``now``: what it stamped since
+        ``since`` happened over ``since``..``now`` (teamserver.clock)."""
+        self.dispatcher.clock_corrected(since, shown, now)
 
     def robot_connected(self, robot: int, now: float) -> None:
         self.dispatcher.link_up(robot, now)

@@ -112,16 +112,18 @@ class Dispatcher:
     def is_live(self, record: RobotRecord, now: float) -> bool:
         return record.connected and now - record.last_beacon <= self.robot_timeout
 
-    def time_unseen(self, seconds: float, before: float) -> None:
-        """The clock jumped ``seconds`` ahead at a GameState (game time the teamserver did not
-        see pass, see teamserver.clock); ``before`` is where it stood. A robot live until then
-        is not silent for that time: it could not have beaconed within it. A robot that is
-        silent anyway is lost at the next check, one GameState later at the most."""
-        if seconds <= 0:
+    def clock_corrected(self, since: float, shown: float, now: float) -> None:
+        """A GameState moved the clock from ``shown`` to ``now`` (teamserver.clock): the
+        beacons stamped since the GameState before (``since``..``shown``) really came over
+        ``since``..``now``; they are re-stamped in proportion, so a robot that beaconed just
+        before the jump is as fresh as it was. A robot silent since before ``since`` keeps its
+        stamp and is lost as its silence says."""
+        if not since < shown < now:
             return
+        stretch = (now - since) / (shown - since)
         for record in self.robots.values():
-            if self.is_live(record, before):
-                record.last_beacon += seconds
+            if since <= record.last_beacon <= shown:
+                record.last_beacon = since + (record.last_beacon - since) * stretch
 
     def link_up(self, number: int, now: float) -> None:
         self.robot(number).connected = True

@@ -118,9 +118,9 @@ class TeamserverService:
         try:
             if isinstance(msg, GameState_pb2.GameState):
                 t = msg.game_time.sec + msg.game_time.nsec * 1e-9
-                before = self.clock.now()
                 self.clock.update(msg.phase, t, msg.state == GameState_pb2.GameState.RUNNING)
-                self.core.clock_jumped(self.clock.jump, before)
+                if self.clock.correction is not None:
+                    self.core.clock_corrected(*self.clock.correction)
             self.core.on_refbox(msg, self.clock.now())
         except Exception:  # bad input must not stop the team
             self.errors += 1

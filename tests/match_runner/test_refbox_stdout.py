@@ -17,6 +17,8 @@ RefBox: using config dir cfg-match
 07:52:40.000000 C: Awarding 10 points to team CYAN: Mounted cap for order 1 (PRODUCTION @ 190)
 07:52:41.000000 C: Awarding 20 points to team CYAN: Delivered item for order 1 (PRODUCTION @ 200.5)
 07:52:41.040000 C: Delivered item for order 1 (too many)
+07:52:43.000000 C: Awarding 1 points to team CYAN: Delivered item for order 5 (wrong delivery gate) (PRODUCTION @ 751.3)
+07:52:44.000000 C: Awarding 5 points to team CYAN: Delivered item for order 3 (too late delivery) (PRODUCTION @ 836.35)
 07:52:41.040100 C: Awarding 1 points to team CYAN: Delivered item for order 1 (too many) (PRODUCTION @ 200.6)
 07:52:45.000000 C: Add base to machine C-RS1
 07:52:45.039000 C: Add base to machine C-RS1
@@ -30,10 +32,11 @@ RefBox: using config dir cfg-match
 def test_awards_verdicts_deliveries_and_breakages_go_to_their_teams() -> None:
     t = tally(CONSOLE.splitlines())
     cyan, magenta = t.teams["CYAN"], t.teams["MAGENTA"]
-    assert cyan.points == 3 + 5 + 2 + 10 + 20 + 1
-    assert cyan.by_phase == {"EXPLORATION": 8, "PRODUCTION": 33}
+    assert cyan.points == 3 + 5 + 2 + 10 + 20 + 1 + 1 + 5
+    assert cyan.by_phase == {"EXPLORATION": 8, "PRODUCTION": 39}
     assert cyan.verdicts == {"Zr": 1, "Zw": 0, "Lr": 1, "Lw": 0}
-    assert (cyan.deliveries, cyan.too_many, cyan.additional_bases) == (1, 1, 1)
+    assert (cyan.deliveries, cyan.too_many, cyan.additional_bases) == (2, 1, 1)
+    assert cyan.wrong_gate == 1
     assert cyan.repeated == 1  # the second of 07:52:45, not the one 35 s before
     assert cyan.broken == []
     assert magenta.points == -4 and magenta.verdicts == {"Zr": 0, "Zw": 1, "Lr": 0, "Lw": 1}

@@ -32,7 +32,7 @@ def test_the_clock_runs_on_between_game_states_a_wall_second_apart() -> None:
     assert abs(clock.now() - (45.0 + 4.5)) < 1e-9  # not stuck at 45 + 2
     wall[0] += 0.5
     assert abs(clock.update(GS.EXPLORATION, 54.0, True) - 54.0) < 1e-9
-    assert clock.jump < 1e-9  # nothing unforeseen
+    assert clock.correction is None  # nothing unforeseen
 
 
 def test_at_one_game_state_per_game_second_the_bound_stays_as_configured() -> None:
@@ -44,32 +44,47 @@ def test_at_one_game_state_per_game_second_the_bound_stays_as_configured() -> No
     assert clock.extrapolation == 2.0
 
 
-def test_a_jump_the_clock_could_not_foresee_is_reported() -> None:
+def test_a_jump_the_clock_could_not_foresee_is_told_as_a_correction() -> None:
     clock, wall = real_refbox_clock(1.0, 4)  # 1x: extrapolates 2 s at most
+    since = clock.now()
     wall[0] = 4.0
     clock.update(GS.EXPLORATION, 12.0, True)  # the game suddenly went 9 s in one wall s
-    assert abs(clock.jump - 8.0) < 1e-9  # 3 + 1 shown before, 12 now
+    assert clock.correction is not None
+    assert clock.correction[0] == since and clock.correction[2] == 12.0
+    assert abs(clock.correction[2] - clock.correction[1] - 8.0) < 1e-9  # 3 + 1 shown before
 
 
 def dispatcher() -> Dispatcher:
     return Dispatcher(ExplorationScheduler(KnowledgeBase(Team.CYAN), o_min=1), robot_timeout=2.0)
 
 
-def test_a_live_robot_is_not_lost_over_a_jump_of_game_time() -> None:
+def test_a_robot_that_beaconed_just_before_a_jump_is_not_lost() -> None:
     d = dispatcher()
     d.link_up(1, 0.0)
-    d.beacon(1, 10.0)
-    d.time_unseen(7.0, before=10.5)  # GameState: the clock jumps from 10.5 to 17.5
+    d.beacon(1, 10.4)
+    d.clock_corrected(10.0, 10.5, 17.5)  # GameState: the clock jumps from 10.5 to 17.5
     d.beacon(2, 17.5)  # another robot's beacon runs the check
-    assert d.is_live(d.robot(1), 17.5)
+    assert d.is_live(d.robot(1), 17.5)  # its beacon really came at 16.6
     assert not d.robot(1).lost
 
 
-def test_a_silent_robot_is_still_lost_one_game_state_later() -> None:
+def test_a_robot_silent_since_before_the_last_game_state_is_lost() -> None:
+    d = dispatcher()
+    d.link_up(1, 0.0)
+    d.beacon(1, 9.9)
+    d.clock_corrected(10.0, 10.5, 17.5)  # its beacon came before the GameState at 10.0
+    assert not d.is_live(d.robot(1), 17.5)
+
+
+def test_jumps_do_not_keep_a_silent_robot_alive() -> None:
+    """GameStates that each come as a small jump (a fast game whose speed the clock has not
+    learnt yet): a robot that stopped beaconing is lost after its timeout all the same."""
     d = dispatcher()
     d.link_up(1, 0.0)
     d.beacon(1, 10.0)
-    d.time_unseen(7.0, before=10.5)
-    assert d.is_live(d.robot(1), 17.5)
-    d.time_unseen(7.0, before=20.0)  # silent through a whole period: not forgiven again
-    assert not d.is_live(d.robot(1), 27.0)
+    since, t = 10.0, 10.0
+    while t < 13.0:
+        t += 0.5
+        d.clock_corrected(since, since + 0.05, t)  # showed 0.05 on, the GameState says 0.5
+        since = t
+    assert not d.is_live(d.robot(1), t)
