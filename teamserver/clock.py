@@ -11,7 +11,7 @@ real 2016-1 refbox once per *wall* second whatever the game speed (9 game second
 lockstep match at 9x). The clock measures the wall time between GameStates and extrapolates up to
 1.5 times the game time one such period holds (at least ``max_extrapolation``), so that it runs on
 between a real refbox's GameStates instead of standing still and jumping. What it could not foresee
-(the game sped up) still comes as a jump at the next GameState: :attr:`correction` tells where the
+(the game sped up) still comes as a jump at the next GameState: :attr:`last_update` tells where the
 clock stood after the GameState before (``since``), what it showed just before this one (``shown``)
 and where it stands now (``now``); what happened between the two GameStates happened over
 ``since``..``now``, not ``since``..``shown`` (the dispatcher re-stamps the beacons of that time, so
@@ -56,7 +56,7 @@ class MatchClock:
         self._last = 0.0
         self._ref: tuple[float, float] | None = None  # (wall, base) where the rate is measured from
         self.period: float | None = None  # wall s between GameStates of a running game
-        self.correction: tuple[float, float, float] | None = None  # (since, shown, now)
+        self.last_update = (0.0, 0.0, 0.0)  # (since, shown, now) of the latest GameState
         self._since = 0.0  # the clock's time right after the latest update
 
     def resume(self, phase: int, phase_time: float, base: float) -> None:
@@ -90,7 +90,7 @@ class MatchClock:
         self._phase, self._phase_time, self._running = phase, phase_time, running
         self._at_wall = wall
         now = self.now()
-        self.correction = (self._since, shown, now) if now > shown and shown > self._since else None
+        self.last_update = (self._since, shown, now)
         self._since = now
         return now
 

@@ -214,10 +214,10 @@ class TeamCore:
         self.dispatcher.paused = not (playing and self.view.running)
 
     # -- robots ----------------------------------------------------------------------------
-    def clock_corrected(self, since: float, shown: float, now: float) -> None:
-        """A GameState moved the match clock from ``shown`` to ``now``: what it stamped since
-        ``since`` happened over ``since``..``now`` (teamserver.clock)."""
-        self.dispatcher.clock_corrected(since, shown, now)
+    def clock_set(self, since: float, shown: float, now: float) -> None:
+        """A GameState set the match clock to ``now`` (it showed ``shown``; ``since``: right
+        after the GameState before); see Dispatcher.game_state."""
+        self.dispatcher.game_state(since, shown, now)
 
     def robot_connected(self, robot: int, now: float) -> None:
         self.dispatcher.link_up(robot, now)
@@ -381,7 +381,15 @@ class TeamCore:
     def _dispatched(self, events: DispatchEvents, now: float, out: Outbox) -> None:
         rec = self.recorder
         for robot in events.lost:
-            log.warning("robot lost", robot=robot, game_time=now)
+            record = self.dispatcher.robot(robot)
+            log.warning(
+                "robot lost",
+                robot=robot,
+                game_time=now,
+                last_beacon=record.last_beacon,
+                confirmed=self.dispatcher.confirmed,
+                link_up=record.connected,
+            )
             self._decide(now, "lost", "robot silent or link down", robot=robot)
         for robot in events.attached:
             log.info("robot attached", robot=robot, game_time=now)

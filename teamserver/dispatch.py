@@ -1,12 +1,15 @@
 """The fleet and its tasks: who is live, who does what, what goes back to the queue (I/O-free).
 
-A robot is live while its link is up and its latest beacon is at most ``robot_timeout`` seconds
-of game time old. A robot that is not live is lost: its task goes back to the queue (the
-scheduler says how) and the next free live robot gets it, first in line before anything new.
-A lost robot that beacons again over a live link is re-attached under its number; if its old task
-went to someone else, a cancel for it goes out and the robot is free for new work. A result
-for a task that is not the robot's current task (re-assigned, cancelled, unknown) is stale: it is
-acknowledged (so the robot stops re-sending it) and otherwise ignored.
+A robot is live while its link is up and its latest beacon is at most ``robot_timeout`` seconds of
+game time old, counted on the game time a GameState confirmed (:meth:`Dispatcher.game_state`): the
+teamserver's clock runs on between GameStates at the speed it learnt, and a game that slowed down (a
+lockstep world waiting for a slow robot) must not make a robot look silent. A robot that is not live
+is lost: its task goes back to the queue (the scheduler says how) and the next free live robot gets
+it, first in line before anything new. A lost robot that beacons again over a live link is
+re-attached under its number; if its old task went to someone else, a cancel for it goes out and the
+robot is free for new work. A result for a task that is not the robot's current task (re-assigned,
+cancelled, unknown) is stale: it is acknowledged (so the robot stops re-sending it) and otherwise
+ignored.
 
 Every call takes ``now``, the game time; :meth:`Dispatcher.tick` returns what to send.
 """
@@ -102,6 +105,8 @@ class Dispatcher:
         self._pending = DispatchEvents()
         self._withdrawn: set[int] = set()
         self.paused = False  # no new tasks (outside the phases a scheduler plays)
+        self.confirmed: float | None = None  # the game time the latest GameState said
+        self._beaconed: set[int] = set()  # robots that beaconed since the latest GameState
 
     # -- robots ----------------------------------------------------------------------------
     def robot(self, number: int) -> RobotRecord:
@@ -110,20 +115,27 @@ class Dispatcher:
         return self.robots[number]
 
     def is_live(self, record: RobotRecord, now: float) -> bool:
-        return record.connected and now - record.last_beacon <= self.robot_timeout
+        seen = now if self.confirmed is None else min(now, self.confirmed)
+        return record.connected and seen - record.last_beacon <= self.robot_timeout
 
-    def clock_corrected(self, since: float, shown: float, now: float) -> None:
-        """A GameState moved the clock from ``shown`` to ``now`` (teamserver.clock): the
-        beacons stamped since the GameState before (``since``..``shown``) really came over
-        ``since``..``now``; they are re-stamped in proportion, so a robot that beaconed just
-        before the jump is as fresh as it was. A robot silent since before ``since`` keeps its
-        stamp and is lost as its silence says."""
-        if not since < shown < now:
+    def game_state(self, since: float, shown: float, now: float) -> None:
+        """A GameState set the clock to ``now``; it showed ``shown`` just before and ``since``
+        right after the GameState before (teamserver.clock). ``now`` is confirmed game time. If
+        the clock jumped (``now > shown``), the beacons since the GameState before really came
+        over ``since``..``now``: they are re-stamped in proportion (to ``now`` if the clock
+        stood still), so a robot that beaconed just before the jump is as fresh as it was; a
+        robot silent since before the GameState before keeps its stamp."""
+        self.confirmed = now
+        beaconed, self._beaconed = self._beaconed, set()
+        if not (since <= shown < now):
             return
-        stretch = (now - since) / (shown - since)
-        for record in self.robots.values():
-            if since <= record.last_beacon <= shown:
-                record.last_beacon = since + (record.last_beacon - since) * stretch
+        for number in beaconed:
+            record = self.robots[number]
+            if shown > since:
+                stretch = (now - since) / (shown - since)
+                record.last_beacon = since + (max(record.last_beacon, since) - since) * stretch
+            else:
+                record.last_beacon = now
 
     def link_up(self, number: int, now: float) -> None:
         self.robot(number).connected = True
@@ -141,6 +153,7 @@ class Dispatcher:
     ) -> None:
         record = self.robot(number)
         record.last_beacon = max(record.last_beacon, now)
+        self._beaconed.add(number)
         record.name = name or record.name
         record.pose = pose or record.pose
         self._check(record, now)

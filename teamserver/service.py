@@ -119,8 +119,7 @@ class TeamserverService:
             if isinstance(msg, GameState_pb2.GameState):
                 t = msg.game_time.sec + msg.game_time.nsec * 1e-9
                 self.clock.update(msg.phase, t, msg.state == GameState_pb2.GameState.RUNNING)
-                if self.clock.correction is not None:
-                    self.core.clock_corrected(*self.clock.correction)
+                self.core.clock_set(*self.clock.last_update)
             self.core.on_refbox(msg, self.clock.now())
         except Exception:  # bad input must not stop the team
             self.errors += 1

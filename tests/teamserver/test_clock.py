@@ -32,7 +32,8 @@ def test_the_clock_runs_on_between_game_states_a_wall_second_apart() -> None:
     assert abs(clock.now() - (45.0 + 4.5)) < 1e-9  # not stuck at 45 + 2
     wall[0] += 0.5
     assert abs(clock.update(GS.EXPLORATION, 54.0, True) - 54.0) < 1e-9
-    assert clock.correction is None  # nothing unforeseen
+    _, shown, now = clock.last_update
+    assert abs(now - shown) < 1e-9  # nothing unforeseen
 
 
 def test_at_one_game_state_per_game_second_the_bound_stays_as_configured() -> None:
@@ -44,14 +45,14 @@ def test_at_one_game_state_per_game_second_the_bound_stays_as_configured() -> No
     assert clock.extrapolation == 2.0
 
 
-def test_a_jump_the_clock_could_not_foresee_is_told_as_a_correction() -> None:
+def test_a_jump_the_clock_could_not_foresee_is_told_with_the_update() -> None:
     clock, wall = real_refbox_clock(1.0, 4)  # 1x: extrapolates 2 s at most
-    since = clock.now()
+    before = clock.now()
     wall[0] = 4.0
     clock.update(GS.EXPLORATION, 12.0, True)  # the game suddenly went 9 s in one wall s
-    assert clock.correction is not None
-    assert clock.correction[0] == since and clock.correction[2] == 12.0
-    assert abs(clock.correction[2] - clock.correction[1] - 8.0) < 1e-9  # 3 + 1 shown before
+    since, shown, now = clock.last_update
+    assert since == before and now == 12.0
+    assert abs(now - shown - 8.0) < 1e-9  # 3 + 1 shown before
 
 
 def dispatcher() -> Dispatcher:
@@ -61,8 +62,9 @@ def dispatcher() -> Dispatcher:
 def test_a_robot_that_beaconed_just_before_a_jump_is_not_lost() -> None:
     d = dispatcher()
     d.link_up(1, 0.0)
+    d.game_state(9.0, 10.0, 10.0)
     d.beacon(1, 10.4)
-    d.clock_corrected(10.0, 10.5, 17.5)  # GameState: the clock jumps from 10.5 to 17.5
+    d.game_state(10.0, 10.5, 17.5)  # GameState: the clock jumps from 10.5 to 17.5
     d.beacon(2, 17.5)  # another robot's beacon runs the check
     assert d.is_live(d.robot(1), 17.5)  # its beacon really came at 16.6
     assert not d.robot(1).lost
@@ -72,8 +74,33 @@ def test_a_robot_silent_since_before_the_last_game_state_is_lost() -> None:
     d = dispatcher()
     d.link_up(1, 0.0)
     d.beacon(1, 9.9)
-    d.clock_corrected(10.0, 10.5, 17.5)  # its beacon came before the GameState at 10.0
+    d.game_state(9.0, 10.0, 10.0)
+    d.game_state(10.0, 10.5, 17.5)  # its beacon came before the GameState at 10.0
     assert not d.is_live(d.robot(1), 17.5)
+
+
+def test_beacons_while_the_clock_stood_still_are_as_fresh_as_the_game_state_after() -> None:
+    """PRE_GAME to EXPLORATION: the clock stands at 0 until the first EXPLORATION GameState,
+    which the real refbox sends up to a wall second (9 game s in lockstep) into the phase."""
+    d = dispatcher()
+    d.link_up(1, 0.0)
+    d.game_state(0.0, 0.0, 0.0)  # PRE_GAME
+    d.beacon(1, 0.0)
+    d.game_state(0.0, 0.0, 2.1)  # EXPLORATION at 2.1
+    d.beacon(2, 2.1)
+    assert d.is_live(d.robot(1), 2.1) and not d.robot(1).lost
+
+
+def test_a_robot_is_not_silent_on_extrapolated_time_a_game_state_did_not_confirm() -> None:
+    """The clock ran on at 9x, but the game slowed down (a lockstep world waiting for a slow
+    robot): the robot's silence counts from the time the last GameState confirmed."""
+    d = dispatcher()
+    d.link_up(1, 0.0)
+    d.game_state(9.0, 9.0, 10.0)
+    d.beacon(1, 10.5)
+    assert d.is_live(d.robot(1), 14.0)  # the clock says 14, confirmed is 10
+    d.game_state(10.0, 14.0, 14.0)  # confirmed: 14 - 10.5 > 2
+    assert not d.is_live(d.robot(1), 14.0)
 
 
 def test_jumps_do_not_keep_a_silent_robot_alive() -> None:
@@ -82,9 +109,22 @@ def test_jumps_do_not_keep_a_silent_robot_alive() -> None:
     d = dispatcher()
     d.link_up(1, 0.0)
     d.beacon(1, 10.0)
+    d.game_state(9.5, 10.0, 10.0)
     since, t = 10.0, 10.0
     while t < 13.0:
         t += 0.5
-        d.clock_corrected(since, since + 0.05, t)  # showed 0.05 on, the GameState says 0.5
+        d.game_state(since, since + 0.05, t)  # showed 0.05 on, the GameState says 0.5
         since = t
+    assert not d.is_live(d.robot(1), t)
+
+
+def test_a_clock_that_moves_only_with_game_states_loses_a_silent_robot() -> None:
+    d = dispatcher()
+    d.link_up(1, 0.0)
+    d.game_state(9.5, 10.0, 10.0)
+    d.beacon(1, 10.0)
+    t = 10.0
+    while t < 13.0:
+        d.game_state(t, t, t + 0.5)  # stood still, then the GameState
+        t += 0.5
     assert not d.is_live(d.robot(1), t)
