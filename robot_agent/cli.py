@@ -36,7 +36,10 @@ def _parse(parse: object, text: str | None, what: str) -> object:
 @click.option("--color", type=click.Choice(["cyan", "magenta"]), default="cyan", show_default=True)
 @click.option("--number", type=int, default=1, show_default=True, help="Robot number (>= 1).")
 @click.option(
-    "--key", default="randomkey", show_default=True, help="Team channel key ('' for plaintext)."
+    "--key",
+    default="randomkey",
+    show_default=True,
+    help="Team key: the referee box's team channel and the team link ('' for plaintext).",
 )
 @click.option(
     "--sim", "sim_address", default="127.0.0.1:4450", show_default=True, help="Simulator HOST:PORT."
@@ -127,6 +130,12 @@ async def _run_agent(settings: object) -> int:
 @click.option("--color", type=click.Choice(["cyan", "magenta"]), default="cyan", show_default=True)
 @click.option("--number", type=int, default=1, show_default=True, help="The robot to task.")
 @click.option("--listen", help="HOST:PORT to listen on. [127.0.0.1:4460 cyan, 4461 magenta]")
+@click.option(
+    "--key",
+    default="randomkey",
+    show_default=True,
+    help="Team key, as the agent's --key ('' for plaintext).",
+)
 @click.option("--task-id", type=int, default=1, show_default=True)
 @click.option("--timeout", type=float, default=300.0, show_default=True, help="Wall seconds.")
 @click.option("--machine", default="", help="The station (explore: a guess), e.g. C-CS1.")
@@ -142,7 +151,8 @@ async def _run_agent(settings: object) -> int:
 @click.option("--gate", type=click.IntRange(1, 3), help="Deliver: the gate.")
 @click.option("--ring-station", default="", help="Dispose: the slide to put it on.")
 def task(
-    kind: str, color: str, number: int, listen: str | None, task_id: int, timeout: float,
+    kind: str, color: str, number: int, listen: str | None, key: str, task_id: int,
+    timeout: float,
     machine: str, zone: int | None, side: str, waypoint: str,
     point: tuple[float, float, float] | None, base_color: str | None, ring_color: str | None,
     cap_color: str | None, gate: int | None, ring_station: str,
@@ -164,7 +174,7 @@ def task(
         message = build_task(team, task_id, number, options)
     except ValueError as error:
         raise click.UsageError(str(error)) from None
-    sender = TaskSender(host, port, team, number, message)
+    sender = TaskSender(host, port, team, number, message, key=key)
     try:
         result = asyncio.run(sender.run(timeout))
     except TimeoutError:

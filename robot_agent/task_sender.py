@@ -17,6 +17,7 @@ from field_model import Team
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
+from wireformat.team_auth import TeamLinkSession
 from wireformat.transport import Received, StreamConnection, StreamServer
 
 TASK_KINDS = (
@@ -137,10 +138,14 @@ class TaskSender:
 
     def __init__(
         self, host: str, port: int, team: Team, robot: int, task: prs.PrsTask,
-        show: Callable[[str], None] = print,
+        show: Callable[[str], None] = print, key: str | None = "randomkey",
     ) -> None:  # fmt: skip
+        """``key``: the team's key, as the agent's ``--key`` (None or "": plaintext)."""
         self.team, self.robot, self.task, self.show = team, robot, task, show
-        self.server = StreamServer(port, host, on_message=self._on)
+        self.server = StreamServer(
+            port, host, on_message=self._on,
+            session_factory=(lambda: TeamLinkSession.server(key)) if key else None,
+        )  # fmt: skip
         self.observations: list[Message] = []
         self._result: asyncio.Future[prs.PrsTask] | None = None
         self._sent = False

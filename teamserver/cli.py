@@ -35,7 +35,10 @@ def _pair(text: str | None, what: str) -> tuple[int, int] | None:
 )
 @click.option("--team-name", help="Team name as the referee box knows it. [Carologistics]")
 @click.option("--color", type=click.Choice(["cyan", "magenta"]), help="Team colour. [cyan]")
-@click.option("--key", help="Team channel key ('' for plaintext). [randomkey]")
+@click.option(
+    "--key",
+    help="Team key: referee box's team channel and the team link ('' for plaintext). [randomkey]",
+)
 @click.option("--store-url", help="SQLAlchemy URL. [sqlite file teamserver-<color>.sqlite]")
 @click.option("--match-name", help="Match name in the store (a restart resumes it).")
 @click.option("--new-match", is_flag=True, default=None, help="Do not resume: a new match.")
@@ -51,6 +54,11 @@ def _pair(text: str | None, what: str) -> tuple[int, int] | None:
 @click.option("--public", "public_ports", help="Public channel SEND/RECV ports. [4445/4444]")
 @click.option("--team", "team_ports", help="Team channel SEND/RECV ports. [by colour]")
 @click.option("--robot-port", type=int, help="TCP port for robots. [cyan 4460, magenta 4461]")
+@click.option(
+    "--bind",
+    "robot_host",
+    help="Address the robot server listens on ('::' or '0.0.0.0': every interface). [127.0.0.1]",
+)
 @click.option("--game-speed", type=float, help="First guess of game seconds per wall second.")
 @log_options
 def teamserver(config_file: Path | None, public_ports: str | None, team_ports: str | None,

@@ -64,6 +64,7 @@ class TeamserverService:
             on_attach=lambda r: self.core.robot_connected(r, self.clock.now()),
             on_detach=lambda r: self.core.robot_disconnected(r, self.clock.now()),
             on_message=lambda r, m: self.core.on_robot(r, m, self.clock.now()),
+            key=settings.key,
         )
         self.match: MatchInfo | None = None
         self.errors = 0
@@ -87,7 +88,8 @@ class TeamserverService:
         await self.robots.start()
         self._task = asyncio.get_running_loop().create_task(self._run(), name="teamserver-tick")
         log.info(
-            "teamserver ready", robot_port=self.robots.port, store=s.store, match_id=self.match.id,
+            "teamserver ready", robot_host=s.robot_host, robot_port=self.robots.port,
+            team_link="sealed" if s.key else "plaintext", store=s.store, match_id=self.match.id,
             resumed=self.match.resumed, scheduler=s.scheduler, k=s.k, o_min=s.o_min,
         )  # fmt: skip
 

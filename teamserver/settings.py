@@ -49,7 +49,8 @@ class TeamserverSettings(BaseSettings):
     team_name: str = "Carologistics"
     color: Literal["cyan", "magenta"] = "cyan"
     key: str | None = "randomkey"
-    """The team channel's AES key (the referee box's crypto key of the team); None: plaintext."""
+    """The team's key: the referee box's team channel (AES) and the team link's handshake and
+    sealed frames (docs/team-link.md); None: both plaintext, and any peer may take a slot."""
     store_url: str = ""
     """SQLAlchemy URL; default: SQLite file teamserver-<color>.sqlite in the working folder."""
     match_name: str = ""
@@ -73,7 +74,8 @@ class TeamserverSettings(BaseSettings):
     public_recv: int = 4444
     team_send: int | None = None
     team_recv: int | None = None
-    robot_host: str = "::"
+    robot_host: str = "127.0.0.1"
+    """Address the robot server binds (loopback by default; ``::`` for every interface)."""
     robot_port: int | None = None
     tick_period: float = Field(default=0.05, gt=0)
     """Wall seconds between decision rounds."""

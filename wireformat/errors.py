@@ -33,6 +33,11 @@ class DecryptionError(ProtocolError):
     """Unknown cipher id, a body that is not a whole number of blocks, or bad PKCS#7 padding."""
 
 
+class AuthRefused(ProtocolError):
+    """A team-link peer failed the handshake (no key, a wrong key, a replayed answer) or sent a
+    frame that is not sealed for this connection (plaintext, forged, replayed, out of order)."""
+
+
 class ResourceLimit(ProtocolError):
     """A peer holds more than its share: an unfinished frame for too long, too many bytes of
     unfinished frames, or one connection too many."""

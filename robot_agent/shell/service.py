@@ -10,7 +10,8 @@ Links (docs/robot-agent.md):
   (about 30-60 ms of CPU each), so that beacons keep flowing while a light is read; in
   lockstep a tick waits for the images that came before it;
 * the team link to the teamserver (TCP client, reconnects by itself; on every connect a beacon
-  and everything unacknowledged goes out again);
+  and everything unacknowledged goes out again); with the team's key every connection proves it
+  and seals its frames (docs/team-link.md, "Encryption");
 * the referee box's public channel (GameState: game time, running, whether our team is named)
   and the team channel (our beacons; the team's MachineInfo in), AES-128-CBC once the public
   GameState names the team and plaintext when it stops doing so.
@@ -34,6 +35,7 @@ from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as link
 from wireformat.msgs.rcll_sim import SimSensorData_pb2 as sensors
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
+from wireformat.team_auth import TeamLinkSession
 from wireformat.transport import BroadcastPeer, NotConnected, Received, StreamClient
 from wireformat.transport.common import Address
 
@@ -59,6 +61,9 @@ class AgentService:
         self.teamserver = StreamClient(
             ts_host, ts_port, on_message=self._on_teamserver, on_connect=self._teamserver_up,
             on_disconnect=self._teamserver_down, backoff=s.reconnect,
+            session_factory=(
+                (lambda: TeamLinkSession.robot(s.key, int(s.team), s.number)) if s.key else None
+            ),
         )  # fmt: skip
         self.public = BroadcastPeer(
             s.refbox_host, s.public[0], s.public[1], on_message=self._on_public

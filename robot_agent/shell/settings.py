@@ -20,7 +20,7 @@ class AgentSettings:
     team_name: str = "Carologistics"
     color: str = "cyan"
     number: int = 1
-    key: str = "randomkey"  # the team channel's key; "": plaintext only
+    key: str = "randomkey"  # the team's key (team channel, team link); "": plaintext only
     sim: tuple[str, int] = ("127.0.0.1", 4450)
     teamserver: tuple[str, int] | None = None  # default: 127.0.0.1 and the colour's port
     refbox_host: str = "127.0.0.1"

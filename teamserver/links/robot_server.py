@@ -4,6 +4,11 @@ A connection is anonymous until its first BeaconSignal of our team; from then on
 ``number``'s link. A robot that connects again under its number takes over (the older connection
 is closed). Anything a robot sends that the teamserver cannot use is logged and counted; the
 connection stays up.
+
+With the team's key every connection first proves it (docs/team-link.md, "Encryption";
+:mod:`wireformat.team_auth`): a peer without the key, with a wrong one or replaying a captured
+session is cut before it can beacon (counted as ``AuthRefused`` in ``server.stats``), and an
+authenticated robot may only beacon as the colour and number it proved the key for.
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ from google.protobuf.message import Message
 
 from teamserver.team_link import TeamLinkError
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2
+from wireformat.team_auth import TeamLinkSession
 from wireformat.transport import NotConnected, Received, StreamConnection, StreamServer
 from wireformat.transport.common import format_address
 from wireformat.transport.throttle import RateLimitedWarnings
@@ -31,6 +37,7 @@ class RobotServer:
         on_attach: Callable[[int], None],
         on_detach: Callable[[int], None],
         on_message: Callable[[int, Message], None],
+        key: str | None = None,
     ) -> None:
         self.team_color = team_color
         self._on_attach = on_attach
@@ -43,8 +50,9 @@ class RobotServer:
         # many log lines: per peer the first in full, then a count every 5 s.
         self.warnings = RateLimitedWarnings(lambda event, fields: log.warning(event, **fields))
         self.server = StreamServer(
-            port, host, on_message=self._received, on_disconnect=self._closed
-        )
+            port, host, on_message=self._received, on_disconnect=self._closed,
+            session_factory=None if not key else lambda: TeamLinkSession.server(key),
+        )  # fmt: skip
 
     @property
     def port(self) -> int:
@@ -88,6 +96,14 @@ class RobotServer:
             ):
                 self.errors += 1
                 self.warnings.warn(format_address(conn.peer), "beacon refused", number=msg.number)
+                return
+            proved = None if conn.session is None else conn.session.identity
+            if proved is not None and proved != (msg.team_color, msg.number):
+                self.errors += 1
+                self.warnings.warn(
+                    format_address(conn.peer), "beacon for another robot than the key proved",
+                    number=msg.number, proved=proved[1],
+                )  # fmt: skip
                 return
             robot = msg.number
             old = self.by_robot.get(robot)

@@ -19,6 +19,7 @@ from tests.wireformat.netutil import free_tcp_port, free_udp_port
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
+from wireformat.team_auth import TeamLinkSession
 from wireformat.transport import Backoff, Received, StreamConnection, StreamServer
 
 MACHINE, ZONE = "C-RS1", 3  # the one machine of the hall, where fixture F16 has it
@@ -39,7 +40,12 @@ class StubTeamserver:
     connections: int = 0
 
     def __post_init__(self) -> None:
-        self.server = StreamServer(0, "127.0.0.1", on_message=self._on, on_connect=self._connected)
+        # sealed with the agent's default key, as a real teamserver with the team's key
+        key = AgentSettings().key
+        self.server = StreamServer(
+            0, "127.0.0.1", on_message=self._on, on_connect=self._connected,
+            session_factory=lambda: TeamLinkSession.server(key),
+        )  # fmt: skip
 
     @property
     def port(self) -> int:

@@ -1,12 +1,15 @@
 """TCP stream server and client of protobuf_comm (wire-spec section 4.1), on asyncio.
 
-Frames go back to back on the stream, always v2 plaintext. A frame whose type is unknown or
-whose protobuf does not parse is reported and skipped, and the connection stays open; a broken
-frame header (payload_size < 4, or absurdly large) cannot be resynchronised, so that connection
-is closed, after every complete frame that came before the bad header was delivered. Neither
-side ever dies on what a peer sends: a message handler that raises is logged and counted, and a
-peer is bounded in what it can hold (:class:`StreamLimits`: a started frame's time to arrive,
-the bytes of unfinished frames per server, connections per server).
+Frames go back to back on the stream, v2 plaintext; or, with a ``TeamLinkSession`` per
+connection (the team link, ``session_factory``), sealed after a handshake
+(:mod:`wireformat.team_auth`): a peer that fails it is counted (``AuthRefused``) and cut. A
+frame whose type is unknown or whose protobuf does not parse is reported and skipped, and the
+connection stays open; a broken frame header (payload_size < 4, or absurdly large) cannot be
+resynchronised, so that connection is closed, after every complete frame that came before the
+bad header was delivered. Neither side ever dies on what a peer sends: a message handler that
+raises is logged and counted, and a peer is bounded in what it can hold (:class:`StreamLimits`:
+a started frame's time to arrive, the bytes of unfinished frames per server, connections per
+server).
 """
 
 from __future__ import annotations
@@ -24,9 +27,10 @@ from typing import cast
 from google.protobuf.message import Message
 
 from wireformat.codec import MessageCodec
-from wireformat.errors import ProtocolError, ResourceLimit, UsageError
+from wireformat.errors import AuthRefused, ProtocolError, ResourceLimit, UsageError
 from wireformat.frame import DEFAULT_MAX_STREAM_PAYLOAD, StreamDecoder
 from wireformat.registry import MessageRegistry
+from wireformat.team_auth import TeamLinkSession
 from wireformat.transport import report
 from wireformat.transport.common import (
     Address,
@@ -45,6 +49,10 @@ MAX_WRITE_BUFFER = 16 * 1024 * 1024
 #: Seconds a closing connection may take to hand its unsent output to a peer that does not
 #: read; then it is cut (a close must not wait forever on a stalled peer).
 CLOSE_GRACE = 0.5
+#: Wall seconds a sealed connection may take to finish its handshake before it is cut.
+HANDSHAKE_TIMEOUT = 5.0
+#: Makes one connection's team-link session (a new nonce per connection).
+SessionFactory = Callable[[], TeamLinkSession]
 
 
 @dataclass(frozen=True)
@@ -99,6 +107,7 @@ class StreamConnection(asyncio.Protocol):
         on_close: Callable[[StreamConnection, str], None],
         limits: StreamLimits = StreamLimits(),
         budget: PartialBudget | None = None,
+        session: TeamLinkSession | None = None,
     ) -> None:
         self.codec = codec
         self.stats = stats
@@ -108,7 +117,11 @@ class StreamConnection(asyncio.Protocol):
         self._on_error = on_error
         self._on_open = on_open
         self._on_close = on_close
-        self._decoder = StreamDecoder(max_payload=limits.max_payload)
+        self.session = session
+        self._decoder: StreamDecoder | TeamLinkSession = (
+            StreamDecoder(max_payload=limits.max_payload) if session is None else session
+        )
+        self._handshake_timer: asyncio.TimerHandle | None = None
         self._budget = budget if budget is not None else PartialBudget(limits.max_partial_bytes)
         self._held = 0  # what this connection counts against the budget
         self._stall_timer: asyncio.TimerHandle | None = None
@@ -135,8 +148,14 @@ class StreamConnection(asyncio.Protocol):
             raise NotConnected(f"connection to {format_address(self.peer)} is closed")
         assert self._transport is not None
         encode = self.codec.encode
-        data = encode(messages[0]) if len(messages) == 1 else b"".join(map(encode, messages))
-        self._transport.write(data)
+        if self.session is not None:
+            data = self.session.seal([encode(m) for m in messages])
+        elif len(messages) == 1:
+            data = encode(messages[0])
+        else:
+            data = b"".join(map(encode, messages))
+        if data:  # a session holds frames back until its handshake is done
+            self._transport.write(data)
         self.stats.sent += len(messages)
         if self._transport.get_write_buffer_size() > MAX_WRITE_BUFFER:
             peer = format_address(self.peer)
@@ -187,6 +206,16 @@ class StreamConnection(asyncio.Protocol):
                 sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         if not self._on_open(self):
             self._transport.abort()
+        elif self.session is not None:
+            opening = self.session.opening()
+            if opening:
+                self._transport.write(opening)
+            self._handshake_timer = self._loop.call_later(HANDSHAKE_TIMEOUT, self._no_handshake)
+
+    def _no_handshake(self) -> None:
+        self._handshake_timer = None
+        if self.session is not None and not self.session.established:
+            self._fail(AuthRefused(f"no handshake within {HANDSHAKE_TIMEOUT:g} s"))
 
     def data_received(self, data: bytes) -> None:
         before = self._decoder.buffered
@@ -195,6 +224,10 @@ class StreamConnection(asyncio.Protocol):
         except ProtocolError as error:
             self._fail(error)
             return
+        if self.session is not None and self._transport is not None:
+            out = self.session.take_output()  # the handshake's answer and what waited for it
+            if out:
+                self._transport.write(out)
         for frame in frames:
             if self._transport is None:
                 return  # a handler closed the connection
@@ -262,6 +295,9 @@ class StreamConnection(asyncio.Protocol):
     def connection_lost(self, exc: Exception | None) -> None:
         self._transport = None
         self._cancel_stall_timer()
+        if self._handshake_timer is not None:
+            self._handshake_timer.cancel()
+            self._handshake_timer = None
         self._budget.change(-self._held)
         self._held = 0
         reason = "end of file" if exc is None else str(exc) or type(exc).__name__
@@ -315,12 +351,14 @@ class StreamServer:
         on_error: ErrorHandler = log_protocol_error,
         registry: MessageRegistry | None = None,
         limits: StreamLimits = StreamLimits(),
+        session_factory: SessionFactory | None = None,
     ) -> None:
         self.host = host
         self.port = port
         self.codec = MessageCodec(registry)
         self.stats = TransportStats()
         self.limits = limits
+        self._session_factory = session_factory
         self.budget = PartialBudget(limits.max_partial_bytes)
         self.connections: set[StreamConnection] = set()
         self._on_message = on_message
@@ -353,6 +391,7 @@ class StreamServer:
             self._closed,
             self.limits,
             self.budget,
+            None if self._session_factory is None else self._session_factory(),
         )
 
     def _opened(self, conn: StreamConnection) -> bool:
@@ -435,6 +474,7 @@ class StreamClient:
         backoff: Backoff = Backoff(),
         sleep: Callable[[float], Awaitable[None]] = asyncio.sleep,
         limits: StreamLimits = StreamLimits(),
+        session_factory: SessionFactory | None = None,
     ) -> None:
         self.host = host
         self.port = port
@@ -450,6 +490,7 @@ class StreamClient:
         self._on_error = on_error
         self._sleep = sleep
         self._limits = limits
+        self._session_factory = session_factory
         self._conn: StreamConnection | None = None
         self._task: asyncio.Task[None] | None = None
         self._connected = asyncio.Event()
@@ -509,6 +550,7 @@ class StreamClient:
                 lambda _c: True,
                 lambda _c, _r: None,
                 self._limits,
+                session=None if self._session_factory is None else self._session_factory(),
             )
             try:
                 await loop.create_connection(lambda c=conn: c, self.host, self.port)  # type: ignore[misc]
