@@ -173,7 +173,10 @@ async def prepare(
     if name == "teamserver":
         d = ports.refbox_tcp - 4444
         args = python_module(
-            "teamserver", "--robot-port", str(ports.teamservers[0]), "--new-match",
+            # plaintext team link (--key ''): the flood's frame model is the plaintext framing's;
+            # the sealed link cuts a connection at its first bad frame (tests/teamserver/
+            # test_team_link_auth.py)
+            "teamserver", "--robot-port", str(ports.teamservers[0]), "--new-match", "--key", "",
             "--public", f"{4445 + d}/{4444 + d}", "--team", f"{4446 + d}/{4441 + d}",
             "--store-url", f"sqlite+aiosqlite:///{run_dir / 'teamserver.sqlite'}",
         )  # fmt: skip
