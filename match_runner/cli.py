@@ -15,7 +15,14 @@ from match_runner.drill_cli import drill
 from match_runner.flood_cli import flood
 from match_runner.match_cli import match
 from match_runner.relay_cli import relay
-from match_runner.sim_env import EnvironmentError_, GameView, Ports, SimEnvironment, SimEnvSettings
+from match_runner.sim_env import (
+    LOOPBACK_BROADCAST,
+    EnvironmentError_,
+    GameView,
+    Ports,
+    SimEnvironment,
+    SimEnvSettings,
+)
 from match_runner.sweep_cli import sweep
 from wireformat.cli_params import TEAM_KEY
 
@@ -87,6 +94,13 @@ from wireformat.cli_params import TEAM_KEY
     "(same game at every speed); --no-... makes that link behave as a real 2016 refbox's.",
 )
 @click.option(
+    "--udp-host",
+    default=LOOPBACK_BROADCAST,
+    show_default=True,
+    help="Where the referee box sends its UDP channels: a broadcast address lets a teamserver "
+    "and its agents on one host all hear them (a unicast address reaches only one of them).",
+)
+@click.option(
     "--run-dir",
     type=click.Path(file_okay=False, path_type=Path),
     help="Run folder (default: runs/sim-<date>-<time>).",
@@ -107,6 +121,7 @@ def sim(
     port_base: int,
     processing_time_scale: float,
     sim_link_extensions: bool,
+    udp_host: str,
     run_dir: Path | None,
     until_game_over: bool,
 ) -> None:
@@ -126,6 +141,7 @@ def sim(
         team_keys=team_keys,
         processing_time_scale=processing_time_scale,
         sim_link_extensions=sim_link_extensions,
+        udp_host=udp_host,
     )
     try:
         summary = asyncio.run(_run(settings, until_game_over))

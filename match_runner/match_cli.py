@@ -13,7 +13,6 @@ import click
 
 from match_runner.match import Match, MatchError
 from match_runner.match_settings import (
-    LOOPBACK_BROADCAST,
     PHASES,
     Color,
     MatchSettings,
@@ -21,7 +20,7 @@ from match_runner.match_settings import (
 )
 from match_runner.match_summary import summary_table
 from match_runner.progress import MatchProgress
-from match_runner.sim_env import Ports
+from match_runner.sim_env import LOOPBACK_BROADCAST, Ports
 from wireformat.cli_params import ENDPOINT
 
 EXIT_NOT_PLAYED, EXIT_INTERRUPTED = 1, 130

@@ -7,14 +7,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from match_runner.sim_env import Ports
+from match_runner.sim_env import LOOPBACK_BROADCAST, Ports
 
 Color = Literal["cyan", "magenta"]
 Phase = Literal["exploration", "production"]
 PHASES: tuple[Phase, ...] = ("exploration", "production")
-#: the referee box's broadcast address on loopback: every program of a team on this host
-#: hears the team's channel (a unicast datagram reaches only one of the sockets on a port)
-LOOPBACK_BROADCAST = "127.255.255.255"
 
 
 @dataclass(frozen=True)

@@ -31,6 +31,13 @@ from match_runner.processes import Child, python_module
 from wireformat.msgs.llsf_msgs import GameInfo_pb2, GameState_pb2, Team_pb2
 from wireformat.transport import Received, StreamClient
 
+#: the referee box's broadcast address on loopback: every program of a team on this host (its
+#: teamserver and its agents) hears the channels; a unicast datagram reaches only one of the
+#: sockets bound to a port
+LOOPBACK_BROADCAST = "127.255.255.255"
+#: the referee box's default key (Carologistics), also the teamserver's and the agent's default
+DEFAULT_KEYS = {"Carologistics": "randomkey"}
+
 
 class EnvironmentError_(RuntimeError):
     """The environment could not be brought up (a process died or never answered)."""
@@ -82,9 +89,9 @@ class SimEnvSettings:
     """A referee box runs already at ``host``:``ports.refbox_tcp`` (a real 2016-1 refbox): only
     the simulator is started, following it as README's "Attaching a real referee box" says."""
     host: str = "127.0.0.1"
-    udp_host: str | None = None
-    """Where the referee box sends its UDP channels (default ``host``): a broadcast address
-    such as 127.255.255.255 lets several programs of a team on one host all hear them."""
+    udp_host: str = LOOPBACK_BROADCAST
+    """Where the referee box sends its UDP channels: a broadcast address, so that several
+    programs of a team on one host (a teamserver and its agents) all hear them."""
     startup_timeout: float = 20.0
 
 
@@ -134,7 +141,7 @@ class SimEnvironment:
             "--public", f"{p.public[0]}/{p.public[1]}",
             "--cyan", f"{p.cyan[0]}/{p.cyan[1]}",
             "--magenta", f"{p.magenta[0]}/{p.magenta[1]}",
-            "--host", s.udp_host or s.host,
+            "--host", s.udp_host,
             "--report", str(self.run_dir / "refbox-report.json"),
             "--log-file", str(self.run_dir / "refbox.log.jsonl"),
             "--wait-for-simulator",
@@ -304,18 +311,51 @@ class SimEnvironment:
             [
                 f"run folder:       {self.run_dir}",
                 f"referee box TCP:  {s.host}:{p.refbox_tcp} (rcll referee --port {p.refbox_tcp})",
-                f"public channel:   send to {p.public[1]}, listen on {p.public[0]} (UDP, {s.host})",
+                f"public channel:   send to {p.public[1]}, listen on {p.public[0]} "
+                f"(UDP; the referee box sends to {s.udp_host})",
                 f"cyan channel:     send to {p.cyan[1]}, listen on {p.cyan[0]} (AES once named)",
                 f"magenta channel:  send to {p.magenta[1]}, listen on {p.magenta[0]}",
                 f"robot links:      {s.host}:{p.robots} (TCP, rcll_sim; docs/robot-link.md)",
+                f"teamservers:      cyan {s.host}:{p.teamservers[0]}, magenta "
+                f"{s.host}:{p.teamservers[1]} (TCP, rcll_team; docs/team-link.md)",
                 "clock:            "
                 + (
                     "lockstep"
                     if s.lockstep
                     else ("as fast as possible" if s.speed == 0 else f"{s.speed:g}x real time")
                 ),
+                "your team, each in its own terminal (one agent per robot):",
+                *(f"  {line}" for line in team_commands(s)),
             ]
         )
+
+
+def team_commands(s: SimEnvSettings) -> list[str]:
+    """The ``rcll teamserver`` and ``rcll agent`` command lines that play in this environment
+    by hand: the environment's ports (options only where they are not the defaults) and each
+    named team's name, colour and key (the first team Carologistics, cyan, when none is)."""
+    p, moved = s.ports, s.ports != Ports()
+    teams = [(c, n) for c, n in (("cyan", s.cyan), ("magenta", s.magenta)) if n]
+    lines: list[str] = []
+    for color, name in teams or [("cyan", "Carologistics")]:
+        key = dict(s.team_keys).get(name, DEFAULT_KEYS.get(name, ""))
+        who = []
+        if name != "Carologistics":
+            who += ["--team-name", name]
+        if color != "cyan":
+            who += ["--color", color]
+        if key != "randomkey":
+            who += ["--key", key or "''"]
+        channel = p.cyan if color == "cyan" else p.magenta
+        robots = p.teamservers[0 if color == "cyan" else 1]
+        udp = [f"--public {p.public[1]}/{p.public[0]}", f"--team {channel[1]}/{channel[0]}"]
+        server = [f"--robot-port {robots}", *udp] if moved else []
+        agent = [f"--sim {s.host}:{p.robots}", f"--teamserver {s.host}:{robots}", *udp]
+        lines.append(" ".join(["rcll teamserver", *who, *server]))
+        for number in (1, 2, 3):
+            options = [*who, "--number", str(number), *(agent if moved else [])]
+            lines.append(" ".join(["rcll agent", *options]))
+    return lines
 
 
 async def start_child(
