@@ -2,16 +2,21 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from wireformat.codec import CryptoSettings, MessageCodec
+from wireformat.crypto import Cipher, derive_key
 from wireformat.errors import AuthRefused
 from wireformat.frame import Frame
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2, Team_pb2
 from wireformat.team_auth import (
+    ROBOT_TO_SERVER,
     SERVER_TO_ROBOT,
     Sealer,
     TeamLinkSession,
+    auth_proof,
     session_mac_key,
     team_secret,
 )
@@ -120,7 +125,44 @@ def test_a_robot_refuses_a_teamserver_that_does_not_know_the_key() -> None:
     answer = robot.take_output()
     with pytest.raises(AuthRefused):
         fake.feed(answer)  # the fake cannot check the proof, and accepting it does not help:
-    fake_sealer = Sealer("guessed", session_mac_key(team_secret("guessed"), fake._nonce,
-                         bytes(16)), SERVER_TO_ROBOT)  # fmt: skip
+    mac = session_mac_key(team_secret("guessed"), bytes(16), bytes(16))
+    fake_sealer = Sealer("guessed", mac, SERVER_TO_ROBOT)
     with pytest.raises(AuthRefused):
         robot.feed(fake_sealer.seal(CODEC.encode(beacon(0))))
+
+
+def _doc_example() -> dict[str, bytes]:
+    """The worked example's hex values from docs/team-link.md (continuation lines joined)."""
+    text = (Path(__file__).resolve().parents[2] / "docs" / "team-link.md").read_text()
+    block = text[text.index("### Worked example") :]
+    block = block[block.index("```\n") + 4 :]
+    values: dict[str, str] = {}
+    last = ""
+    for line in block[: block.index("```")].splitlines():
+        name, hex_part = line[:14].strip(), line[14:].strip()
+        if name:
+            last = name
+            values[last] = hex_part
+        else:
+            values[last] += hex_part
+    return {name: bytes.fromhex(v) for name, v in values.items()}
+
+
+def test_the_docs_worked_example_is_what_the_implementation_makes() -> None:
+    doc = _doc_example()
+    ns, nr, iv = bytes(range(16)), bytes(range(16, 32)), bytes(range(32, 48))
+    secret = team_secret(KEY)
+    assert doc["S"] == secret and doc["AES key"] == derive_key(KEY, Cipher.AES_128_CBC)
+    server = TeamLinkSession(KEY, random=lambda n: ns)  # the example's nonces
+    robot = TeamLinkSession(KEY, (Team_pb2.CYAN, 1), random=lambda n: nr)
+    assert server.opening() == doc["challenge"]
+    robot.feed(doc["challenge"])
+    assert robot.take_output() == doc["auth frame"]
+    assert auth_proof(secret, ns, nr, Team_pb2.CYAN, 1) == doc["proof"]
+    assert session_mac_key(secret, ns, nr) == doc["M"]
+    plain = CODEC.encode(beacon(1))
+    assert plain == doc["plain beacon"]
+    sealed = Sealer(KEY, doc["M"], ROBOT_TO_SERVER).seal(plain, iv)
+    assert sealed == doc["sealed beacon"]
+    server.feed(doc["auth frame"])
+    assert messages(server.feed(sealed)) == [beacon(1)]
