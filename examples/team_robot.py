@@ -16,8 +16,10 @@ examples.team_robot`` plays a match with it.
   machine whose centre the tag gives (docs/team-link.md, "Markers"), in the zone that holds
   that centre (the teamserver sends robots where machines were seen). For an explore task it
   drives along corridors that no machine can block (machines stand within 0.15 m of their zone
-  centre, so the zone borders x = 0, +-2, +-4 and the line y = 3 are free) and stops at up to
-  three points on a border of the zone, looking at the zone centre. It does not read lamps
+  centre, so the zone borders x = 0, +-2, +-4 and the line y = 3 are free), stops at up to
+  three points on a border of the zone, looking at the zone centre, and at the end turns once
+  on the spot to see the machines around (without lamps the teamserver's Algorithm 4 only sends
+  robots where machines were seen, so sightings on the way matter). It does not read lamps
   (no LightObservation: the referee box's type points are left out) and refuses other tasks
   (FAIL REJECTED). Robots on a corridor are seen by the lidar: a robot
   waits while one is close ahead, and after a while pushes on.
@@ -153,6 +155,7 @@ SPEED = 0.8  # m/s on corridors
 NEAR = 0.6  # a lidar return this close ahead (m) is a robot in the way
 PATIENCE = 4.0  # simulated seconds to wait for it before pushing on
 LOOK = 3.0  # simulated seconds of tag scans per view point
+TURN = 1.2  # rad/s when looking around
 ENOUGH = 30  # sightings of the machine in the zone after which the robot stops looking
 
 
@@ -404,6 +407,7 @@ class TeamRobot:
             found += await self._look(zone)
             if found >= ENOUGH:
                 break
+        await self._look_around()  # machines of other zones, for the teamserver's next tasks
         if found:
             self._answer(task, True)
         else:
@@ -417,6 +421,17 @@ class TeamRobot:
         while self.sim_time < end and self.sightings[zone] - before < ENOUGH:
             await self.next_frame()
         return self.sightings[zone] - before
+
+    async def _look_around(self) -> None:
+        """One turn on the spot (TURN rad/s), the tag camera sweeping the field around."""
+        assert self.pose is not None
+        turned, yaw, end = 0.0, self.pose.yaw, self.sim_time + 2.5 * math.tau / TURN
+        while turned < math.tau and self.sim_time < end:
+            self.drive(0.0, 0.0, TURN)
+            await self.next_frame()
+            turned += abs(wrap(self.pose.yaw - yaw))
+            yaw = self.pose.yaw
+        self.drive(0.0, 0.0, 0.0)
 
     def _sight(self, tags: Any) -> None:
         """A MachineObservation per machine tag in a tag scan, whatever the robot does (on the

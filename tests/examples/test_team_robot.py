@@ -2,7 +2,7 @@
 and docs/robot-link.md) plays an exploration: three of them as processes under the real
 teamserver, emulator and simulator (``rcll match --agent-module examples.team_robot``). They do
 not read lamps, so the most they can score is every own machine's zone: 6 x 3 points, with no
-wrong report; the test asks for exactly that (about 50 s of wall time)."""
+wrong report; the test asks for exactly that (about 60 s of wall time)."""
 
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ async def test_three_example_robots_report_every_machines_zone_and_nothing_wrong
         seed=1,
         speed=2.0,  # the example does not do lockstep; twice real time keeps the test short
         phases=("exploration",),
-        exploration_time=80.0,  # all six were reported by 35 game s here
+        exploration_time=100.0,  # all six were reported by 35 to 45 game s in runs here
         ports=Ports.offset(free_port_base()),
         agent_module="examples.team_robot",
         startup_timeout=60 * UNIT,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 from click.testing import CliRunner
@@ -69,3 +70,24 @@ def test_bad_settings_exit_with_a_message(tmp_path: Path) -> None:
     assert result.exit_code == 2 and "error" in result.output
     result = CliRunner().invoke(cli, ["teamserver", "--public", "nonsense"])
     assert result.exit_code != 0
+
+
+@pytest.mark.parametrize(
+    ("args", "host"),
+    [([], "127.0.0.1"), (["--bind", "::"], "::"), (["--bind", "0.0.0.0"], "0.0.0.0")],
+)
+def test_the_robot_server_binds_loopback_unless_bind_says_otherwise(
+    args: list[str], host: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import teamserver.cli as ts_cli
+
+    seen: list[str] = []
+
+    def run_loop(coroutine: Any) -> None:
+        seen.append(coroutine.cr_frame.f_locals["settings"].robot_host)
+        coroutine.close()
+
+    monkeypatch.setattr(ts_cli, "run_loop", run_loop)
+    result = CliRunner().invoke(cli, ["teamserver", *args])
+    assert result.exit_code == 0, result.output
+    assert seen == [host]

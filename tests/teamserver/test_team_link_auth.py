@@ -34,10 +34,10 @@ def beacon(number: int, seq: int = 1) -> BeaconSignal_pb2.BeaconSignal:
     return b
 
 
-def observation(number: int) -> obs.ZoneObservation:
+def observation(number: int, observation_id: int = 1) -> obs.ZoneObservation:
     return obs.ZoneObservation(
         teamColor=Team_pb2.CYAN,
-        observationId=1,
+        observationId=observation_id,
         robotId=number,
         zone=5,  # type: ignore[arg-type]
         empty=True,
@@ -46,20 +46,27 @@ def observation(number: int) -> obs.ZoneObservation:
 
 class RawPeer:
     """A TCP peer that writes the bytes it is given (after a real handshake when it has a
-    session), records all it wrote, and reads until the teamserver cuts the connection."""
+    session: robot ``number``'s beacon and observation ``observation_id``, sealed, and with
+    ``replay`` the same sealed bytes once more), records all it wrote, and reads until the
+    teamserver cuts the connection."""
 
-    def __init__(self, port: int) -> None:
+    def __init__(self, port: int, number: int = 1, observation_id: int = 1) -> None:
         self.port = port
+        self.number, self.observation_id = number, observation_id
         self.wrote = bytearray()
 
-    async def run(self, data: bytes, session: TeamLinkSession | None = None) -> None:
+    async def run(
+        self, data: bytes, session: TeamLinkSession | None = None, replay: bool = False
+    ) -> None:
         reader, writer = await asyncio.open_connection("127.0.0.1", self.port)
         try:
             if session is not None:
                 session.feed(await reader.read(1024))  # the challenge
                 self.wrote += session.take_output()  # the proof
-                frames = [CODEC.encode(beacon(1)), CODEC.encode(observation(1))]
-                self.wrote += session.seal(frames)
+                n, oid = self.number, self.observation_id
+                frames = [CODEC.encode(beacon(n)), CODEC.encode(observation(n, oid))]
+                sealed = session.seal(frames)
+                self.wrote += sealed + (sealed if replay else b"")
             self.wrote += data
             writer.write(bytes(self.wrote))
             await writer.drain()
@@ -82,6 +89,9 @@ async def test_only_a_robot_with_the_key_takes_a_slot_and_a_captured_session_is_
     service = TeamserverService(settings)
     await service.start()
     port = service.robots.port
+    assert service.robots.server._server is not None
+    bound = {sock.getsockname()[0] for sock in service.robots.server._server.sockets}
+    assert bound == {"127.0.0.1"}  # the socket itself: no other interface reaches it
     heard: list[object] = []
     legit = StreamClient(
         "127.0.0.1", port, on_message=lambda r: heard.append(r.message), reconnect=False,
@@ -101,16 +111,24 @@ async def test_only_a_robot_with_the_key_takes_a_slot_and_a_captured_session_is_
         legit.send(beacon(1))
         await eventually(lambda: 1 in service.robots.by_robot, 5 * UNIT)
         slot = service.robots.by_robot[1]
+        # each attacker's observation has an id of its own: one that got in would be stored
         attempts = {
-            "wrong key": (b"", TeamLinkSession.robot("not-the-key", Team_pb2.CYAN, 1)),
-            "no key": (CODEC.encode(beacon(1)) + CODEC.encode(observation(1)), None),
-            "the captured session replayed": (bytes(recorded.wrote), None),
-        }
+            "wrong key": (RawPeer(port, 1, 2), b"", TeamLinkSession.robot("not-the-key", 0, 1)),
+            "no key": (RawPeer(port), CODEC.encode(beacon(1)) + CODEC.encode(observation(1, 3)),
+                       None),
+            "the captured session replayed": (RawPeer(port), bytes(recorded.wrote), None),
+        }  # fmt: skip
         refused_before = stats.errors["AuthRefused"]
-        for what, (data, attacker) in attempts.items():
-            await asyncio.wait_for(RawPeer(port).run(data, attacker), 10 * UNIT)
+        for what, (peer, data, attacker) in attempts.items():
+            await asyncio.wait_for(peer.run(data, attacker), 10 * UNIT)
             assert service.robots.by_robot[1] is slot, what  # the real robot keeps its slot
         assert stats.errors["AuthRefused"] - refused_before == len(attempts)
+        # a frame replayed inside a live session (robot 2's, with the key) ends that session
+        # at the copy: its observation 5 is stored once, as the original, nothing more
+        replayed = RawPeer(port, 2, 5)
+        replay_session = TeamLinkSession.robot(KEY, Team_pb2.CYAN, 2)
+        await asyncio.wait_for(replayed.run(b"", replay_session, replay=True), 10 * UNIT)
+        assert stats.errors["AuthRefused"] - refused_before == len(attempts) + 1
         heard.clear()
         await asyncio.sleep(1.2)  # the teamserver beacons once a second: the link still works
         assert legit.connected and service.robots.by_robot[1] is slot
@@ -120,7 +138,8 @@ async def test_only_a_robot_with_the_key_takes_a_slot_and_a_captured_session_is_
             stored = list(
                 db.execute("select robot_id, robot_observation_id from zone_observations")
             )
-        assert stored == [(1, 1)]  # the recorded robot's one observation; no attacker's
+        # the recorded robot's observation and robot 2's original; no attacker's
+        assert sorted(stored) == [(1, 1), (2, 5)]
     finally:
         await legit.close()
         await service.close()
