@@ -1,13 +1,16 @@
 """docs/team-link.md and docs/robot-link.md stand alone: they point at nothing outside the
 repository, name every message, field and enum value of the team and robot links' protos, and
-their tag table and tag-to-centre offset are the simulator's."""
+their tag table and tag-to-centre offset are the simulator's; the example written from them
+imports nothing of the project but `wireformat`."""
 
 from __future__ import annotations
 
+import ast
 import importlib
 import math
 import pkgutil
 import re
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -82,3 +85,14 @@ def test_the_tag_table_and_offset_are_the_simulators() -> None:
             back = t.yaw - math.pi if output else t.yaw
             assert (x, y) == pytest.approx((machine.x, machine.y), abs=1e-9)
             assert normalize_angle(back - machine.yaw) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_the_example_uses_wireformat_and_the_standard_library_only() -> None:
+    source = ROOT / "examples" / "team_robot.py"  # written from the two docs only
+    tops = set()
+    for node in ast.walk(ast.parse(source.read_text())):
+        if isinstance(node, ast.Import):
+            tops |= {alias.name.split(".")[0] for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            tops.add(node.module.split(".")[0])
+    assert tops - set(sys.stdlib_module_names) == {"wireformat"}
