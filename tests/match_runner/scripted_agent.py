@@ -26,6 +26,7 @@ from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as link
 from wireformat.msgs.rcll_sim import SimSensorData_pb2 as sensors
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
+from wireformat.team_auth import TeamLinkSession
 from wireformat.transport import Received, StreamClient
 
 WORK = 4.0  # simulated seconds per exploration task
@@ -45,7 +46,11 @@ class ScriptedAgent:
         self.color = Team_pb2.CYAN if args.color == "cyan" else Team_pb2.MAGENTA
         self.sim_time = 0.0
         self.sim = StreamClient(*_address(args.sim), on_message=self._on_sim)
-        self.team = StreamClient(*_address(args.teamserver), on_message=self._on_team)
+        color, number, key = self.color, self.number, args.key
+        self.team = StreamClient(
+            *_address(args.teamserver), on_message=self._on_team,
+            session_factory=(lambda: TeamLinkSession.robot(key, color, number)) if key else None,
+        )  # fmt: skip
         self._seq = self._oid = 0
         self._oid = self.number * 1_000_000
         self._jobs: set[asyncio.Task[None]] = set()

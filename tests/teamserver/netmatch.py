@@ -34,6 +34,7 @@ from wireformat.msgs.llsf_msgs import (
 )
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
+from wireformat.team_auth import TeamLinkSession
 from wireformat.transport import Backoff, Received, StreamClient
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -182,6 +183,7 @@ class ScriptedRobot:
         self.client = StreamClient(
             "127.0.0.1", port, on_message=self._on, on_connect=self._connected,
             backoff=_FAST_BACKOFF,
+            session_factory=lambda: TeamLinkSession.robot(KEY, Team_pb2.CYAN, number),
         )  # fmt: skip
         self.unacked: dict[int, Message] = {}  # observation id -> message
         self.unacked_results: dict[int, prs.PrsTask] = {}
