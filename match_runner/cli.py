@@ -94,6 +94,15 @@ from wireformat.cli_params import TEAM_KEY
     "(same game at every speed); --no-... makes that link behave as a real 2016 refbox's.",
 )
 @click.option(
+    "--refbox-behaviour",
+    type=click.Choice(["emulator", "real-2016-1"]),
+    default="emulator",
+    show_default=True,
+    help="How the emulator behaves: its own timing, or as the real refbox of tag 2016-1 where "
+    "a team can tell (40 ms rule cycles with the message re-fire, GameState once per wall "
+    "second, exploration verdicts only in EXPLORATION, no simulator-link extensions).",
+)
+@click.option(
     "--udp-host",
     default=LOOPBACK_BROADCAST,
     show_default=True,
@@ -121,6 +130,7 @@ def sim(
     port_base: int,
     processing_time_scale: float,
     sim_link_extensions: bool,
+    refbox_behaviour: str,
     udp_host: str,
     run_dir: Path | None,
     until_game_over: bool,
@@ -140,7 +150,8 @@ def sim(
         magenta=magenta,
         team_keys=team_keys,
         processing_time_scale=processing_time_scale,
-        sim_link_extensions=sim_link_extensions,
+        sim_link_extensions=sim_link_extensions and refbox_behaviour == "emulator",
+        refbox_behaviour=refbox_behaviour,
         udp_host=udp_host,
     )
     try:
