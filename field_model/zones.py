@@ -66,6 +66,15 @@ def zone_of(x: float, y: float) -> int | None:
     return k if x >= 0 else k + 12
 
 
+def in_field(x: float, y: float, margin: float = 0.0) -> bool:
+    """Whether (x, y) lies on the field grown by ``margin`` metres on every side (False for a
+    NaN or infinite coordinate)."""
+    return (
+        FIELD_X[0] - margin <= x <= FIELD_X[1] + margin
+        and FIELD_Y[0] - margin <= y <= FIELD_Y[1] + margin
+    )
+
+
 def insertion_area(team: Team) -> tuple[float, float, float, float]:
     """(x_min, x_max, y_min, y_max) of a team's insertion area, below y = 0."""
     return (3.0, 6.0, -1.0, 0.0) if team is Team.CYAN else (-6.0, -3.0, -1.0, 0.0)

@@ -14,7 +14,7 @@ no task goes out (reports still do while paused, as the referee box accepts them
 from __future__ import annotations
 
 import random
-from collections import defaultdict
+from collections import Counter, defaultdict
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -33,6 +33,7 @@ from teamserver.schedulers.exploration import ExplorationScheduler
 from teamserver.schedulers.production import ProductionScheduler
 from teamserver.schedulers.random_baseline import RandomBaselineScheduler
 from teamserver.tasks import MachinePoint, TaskKind, TaskSpec
+from teamserver.team_link_validation import Refused, check_message
 from wireformat.msgs.llsf_msgs import (
     BeaconSignal_pb2,
     ExplorationInfo_pb2,
@@ -80,6 +81,15 @@ class CoreSettings:
 
 
 @dataclass
+class _Answers:
+    """What the next TeamLinkAck to one robot says."""
+
+    observations: list[int] = field(default_factory=list)
+    tasks: list[int] = field(default_factory=list)
+    refused: list[TeamObservations_pb2.Refusal] = field(default_factory=list)
+
+
+@dataclass
 class Outbox:
     to_robots: list[tuple[int, Message]] = field(default_factory=list)
     to_all_robots: list[Message] = field(default_factory=list)
@@ -112,12 +122,14 @@ class TeamCore:
         self.prepares = PrepareBook(settings.team, settings.prepare_period)
         self.seen: set[tuple[int, int]] = set()  # (robot, observation id) taken in
         self.arrival = 0
-        self._acks: dict[int, tuple[list[int], list[int]]] = defaultdict(lambda: ([], []))
+        self._acks: dict[int, _Answers] = defaultdict(_Answers)
+        self.refused: Counter[str] = Counter()  # refused messages by RefusalReason name
         self._phase: int | None = None
         self._acked_machines: set[str] = set()
         self._belief_sent: tuple[float, int] = (float("-inf"), -1)  # (time, kb version)
         # what was taken in but is not committed yet: acks of its re-sends wait for the commit
         self._uncommitted: dict[tuple[str, int, int], list[Callable[[], None]]] = {}
+        self._store_refusals: dict[tuple[str, int, int], TeamObservations_pb2.Refusal] = {}
 
     @property
     def scheduler(self) -> Scheduler:
@@ -222,7 +234,16 @@ class TeamCore:
         log.info("robot link down", robot=robot, game_time=now)
 
     def on_robot(self, robot: int, msg: Message, now: float) -> None:
-        """A message on robot ``robot``'s link (the link was attached by its beacon)."""
+        """A message on robot ``robot``'s link (the link was attached by its beacon). A message
+        that :func:`~teamserver.team_link_validation.check_message` refuses is counted, answered
+        (an observation or a result, in the next TeamLinkAck) and raised for the link to log."""
+        try:
+            check_message(msg, self.team, robot)
+        except Refused as refused:
+            self.refused[refused.reason_name] += 1
+            if refused.answerable:
+                self._acks[robot].refused.append(refused.refusal())
+            raise
         if isinstance(msg, BeaconSignal_pb2.BeaconSignal):
             pose = (msg.pose.x, msg.pose.y, msg.pose.ori) if msg.HasField("pose") else None
             self.dispatcher.beacon(robot, now, msg.peer_name, pose)
@@ -236,6 +257,10 @@ class TeamCore:
             self._on_result(robot, msg, now)
         elif isinstance(msg, OBSERVATIONS):
             self._on_observation(robot, msg, now)
+        elif isinstance(msg, PrsTask_pb2.RobotCapabilities):
+            kinds = team_link.kinds_of(msg)
+            self.dispatcher.capabilities(robot, kinds)
+            log.info("robot capabilities", robot=robot, kinds=sorted(k.value for k in kinds))
 
     def _on_result(self, robot: int, msg: PrsTask_pb2.PrsTask, now: float) -> None:
         result = team_link.result_of(msg)
@@ -258,9 +283,11 @@ class TeamCore:
             "task result", robot=robot, task=task.task_id, success=result.success,
             reason=result.reason.name, game_time=now,
         )  # fmt: skip
-        ack = self._committed(("result", robot, result.task_id), robot, task=result.task_id)
+        key = ("result", robot, result.task_id)
+        ack = self._committed(key, robot, task=result.task_id)
         if self.recorder is not None:
-            self.recorder.record_task_status(task, now, on_commit=ack)
+            refuse = self._store_refused(key, robot, task=result.task_id)
+            self.recorder.record_task_status(task, now, on_commit=ack, on_refuse=refuse)
         else:
             ack()
 
@@ -268,6 +295,10 @@ class TeamCore:
         sender, oid, sighting = team_link.sighting_of(msg)
         if sender != robot:
             raise team_link.TeamLinkError(f"robot {robot} sent an observation as robot {sender}")
+        refusal = self._store_refusals.get(("observation", robot, oid))
+        if refusal is not None:  # a re-send of one the store refused
+            self._acks[robot].refused.append(refusal)
+            return
         if (robot, oid) in self.seen:  # a re-send of something taken in already
             ack = self._ack_later(robot, observation=oid)
             waiting = self._uncommitted.get(("observation", robot, oid))
@@ -276,7 +307,8 @@ class TeamCore:
             else:
                 ack()
             return
-        ack = self._committed(("observation", robot, oid), robot, observation=oid)
+        key = ("observation", robot, oid)
+        ack = self._committed(key, robot, observation=oid)
         self.seen.add((robot, oid))
         self.kb.add(sighting)
         self.arrival += 1
@@ -288,7 +320,10 @@ class TeamCore:
             if isinstance(msg, TeamObservations_pb2.LightObservation):
                 extra["machine_type"] = msg.machineType or None
                 extra["intern_id"] = msg.internId if msg.HasField("internId") else None
-            self.recorder.record_sighting(self.arrival, oid, sighting, extra, on_commit=ack)
+            refuse = self._store_refused(key, robot, observation=oid)
+            self.recorder.record_sighting(
+                self.arrival, oid, sighting, extra, on_commit=ack, on_refuse=refuse
+            )
         else:
             ack()
 
@@ -299,11 +334,27 @@ class TeamCore:
 
         def ack() -> None:
             if observation is not None:
-                self._acks[robot][0].append(observation)
+                self._acks[robot].observations.append(observation)
             if task is not None:
-                self._acks[robot][1].append(task)
+                self._acks[robot].tasks.append(task)
 
         return ack
+
+    def _store_refused(
+        self, key: tuple[str, int, int], robot: int, observation: int | None = None,
+        task: int | None = None,
+    ) -> Callable[[str], None]:  # fmt: skip
+        """The on-refuse callback of something taken in: the store could not keep it, so it and
+        its re-sends are answered refused (the robot stops sending it)."""
+
+        def on_refuse(why: str) -> None:
+            refused = Refused(TeamObservations_pb2.STORE_REFUSED, why, observation, task)
+            self.refused[refused.reason_name] += 1
+            refusal = self._store_refusals[key] = refused.refusal()
+            for _ in [None, *self._uncommitted.pop(key, [])]:
+                self._acks[robot].refused.append(refusal)
+
+        return on_refuse
 
     def _committed(
         self, key: tuple[str, int, int], robot: int, observation: int | None = None,
@@ -367,9 +418,10 @@ class TeamCore:
             self._belief_sent = (now, self.kb.version)
             out.to_all_robots.append(team_link.field_belief_message(self.kb, now))
         for robot in sorted(self._acks):
-            observations, tasks = self._acks[robot]
-            if observations or tasks:
-                out.to_robots.append((robot, team_link.ack_message(robot, observations, tasks)))
+            a = self._acks[robot]
+            if a.observations or a.tasks or a.refused:
+                ack = team_link.ack_message(robot, a.observations, a.tasks, a.refused)
+                out.to_robots.append((robot, ack))
         self._acks.clear()
         return out
 
@@ -388,8 +440,23 @@ class TeamCore:
                 rec.record_task(task, self.scheduler.name)
             else:
                 rec.record_task_status(task, now)
-            if task.status is TaskStatus.REQUEUED:
+            if task.status is TaskStatus.REQUEUED and task not in events.expired:
                 self._decide(now, "requeue", "robot lost", robot=task.robot, task_id=task.task_id)
+        for task in events.expired:
+            log.warning(
+                "task deadline missed: re-queued", robot=task.robot, task=task.task_id,
+                what=task.decision.spec.describe(), game_time=now,
+            )  # fmt: skip
+            self._decide(now, "deadline", "deadline missed", robot=task.robot, task_id=task.task_id)
+        for task in events.resent:
+            log.info("task sent again", robot=task.robot, task=task.task_id, game_time=now)
+            self._decide(
+                now, "resend", "robot attached again", robot=task.robot, task_id=task.task_id
+            )
+            message = team_link.task_message(
+                self.team, task.task_id, task.robot, task.decision.spec
+            )
+            out.to_robots.append((task.robot, message))
         for cancel in events.cancels:
             out.to_robots.append(
                 (cancel.robot, team_link.cancel_message(self.team, cancel.task_id, cancel.robot))

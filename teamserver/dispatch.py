@@ -8,6 +8,13 @@ went to someone else, a cancel for it goes out and the robot is free for new wor
 for a task that is not the robot's current task (re-assigned, cancelled, unknown) is stale: it is
 acknowledged (so the robot stops re-sending it) and otherwise ignored.
 
+Task life (:mod:`teamserver.task_life`): a task not answered by its deadline is taken from its
+robot (a cancel goes out) and re-queued; a robot number that attaches again (a new connection
+taking over the slot) while its task runs is sent that task again; a robot gets only the task
+kinds it announced (RobotCapabilities; all kinds if it announced none), and a kind it answered
+FAIL REJECTED, or let pass its deadline, is held back from it for a while (:class:`Backoff`).
+A decision the asking robot cannot take goes to the queue, for the next robot that can.
+
 Every call takes ``now``, the game time; :meth:`Dispatcher.tick` returns what to send.
 """
 
@@ -19,7 +26,8 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 from teamserver.schedulers.base import Decision, Scheduler
-from teamserver.tasks import FailureReason, TaskResult
+from teamserver.task_life import ALL_KINDS, DEADLINES, Backoff
+from teamserver.tasks import FailureReason, TaskKind, TaskResult
 
 
 class TaskStatus(enum.StrEnum):
@@ -39,6 +47,7 @@ class RobotRecord:
     task_id: int | None = None
     lost: bool = True
     pose: tuple[float, float, float] | None = None
+    kinds: frozenset[TaskKind] | None = None  # announced (RobotCapabilities); None: all
 
 
 @dataclass
@@ -82,9 +91,14 @@ class DispatchEvents:
     changed: list[TaskRecord] = field(default_factory=list)
     lost: list[int] = field(default_factory=list)
     attached: list[int] = field(default_factory=list)
+    resent: list[TaskRecord] = field(default_factory=list)  # to a robot that attached again
+    expired: list[TaskRecord] = field(default_factory=list)  # deadline missed, re-queued
 
     def __bool__(self) -> bool:
-        return bool(self.assignments or self.cancels or self.changed or self.lost or self.attached)
+        return bool(
+            self.assignments or self.cancels or self.changed or self.lost or self.attached
+            or self.resent or self.expired
+        )  # fmt: skip
 
 
 class Dispatcher:
@@ -102,6 +116,8 @@ class Dispatcher:
         self._pending = DispatchEvents()
         self._withdrawn: set[int] = set()
         self.paused = False  # no new tasks (outside the phases a scheduler plays)
+        self.deadlines: dict[TaskKind, float] = dict(DEADLINES)
+        self.backoff = Backoff()
 
     # -- robots ----------------------------------------------------------------------------
     def robot(self, number: int) -> RobotRecord:
@@ -113,7 +129,26 @@ class Dispatcher:
         return record.connected and now - record.last_beacon <= self.robot_timeout
 
     def link_up(self, number: int, now: float) -> None:
-        self.robot(number).connected = True
+        """A connection attached as robot ``number`` (perhaps taking over its slot): a task it
+        still runs is sent again on the new connection."""
+        record = self.robot(number)
+        record.connected = True
+        if record.task_id is not None:
+            task = self.tasks[record.task_id]
+            if task.status is TaskStatus.RUNNING:
+                self._pending.resent.append(task)
+
+    def capabilities(self, number: int, kinds: frozenset[TaskKind]) -> None:
+        """The task kinds robot ``number`` runs (its latest RobotCapabilities)."""
+        self.robot(number).kinds = kinds
+
+    def allowed(self, record: RobotRecord, now: float) -> frozenset[TaskKind]:
+        """The kinds a robot may be given now: announced, and not held back."""
+        kinds = ALL_KINDS if record.kinds is None else record.kinds
+        return kinds - self.backoff.held_back(record.number, now)
+
+    def deadline(self, task: TaskRecord) -> float:
+        return task.sent_at + self.deadlines.get(task.decision.spec.kind, 300.0)
 
     def link_down(self, number: int, now: float) -> None:
         self.robot(number).connected = False
@@ -194,8 +229,32 @@ class Dispatcher:
         task.result = result
         record.task_id = None
         self._pending.changed.append(task)
+        kind = task.decision.spec.kind
+        if not result.success and result.reason is FailureReason.REJECTED:
+            self.backoff.strike(result.robot, kind, now)
+        else:
+            self.backoff.clear(result.robot, kind)
         self.scheduler.task_done(task.decision, result, now)
         return Verdict.ACCEPTED
+
+    def _expire(self, task: TaskRecord, now: float) -> None:
+        """The task's deadline passed without an answer: its robot loses it, the decision goes
+        back to the queue, the robot is told to stop and held back from the kind for a while."""
+        task.status = TaskStatus.REQUEUED
+        task.result = TaskResult(
+            task.task_id, task.robot, False, FailureReason.TIMEOUT, "deadline missed"
+        )
+        self._pending.changed.append(task)
+        self._pending.expired.append(task)
+        self._withdrawn.add(task.task_id)
+        self._pending.cancels.append(Cancel(task.robot, task.task_id, "deadline missed"))
+        record = self.robot(task.robot)
+        if record.task_id == task.task_id:
+            record.task_id = None
+        self.backoff.strike(task.robot, task.decision.spec.kind, now)
+        again = self.scheduler.task_returned(task.decision, now)
+        if again is not None:
+            self.requeued.append(again)
 
     def replace_scheduler(self, scheduler: Scheduler, now: float, reason: str) -> None:
         """Switch schedulers (a new phase): running tasks are cancelled, the queue cleared."""
@@ -231,12 +290,19 @@ class Dispatcher:
         for record in list(self.robots.values()):
             self._check(record, now)
         if not self.paused:
+            for task in [t for t in self.running() if now >= self.deadline(t)]:
+                self._expire(task, now)
+            offered: frozenset[TaskKind] = getattr(self.scheduler, "kinds", ALL_KINDS)
             for record in sorted(self.robots.values(), key=lambda r: r.number):
                 if record.lost or record.task_id is not None or not self.is_live(record, now):
                     continue
-                decision = self._take_requeued(record.number)
-                if decision is None:
+                allowed = self.allowed(record, now)
+                decision = self._take_requeued(record.number, allowed)
+                if decision is None and allowed & offered:
                     decision = self.scheduler.next_task(record.number, now)
+                    if decision is not None and decision.spec.kind not in allowed:
+                        self.requeued.append(decision)  # for a robot that can take it
+                        continue
                 if decision is None:
                     continue
                 task = TaskRecord(self._next_id, record.number, decision, now)
@@ -248,8 +314,10 @@ class Dispatcher:
         events, self._pending = self._pending, DispatchEvents()
         return events
 
-    def _take_requeued(self, robot: int) -> Decision | None:
+    def _take_requeued(self, robot: int, allowed: frozenset[TaskKind]) -> Decision | None:
         for decision in self.requeued:
+            if decision.spec.kind not in allowed:
+                continue
             if decision.robot is None or decision.robot == robot:
                 self.requeued.remove(decision)
                 return decision

@@ -228,8 +228,45 @@ def sighting_of(msg: Message) -> tuple[int, int, Sighting]:
     return msg.robotId, msg.observationId, s
 
 
-def ack_message(robot: int, observation_ids: list[int], task_ids: list[int]) -> obs.TeamLinkAck:
-    return obs.TeamLinkAck(robotId=robot, observationIds=observation_ids, resultTaskIds=task_ids)
+def ack_message(
+    robot: int,
+    observation_ids: list[int],
+    task_ids: list[int],
+    refused: list[obs.Refusal] | None = None,
+) -> obs.TeamLinkAck:
+    return obs.TeamLinkAck(
+        robotId=robot, observationIds=observation_ids, resultTaskIds=task_ids, refused=refused
+    )
+
+
+#: rcll_team.TaskKind -> TaskKind
+WIRE_KINDS: dict[int, TaskKind] = {
+    prs.EXPLORE: TaskKind.EXPLORE,
+    prs.REPORT_ALL: TaskKind.REPORT_ALL,
+    prs.GET_WORKPIECE: TaskKind.GET_WORKPIECE,
+    prs.PREPARE_CAP: TaskKind.PREPARE_CAP,
+    prs.DISPOSE: TaskKind.DISPOSE,
+    prs.DELIVER: TaskKind.DELIVER,
+    prs.MOUNT_RING: TaskKind.MOUNT_RING,
+    prs.MOUNT_CAP: TaskKind.MOUNT_CAP,
+    prs.FEED_SLIDE: TaskKind.FEED_SLIDE,
+    prs.MOVE: TaskKind.MOVE,
+}
+
+
+def kinds_of(msg: prs.RobotCapabilities) -> frozenset[TaskKind]:
+    """The task kinds a RobotCapabilities announces (values this side does not know are
+    left out)."""
+    return frozenset(WIRE_KINDS[k] for k in msg.kinds if k in WIRE_KINDS)
+
+
+def capabilities_message(team: Team, robot: int, kinds: list[TaskKind]) -> prs.RobotCapabilities:
+    wire = {v: k for k, v in WIRE_KINDS.items()}
+    return prs.RobotCapabilities(
+        teamColor=int(team),
+        robotId=robot,
+        kinds=[wire[k] for k in kinds],  # type: ignore[arg-type,misc]
+    )
 
 
 def server_beacon(

@@ -3,7 +3,9 @@
 A scheduler is I/O-free and clock-free: ``now`` is the game time in seconds, passed in. Besides
 tasks it proposes machine reports (exploration) and says which machines must be prepared when a
 task goes out (production). The dispatcher (:mod:`teamserver.dispatch`) owns task ids, robots
-and re-queueing; the scheduler only decides.
+and re-queueing; the scheduler only decides. A scheduler may declare ``kinds``, the task kinds
+it hands out (a frozenset of TaskKind); the dispatcher does not ask it for a robot that may run
+none of them.
 """
 
 from __future__ import annotations

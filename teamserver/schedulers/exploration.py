@@ -109,6 +109,7 @@ class ExplorationScheduler:
     """Algorithm 4 over the knowledge base; k lives in the knowledge base (its decay)."""
 
     name = "exploration"
+    kinds = frozenset({TaskKind.EXPLORE})  # what it hands out (teamserver.dispatch)
 
     def __init__(self, kb: KnowledgeBase, o_min: float = 25.0, rng: random.Random | None = None):
         if o_min < 0:

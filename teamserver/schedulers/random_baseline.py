@@ -25,11 +25,12 @@ from teamserver.schedulers.exploration import (
     candidate_zones,
     explore_decision,
 )
-from teamserver.tasks import TaskResult
+from teamserver.tasks import TaskKind, TaskResult
 
 
 class RandomBaselineScheduler:
     name = "random"
+    kinds = frozenset({TaskKind.EXPLORE})  # what it hands out (teamserver.dispatch)
 
     def __init__(self, kb: KnowledgeBase, rng: random.Random | None = None) -> None:
         self.kb = kb

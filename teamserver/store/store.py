@@ -136,10 +136,11 @@ class Store:
         kind: WriteKind = WriteKind.INSERT,
         keys: tuple[str, ...] = (),
         on_commit: Callable[[], None] | None = None,
+        on_refuse: Callable[[str], None] | None = None,
     ) -> None:
         values["match_id"] = self.match_id
         table = model.__table__
-        self.writer.put(Write(table, values, kind, keys, on_commit))  # type: ignore[arg-type]
+        self.writer.put(Write(table, values, kind, keys, on_commit, on_refuse))  # type: ignore[arg-type]
 
     def record_phase(self, phase: int, finished: bool) -> None:
         values = {"id": self.match_id, "last_phase": phase, "finished": finished}
@@ -278,8 +279,10 @@ class Store:
         sighting: Sighting,
         extra: Mapping[str, Any] | None = None,
         on_commit: Callable[[], None] | None = None,
+        on_refuse: Callable[[str], None] | None = None,
     ) -> None:
-        """One observation; ``on_commit`` runs once it is committed (then it may be acked)."""
+        """One observation; ``on_commit`` runs once it is committed (then it may be acked),
+        ``on_refuse`` if the store refused it."""
         common: dict[str, Any] = {
             "robot_id": sighting.robot,
             "robot_observation_id": robot_observation_id,
@@ -309,7 +312,7 @@ class Store:
         else:
             model = m.ZoneObservation
             common.update(zone=sighting.zone, empty=True)
-        self._put(model, common, WriteKind.INSERT_NEW, on_commit=on_commit)
+        self._put(model, common, WriteKind.INSERT_NEW, on_commit=on_commit, on_refuse=on_refuse)
 
     def record_task(
         self, task: TaskRecord, scheduler: str, on_commit: Callable[[], None] | None = None
@@ -340,7 +343,11 @@ class Store:
         )
 
     def record_task_status(
-        self, task: TaskRecord, now: float, on_commit: Callable[[], None] | None = None
+        self,
+        task: TaskRecord,
+        now: float,
+        on_commit: Callable[[], None] | None = None,
+        on_refuse: Callable[[str], None] | None = None,
     ) -> None:
         r = task.result
         self._put(
@@ -356,6 +363,7 @@ class Store:
             WriteKind.UPDATE,
             ("match_id", "task_id"),
             on_commit,
+            on_refuse,
         )
 
     # -- referee-box answers ---------------------------------------------------------------

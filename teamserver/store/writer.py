@@ -4,13 +4,19 @@
 arrives (0.1 s: a few transactions a second, not one per row or two; a transaction costs
 milliseconds of CPU), then takes everything queued so far (up to ``max_batch`` rows), writes it in
 one transaction (consecutive rows of one table and kind as one executemany), commits, and only then
-runs each row's ``on_commit`` callback: that is where an observation becomes acknowledged. A failing
-commit is retried with backoff and nothing is dropped; a row that violates a uniqueness constraint
-is skipped (``INSERT_NEW``, for observations a robot re-sent) or updated (``UPSERT``). A commit that
-fails because the database is unreachable or busy is retried with backoff and nothing is dropped; a
-batch that fails for another reason is written row by row, and a row that the database refuses is
-logged and dropped without its callback (an observation then stays unacknowledged, and its robot
-sends it again)."""
+runs each row's ``on_commit`` callback: that is where an observation becomes acknowledged. A row
+that violates a uniqueness constraint is skipped (``INSERT_NEW``, for observations a robot
+re-sent) or updated (``UPSERT``).
+
+Errors: a commit that fails because the database is unreachable or busy is retried with backoff
+and nothing is dropped, for up to ``give_up`` wall seconds. A batch that fails for any other
+reason (a constraint, a value the column cannot hold) is written row by row: the rows that fail
+then are refused, logged, and their ``on_refuse`` callback gets the error (the teamserver tells
+the robot), and the others are committed. The writer is broken, and says so through
+``on_broken`` and :attr:`StoreWriter.broken`, when the database stays unavailable for ``give_up``
+seconds, when ``max_refused`` rows in a row are refused with none committed between them (the
+database refuses everything: a corrupt or read-only file), or when the writer task itself fails;
+from then on nothing is written and :meth:`flush` and :meth:`close` return at once."""
 
 from __future__ import annotations
 
@@ -18,6 +24,7 @@ import asyncio
 import contextlib
 import enum
 import itertools
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -25,7 +32,7 @@ from typing import Any
 import structlog
 from sqlalchemy import Table, update
 from sqlalchemy.dialects import postgresql, sqlite
-from sqlalchemy.exc import DBAPIError, OperationalError, SQLAlchemyError
+from sqlalchemy.exc import OperationalError
 from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine
 
 log = structlog.get_logger("teamserver.store")
@@ -45,6 +52,7 @@ class Write:
     kind: WriteKind = WriteKind.INSERT
     keys: tuple[str, ...] = ()  # conflict target (UPSERT) or match columns (UPDATE)
     on_commit: Callable[[], None] | None = None
+    on_refuse: Callable[[str], None] | None = None  # the row was refused: why
 
 
 @dataclass
@@ -52,7 +60,20 @@ class WriterStats:
     rows: int = 0
     batches: int = 0
     failures: int = 0
+    refused: int = 0
     largest_batch: int = 0
+
+
+class StoreBroken(RuntimeError):
+    """The store cannot keep what the teamserver gives it."""
+
+
+class _RowsRefused(Exception):
+    """A write failed for a reason that is the rows' own (not the database's availability)."""
+
+
+#: errors of an unreachable or busy database: retried
+UNAVAILABLE = (OperationalError, ConnectionError, OSError)
 
 
 @dataclass
@@ -65,29 +86,47 @@ class _Flush:
 class StoreWriter:
     """One writer task per engine."""
 
-    def __init__(self, engine: AsyncEngine, max_batch: int = 5000, linger: float = 0.1) -> None:
+    def __init__(
+        self,
+        engine: AsyncEngine,
+        max_batch: int = 5000,
+        linger: float = 0.1,
+        give_up: float = 30.0,
+        max_refused: int = 50,
+    ) -> None:
         self.engine = engine
         self.max_batch = max_batch
         self.linger = linger
+        self.give_up = give_up
+        self.max_refused = max_refused
         self.stats = WriterStats()
+        self.broken: str | None = None
+        self.on_broken: Callable[[str], None] | None = None
+        self._refused_in_a_row = 0
         self._queue: asyncio.Queue[Write | _Flush] = asyncio.Queue()
         self._task: asyncio.Task[None] | None = None
         self._dialect = engine.dialect.name
 
     def start(self) -> None:
         if self._task is None:
-            self._task = asyncio.get_running_loop().create_task(self._run(), name="store-writer")
+            self._task = asyncio.get_running_loop().create_task(
+                self._supervised(), name="store-writer"
+            )
 
     def put(self, write: Write) -> None:
-        """Queue one row; returns at once."""
-        self._queue.put_nowait(write)
+        """Queue one row; returns at once (a broken writer drops it)."""
+        if self.broken is None:
+            self._queue.put_nowait(write)
 
     @property
     def pending(self) -> int:
         return self._queue.qsize()
 
     async def flush(self) -> None:
-        """Wait until everything queued before this call is committed."""
+        """Wait until everything queued before this call is committed (or the writer broke,
+        or was never started)."""
+        if self.broken is not None or self._task is None or self._task.done():
+            return
         marker = _Flush()
         self._queue.put_nowait(marker)
         await marker.done
@@ -101,6 +140,28 @@ class StoreWriter:
         with contextlib.suppress(asyncio.CancelledError):
             await self._task
         self._task = None
+
+    async def _supervised(self) -> None:
+        """The writer loop; any way it ends other than a cancel breaks the writer."""
+        try:
+            await self._run()
+        except asyncio.CancelledError:
+            raise
+        except StoreBroken as error:
+            self._break(str(error))
+        except Exception as error:  # a bug in the loop must not pass silently
+            log.exception("store writer failed")
+            self._break(f"the store writer failed: {error!r}")
+
+    def _break(self, reason: str) -> None:
+        self.broken = reason
+        log.error("store broken", reason=reason, dropped=self._queue.qsize())
+        while not self._queue.empty():  # release whoever waits for a flush
+            item = self._queue.get_nowait()
+            if isinstance(item, _Flush) and not item.done.done():
+                item.done.set_result(None)
+        if self.on_broken is not None:
+            self.on_broken(reason)
 
     async def _run(self) -> None:
         while True:
@@ -126,37 +187,55 @@ class StoreWriter:
                     marker.done.set_result(None)
 
     async def _commit(self, batch: list[Write]) -> None:
-        delay = 0.05
-        while True:
-            try:
-                await self._write(batch)
-                committed = batch
-                break
-            except (OperationalError, ConnectionError, OSError) as error:
-                self.stats.failures += 1
-                log.warning("store unavailable; retrying", error=str(error), rows=len(batch))
-                await asyncio.sleep(delay)
-                delay = min(2.0, delay * 2)
-            except (SQLAlchemyError, DBAPIError) as error:
-                self.stats.failures += 1
-                log.warning("store batch refused; writing row by row", error=str(error))
-                committed = []
-                for write in batch:
-                    try:
-                        await self._write([write])
-                        committed.append(write)
-                    except SQLAlchemyError as row_error:
-                        log.error("store row dropped", table=write.table.name, error=str(row_error))
-                break
+        refused: list[tuple[Write, str]] = []
+        try:
+            await self._retrying(batch)
+            committed = batch
+        except _RowsRefused as error:
+            self.stats.failures += 1
+            log.warning("store batch refused; writing row by row", error=str(error))
+            committed = []
+            for write in batch:
+                try:
+                    await self._retrying([write])
+                    committed.append(write)
+                except _RowsRefused as row_error:
+                    refused.append((write, str(row_error)))
         self.stats.rows += len(committed)
         self.stats.batches += 1
         self.stats.largest_batch = max(self.stats.largest_batch, len(batch))
         for write in committed:
-            if write.on_commit is not None:
-                try:
-                    write.on_commit()
-                except Exception:  # a callback must not stop the writer
-                    log.exception("store on_commit callback failed")
+            _call(write.on_commit)
+        for write, why in refused:
+            self.stats.refused += 1
+            log.error("store row refused", table=write.table.name, error=why)
+            _call(write.on_refuse, why)
+        self._refused_in_a_row = 0 if committed else self._refused_in_a_row + len(refused)
+        if self._refused_in_a_row >= self.max_refused:
+            last = refused[-1][1] if refused else ""
+            raise StoreBroken(f"the store refused {self._refused_in_a_row} rows in a row: {last}")
+
+    async def _retrying(self, batch: list[Write]) -> None:
+        """Write and commit, retrying while the database is unavailable (up to ``give_up``
+        seconds); raises _RowsRefused for any other error."""
+        delay, started = 0.05, time.monotonic()
+        while True:
+            try:
+                await self._write(batch)
+                return
+            except asyncio.CancelledError:
+                raise
+            except UNAVAILABLE as error:
+                self.stats.failures += 1
+                if time.monotonic() - started >= self.give_up:
+                    raise StoreBroken(
+                        f"the store has been unavailable for {self.give_up:g} s: {error}"
+                    ) from error
+                log.warning("store unavailable; retrying", error=str(error), rows=len(batch))
+                await asyncio.sleep(delay)
+                delay = min(2.0, delay * 2)
+            except Exception as error:  # the rows' own fault, e.g. a value out of range
+                raise _RowsRefused(f"{type(error).__name__}: {error}") from error
 
     async def _write(self, batch: list[Write]) -> None:
         async with self.engine.begin() as conn:
@@ -189,3 +268,12 @@ class StoreWriter:
                 index_elements=list(keys), set_={c: stmt.excluded[c] for c in columns}
             )
         await conn.execute(stmt, rows)
+
+
+def _call(callback: Callable[..., None] | None, *args: Any) -> None:
+    if callback is None:
+        return
+    try:
+        callback(*args)
+    except Exception:  # a callback must not stop the writer
+        log.exception("store callback failed")

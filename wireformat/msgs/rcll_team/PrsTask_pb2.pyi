@@ -3,8 +3,10 @@
 isort:skip_file
 """
 
+from collections import abc as _abc
 from google.protobuf import descriptor as _descriptor
 from google.protobuf import message as _message
+from google.protobuf.internal import containers as _containers
 from google.protobuf.internal import enum_type_wrapper as _enum_type_wrapper
 from wireformat.msgs.llsf_msgs import ProductColor_pb2 as _ProductColor_pb2
 from wireformat.msgs.llsf_msgs import Team_pb2 as _Team_pb2
@@ -107,6 +109,58 @@ CANCELLED: FailureReason.ValueType  # 9
 REJECTED: FailureReason.ValueType  # 10
 """the robot cannot run this task (busy, unknown sub-task)"""
 Global___FailureReason: _TypeAlias = FailureReason  # noqa: Y015
+
+class _TaskKind:
+    ValueType = _typing.NewType("ValueType", _builtins.int)
+    V: _TypeAlias = ValueType  # noqa: Y015
+
+class _TaskKindEnumTypeWrapper(_enum_type_wrapper._EnumTypeWrapper[_TaskKind.ValueType], _builtins.type):
+    DESCRIPTOR: _descriptor.EnumDescriptor
+    EXPLORE: _TaskKind.ValueType  # 1
+    """exploreTask"""
+    REPORT_ALL: _TaskKind.ValueType  # 2
+    """reportAllMachinesTask"""
+    GET_WORKPIECE: _TaskKind.ValueType  # 3
+    """getWorkPieceTask"""
+    PREPARE_CAP: _TaskKind.ValueType  # 4
+    """prepareCapTask"""
+    DISPOSE: _TaskKind.ValueType  # 5
+    """disposeWorkPieceTask"""
+    DELIVER: _TaskKind.ValueType  # 6
+    """deliverWorkPieceTask"""
+    MOUNT_RING: _TaskKind.ValueType  # 7
+    """mountRingTask"""
+    MOUNT_CAP: _TaskKind.ValueType  # 8
+    """mountCapTask"""
+    FEED_SLIDE: _TaskKind.ValueType  # 9
+    """feedSlideTask"""
+    MOVE: _TaskKind.ValueType  # 10
+    """moveTask"""
+
+class TaskKind(_TaskKind, metaclass=_TaskKindEnumTypeWrapper):
+    """The sub-task kinds of PrsTask (extension), for RobotCapabilities."""
+
+EXPLORE: TaskKind.ValueType  # 1
+"""exploreTask"""
+REPORT_ALL: TaskKind.ValueType  # 2
+"""reportAllMachinesTask"""
+GET_WORKPIECE: TaskKind.ValueType  # 3
+"""getWorkPieceTask"""
+PREPARE_CAP: TaskKind.ValueType  # 4
+"""prepareCapTask"""
+DISPOSE: TaskKind.ValueType  # 5
+"""disposeWorkPieceTask"""
+DELIVER: TaskKind.ValueType  # 6
+"""deliverWorkPieceTask"""
+MOUNT_RING: TaskKind.ValueType  # 7
+"""mountRingTask"""
+MOUNT_CAP: TaskKind.ValueType  # 8
+"""mountCapTask"""
+FEED_SLIDE: TaskKind.ValueType  # 9
+"""feedSlideTask"""
+MOVE: TaskKind.ValueType  # 10
+"""moveTask"""
+Global___TaskKind: _TypeAlias = TaskKind  # noqa: Y015
 
 @_typing.final
 class ExploreMachineTask(_message.Message):
@@ -500,3 +554,47 @@ class PrsTask(_message.Message):
     def WhichOneof(self, oneof_group: _Never) -> None: ...
 
 Global___PrsTask: _TypeAlias = PrsTask  # noqa: Y015
+
+@_typing.final
+class RobotCapabilities(_message.Message):
+    """robot -> teamserver (extension): the sub-task kinds this robot runs. Sent on a team link after
+    the first BeaconSignal (and again whenever they change); the latest one counts for the link's
+    robot. A robot that never sends one is given every kind. See docs/team-link.md, "Capabilities".
+    """
+
+    DESCRIPTOR: _descriptor.Descriptor
+
+    class _CompType:
+        ValueType = _typing.NewType("ValueType", _builtins.int)
+        V: _TypeAlias = ValueType  # noqa: Y015
+
+    class _CompTypeEnumTypeWrapper(_enum_type_wrapper._EnumTypeWrapper[RobotCapabilities._CompType.ValueType], _builtins.type):
+        DESCRIPTOR: _descriptor.EnumDescriptor
+        COMP_ID: RobotCapabilities._CompType.ValueType  # 5006
+        MSG_TYPE: RobotCapabilities._CompType.ValueType  # 720
+
+    class CompType(_CompType, metaclass=_CompTypeEnumTypeWrapper): ...
+    COMP_ID: RobotCapabilities.CompType.ValueType  # 5006
+    MSG_TYPE: RobotCapabilities.CompType.ValueType  # 720
+
+    TEAMCOLOR_FIELD_NUMBER: _builtins.int
+    ROBOTID_FIELD_NUMBER: _builtins.int
+    KINDS_FIELD_NUMBER: _builtins.int
+    teamColor: _Team_pb2.Team.ValueType
+    robotId: _builtins.int
+    @_builtins.property
+    def kinds(self) -> _containers.RepeatedScalarFieldContainer[Global___TaskKind.ValueType]: ...
+    def __init__(
+        self,
+        *,
+        teamColor: _Team_pb2.Team.ValueType | None = ...,
+        robotId: _builtins.int | None = ...,
+        kinds: _abc.Iterable[Global___TaskKind.ValueType] | None = ...,
+    ) -> None: ...
+    _HasFieldArgType: _TypeAlias = _typing.Literal["robotId", b"robotId", "teamColor", b"teamColor"]  # noqa: Y015
+    def HasField(self, field_name: _HasFieldArgType) -> _builtins.bool: ...
+    _ClearFieldArgType: _TypeAlias = _typing.Literal["kinds", b"kinds", "robotId", b"robotId", "teamColor", b"teamColor"]  # noqa: Y015
+    def ClearField(self, field_name: _ClearFieldArgType) -> None: ...
+    def WhichOneof(self, oneof_group: _Never) -> None: ...
+
+Global___RobotCapabilities: _TypeAlias = RobotCapabilities  # noqa: Y015

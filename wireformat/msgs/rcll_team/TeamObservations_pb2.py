@@ -29,13 +29,15 @@ from wireformat.msgs.llsf_msgs import Pose2D_pb2 as Pose2D__pb2
 from wireformat.msgs.llsf_msgs import MachineInfo_pb2 as MachineInfo__pb2
 
 
-DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x16TeamObservations.proto\x12\trcll_team\x1a\nTeam.proto\x1a\nTime.proto\x1a\nZone.proto\x1a\x0cPose2D.proto\x1a\x11MachineInfo.proto\"\xf2\x02\n\x12MachineObservation\x12\"\n\tteamColor\x18\x01 \x02(\x0e\x32\x0f.llsf_msgs.Team\x12\x15\n\robservationId\x18\x02 \x02(\x04\x12\x0f\n\x07robotId\x18\x03 \x02(\r\x12\x13\n\x0bmachineName\x18\x04 \x02(\t\x12$\n\x0bmachineZone\x18\x05 \x02(\x0e\x32\x0f.llsf_msgs.Zone\x12\x1d\n\x15machineZoneConfidence\x18\x06 \x02(\x01\x12/\n\x16observationTimeAbsolut\x18\x07 \x01(\x0b\x32\x0f.llsf_msgs.Time\x12,\n\x13observationTimeGame\x18\x08 \x01(\x0b\x32\x0f.llsf_msgs.Time\x12\x1f\n\x04pose\x18\t \x01(\x0b\x32\x11.llsf_msgs.Pose2D\x12\r\n\x05tagId\x18\n \x01(\r\"\'\n\x08\x43ompType\x12\x0c\n\x07\x43OMP_ID\x10\x8e\'\x12\r\n\x08MSG_TYPE\x10\xbe\x05\"\xee\x03\n\x10LightObservation\x12\"\n\tteamColor\x18\x01 \x02(\x0e\x32\x0f.llsf_msgs.Team\x12\x15\n\robservationId\x18\x02 \x02(\x04\x12\x0f\n\x07robotId\x18\x03 \x02(\r\x12\x13\n\x0bmachineName\x18\x04 \x02(\t\x12\x13\n\x0bmachineType\x18\x05 \x01(\t\x12$\n\x0bmachineZone\x18\x06 \x02(\x0e\x32\x0f.llsf_msgs.Zone\x12\"\n\x03red\x18\x07 \x02(\x0e\x32\x15.llsf_msgs.LightState\x12%\n\x06yellow\x18\x08 \x02(\x0e\x32\x15.llsf_msgs.LightState\x12$\n\x05green\x18\t \x02(\x0e\x32\x15.llsf_msgs.LightState\x12\x12\n\nconfidence\x18\n \x02(\x01\x12/\n\x16observationTimeAbsolut\x18\x0b \x01(\x0b\x32\x0f.llsf_msgs.Time\x12,\n\x13observationTimeGame\x18\x0c \x01(\x0b\x32\x0f.llsf_msgs.Time\x12\x1f\n\x04pose\x18\r \x01(\x0b\x32\x11.llsf_msgs.Pose2D\x12\x10\n\x08internId\x18\x0e \x01(\x04\"\'\n\x08\x43ompType\x12\x0c\n\x07\x43OMP_ID\x10\x8e\'\x12\r\n\x08MSG_TYPE\x10\xbf\x05\"\x93\x02\n\x0fZoneObservation\x12\"\n\tteamColor\x18\x01 \x02(\x0e\x32\x0f.llsf_msgs.Team\x12\x15\n\robservationId\x18\x02 \x02(\x04\x12\x0f\n\x07robotId\x18\x03 \x02(\r\x12\x1d\n\x04zone\x18\x04 \x02(\x0e\x32\x0f.llsf_msgs.Zone\x12\r\n\x05\x65mpty\x18\x05 \x02(\x08\x12/\n\x16observationTimeAbsolut\x18\x06 \x01(\x0b\x32\x0f.llsf_msgs.Time\x12,\n\x13observationTimeGame\x18\x07 \x01(\x0b\x32\x0f.llsf_msgs.Time\"\'\n\x08\x43ompType\x12\x0c\n\x07\x43OMP_ID\x10\x8e\'\x12\r\n\x08MSG_TYPE\x10\xc0\x05\"v\n\x0bTeamLinkAck\x12\x0f\n\x07robotId\x18\x01 \x02(\r\x12\x16\n\x0eobservationIds\x18\x02 \x03(\x04\x12\x15\n\rresultTaskIds\x18\x03 \x03(\r\"\'\n\x08\x43ompType\x12\x0c\n\x07\x43OMP_ID\x10\x8e\'\x12\r\n\x08MSG_TYPE\x10\xc1\x05\"\x83\x01\n\rMachineBelief\x12\x0c\n\x04name\x18\x01 \x02(\t\x12\x1d\n\x04zone\x18\x02 \x02(\x0e\x32\x0f.llsf_msgs.Zone\x12\x1f\n\x04pose\x18\x03 \x01(\x0b\x32\x11.llsf_msgs.Pose2D\x12\x13\n\x0bprobability\x18\x04 \x02(\x01\x12\x0f\n\x07\x63\x65rtain\x18\x05 \x01(\x08\"f\n\x0fTeamFieldBelief\x12*\n\x08machines\x18\x01 \x03(\x0b\x32\x18.rcll_team.MachineBelief\"\'\n\x08\x43ompType\x12\x0c\n\x07\x43OMP_ID\x10\x8e\'\x12\r\n\x08MSG_TYPE\x10\xc2\x05')
+DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x16TeamObservations.proto\x12\trcll_team\x1a\nTeam.proto\x1a\nTime.proto\x1a\nZone.proto\x1a\x0cPose2D.proto\x1a\x11MachineInfo.proto\"\xf2\x02\n\x12MachineObservation\x12\"\n\tteamColor\x18\x01 \x02(\x0e\x32\x0f.llsf_msgs.Team\x12\x15\n\robservationId\x18\x02 \x02(\x04\x12\x0f\n\x07robotId\x18\x03 \x02(\r\x12\x13\n\x0bmachineName\x18\x04 \x02(\t\x12$\n\x0bmachineZone\x18\x05 \x02(\x0e\x32\x0f.llsf_msgs.Zone\x12\x1d\n\x15machineZoneConfidence\x18\x06 \x02(\x01\x12/\n\x16observationTimeAbsolut\x18\x07 \x01(\x0b\x32\x0f.llsf_msgs.Time\x12,\n\x13observationTimeGame\x18\x08 \x01(\x0b\x32\x0f.llsf_msgs.Time\x12\x1f\n\x04pose\x18\t \x01(\x0b\x32\x11.llsf_msgs.Pose2D\x12\r\n\x05tagId\x18\n \x01(\r\"\'\n\x08\x43ompType\x12\x0c\n\x07\x43OMP_ID\x10\x8e\'\x12\r\n\x08MSG_TYPE\x10\xbe\x05\"\xee\x03\n\x10LightObservation\x12\"\n\tteamColor\x18\x01 \x02(\x0e\x32\x0f.llsf_msgs.Team\x12\x15\n\robservationId\x18\x02 \x02(\x04\x12\x0f\n\x07robotId\x18\x03 \x02(\r\x12\x13\n\x0bmachineName\x18\x04 \x02(\t\x12\x13\n\x0bmachineType\x18\x05 \x01(\t\x12$\n\x0bmachineZone\x18\x06 \x02(\x0e\x32\x0f.llsf_msgs.Zone\x12\"\n\x03red\x18\x07 \x02(\x0e\x32\x15.llsf_msgs.LightState\x12%\n\x06yellow\x18\x08 \x02(\x0e\x32\x15.llsf_msgs.LightState\x12$\n\x05green\x18\t \x02(\x0e\x32\x15.llsf_msgs.LightState\x12\x12\n\nconfidence\x18\n \x02(\x01\x12/\n\x16observationTimeAbsolut\x18\x0b \x01(\x0b\x32\x0f.llsf_msgs.Time\x12,\n\x13observationTimeGame\x18\x0c \x01(\x0b\x32\x0f.llsf_msgs.Time\x12\x1f\n\x04pose\x18\r \x01(\x0b\x32\x11.llsf_msgs.Pose2D\x12\x10\n\x08internId\x18\x0e \x01(\x04\"\'\n\x08\x43ompType\x12\x0c\n\x07\x43OMP_ID\x10\x8e\'\x12\r\n\x08MSG_TYPE\x10\xbf\x05\"\x93\x02\n\x0fZoneObservation\x12\"\n\tteamColor\x18\x01 \x02(\x0e\x32\x0f.llsf_msgs.Team\x12\x15\n\robservationId\x18\x02 \x02(\x04\x12\x0f\n\x07robotId\x18\x03 \x02(\r\x12\x1d\n\x04zone\x18\x04 \x02(\x0e\x32\x0f.llsf_msgs.Zone\x12\r\n\x05\x65mpty\x18\x05 \x02(\x08\x12/\n\x16observationTimeAbsolut\x18\x06 \x01(\x0b\x32\x0f.llsf_msgs.Time\x12,\n\x13observationTimeGame\x18\x07 \x01(\x0b\x32\x0f.llsf_msgs.Time\"\'\n\x08\x43ompType\x12\x0c\n\x07\x43OMP_ID\x10\x8e\'\x12\r\n\x08MSG_TYPE\x10\xc0\x05\"n\n\x07Refusal\x12\x15\n\robservationId\x18\x01 \x01(\x04\x12\x14\n\x0cresultTaskId\x18\x02 \x01(\r\x12(\n\x06reason\x18\x03 \x02(\x0e\x32\x18.rcll_team.RefusalReason\x12\x0c\n\x04text\x18\x04 \x01(\t\"\x9b\x01\n\x0bTeamLinkAck\x12\x0f\n\x07robotId\x18\x01 \x02(\r\x12\x16\n\x0eobservationIds\x18\x02 \x03(\x04\x12\x15\n\rresultTaskIds\x18\x03 \x03(\r\x12#\n\x07refused\x18\x04 \x03(\x0b\x32\x12.rcll_team.Refusal\"\'\n\x08\x43ompType\x12\x0c\n\x07\x43OMP_ID\x10\x8e\'\x12\r\n\x08MSG_TYPE\x10\xc1\x05\"\x83\x01\n\rMachineBelief\x12\x0c\n\x04name\x18\x01 \x02(\t\x12\x1d\n\x04zone\x18\x02 \x02(\x0e\x32\x0f.llsf_msgs.Zone\x12\x1f\n\x04pose\x18\x03 \x01(\x0b\x32\x11.llsf_msgs.Pose2D\x12\x13\n\x0bprobability\x18\x04 \x02(\x01\x12\x0f\n\x07\x63\x65rtain\x18\x05 \x01(\x08\"f\n\x0fTeamFieldBelief\x12*\n\x08machines\x18\x01 \x03(\x0b\x32\x18.rcll_team.MachineBelief\"\'\n\x08\x43ompType\x12\x0c\n\x07\x43OMP_ID\x10\x8e\'\x12\r\n\x08MSG_TYPE\x10\xc2\x05*\xc2\x01\n\rRefusalReason\x12\x17\n\x13REFUSAL_UNSPECIFIED\x10\x00\x12\x0e\n\nNOT_FINITE\x10\x01\x12\x10\n\x0cOUT_OF_FIELD\x10\x02\x12\x10\n\x0cOUT_OF_RANGE\x10\x03\x12\x13\n\x0fUNKNOWN_MACHINE\x10\x04\x12\x0e\n\nWRONG_TEAM\x10\x05\x12\x0c\n\x08TOO_LONG\x10\x06\x12\x0f\n\x0bWRONG_ROBOT\x10\x07\x12\r\n\tMALFORMED\x10\x08\x12\x11\n\rSTORE_REFUSED\x10\t')
 
 _globals = globals()
 _builder.BuildMessageAndEnumDescriptors(DESCRIPTOR, _globals)
 _builder.BuildTopDescriptorsAndMessages(DESCRIPTOR, 'TeamObservations_pb2', _globals)
 if not _descriptor._USE_C_DESCRIPTORS:
   DESCRIPTOR._loaded_options = None
+  _globals['_REFUSALREASON']._serialized_start=1763
+  _globals['_REFUSALREASON']._serialized_end=1957
   _globals['_MACHINEOBSERVATION']._serialized_start=107
   _globals['_MACHINEOBSERVATION']._serialized_end=477
   _globals['_MACHINEOBSERVATION_COMPTYPE']._serialized_start=438
@@ -48,14 +50,16 @@ if not _descriptor._USE_C_DESCRIPTORS:
   _globals['_ZONEOBSERVATION']._serialized_end=1252
   _globals['_ZONEOBSERVATION_COMPTYPE']._serialized_start=1213
   _globals['_ZONEOBSERVATION_COMPTYPE']._serialized_end=1252
-  _globals['_TEAMLINKACK']._serialized_start=1254
-  _globals['_TEAMLINKACK']._serialized_end=1372
-  _globals['_TEAMLINKACK_COMPTYPE']._serialized_start=1333
-  _globals['_TEAMLINKACK_COMPTYPE']._serialized_end=1372
-  _globals['_MACHINEBELIEF']._serialized_start=1375
-  _globals['_MACHINEBELIEF']._serialized_end=1506
-  _globals['_TEAMFIELDBELIEF']._serialized_start=1508
-  _globals['_TEAMFIELDBELIEF']._serialized_end=1610
-  _globals['_TEAMFIELDBELIEF_COMPTYPE']._serialized_start=1571
-  _globals['_TEAMFIELDBELIEF_COMPTYPE']._serialized_end=1610
+  _globals['_REFUSAL']._serialized_start=1254
+  _globals['_REFUSAL']._serialized_end=1364
+  _globals['_TEAMLINKACK']._serialized_start=1367
+  _globals['_TEAMLINKACK']._serialized_end=1522
+  _globals['_TEAMLINKACK_COMPTYPE']._serialized_start=1483
+  _globals['_TEAMLINKACK_COMPTYPE']._serialized_end=1522
+  _globals['_MACHINEBELIEF']._serialized_start=1525
+  _globals['_MACHINEBELIEF']._serialized_end=1656
+  _globals['_TEAMFIELDBELIEF']._serialized_start=1658
+  _globals['_TEAMFIELDBELIEF']._serialized_end=1760
+  _globals['_TEAMFIELDBELIEF_COMPTYPE']._serialized_start=1721
+  _globals['_TEAMFIELDBELIEF_COMPTYPE']._serialized_end=1760
 # @@protoc_insertion_point(module_scope)

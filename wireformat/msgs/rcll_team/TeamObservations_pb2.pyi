@@ -24,6 +24,58 @@ else:
 
 DESCRIPTOR: _descriptor.FileDescriptor
 
+class _RefusalReason:
+    ValueType = _typing.NewType("ValueType", _builtins.int)
+    V: _TypeAlias = ValueType  # noqa: Y015
+
+class _RefusalReasonEnumTypeWrapper(_enum_type_wrapper._EnumTypeWrapper[_RefusalReason.ValueType], _builtins.type):
+    DESCRIPTOR: _descriptor.EnumDescriptor
+    REFUSAL_UNSPECIFIED: _RefusalReason.ValueType  # 0
+    NOT_FINITE: _RefusalReason.ValueType  # 1
+    """a pose or confidence is NaN or infinite"""
+    OUT_OF_FIELD: _RefusalReason.ValueType  # 2
+    """a pose lies outside the field (plus its margin)"""
+    OUT_OF_RANGE: _RefusalReason.ValueType  # 3
+    """a number outside its range (confidence, id, zone, time, robot number)"""
+    UNKNOWN_MACHINE: _RefusalReason.ValueType  # 4
+    """a machine name that the rules do not know"""
+    WRONG_TEAM: _RefusalReason.ValueType  # 5
+    """teamColor is not the team of this teamserver"""
+    TOO_LONG: _RefusalReason.ValueType  # 6
+    """a string longer than its bound"""
+    WRONG_ROBOT: _RefusalReason.ValueType  # 7
+    """robotId is not the number this link's beacon gave"""
+    MALFORMED: _RefusalReason.ValueType  # 8
+    """a field combination the team link does not allow"""
+    STORE_REFUSED: _RefusalReason.ValueType  # 9
+    """the store could not keep it (the teamserver logs why)"""
+
+class RefusalReason(_RefusalReason, metaclass=_RefusalReasonEnumTypeWrapper):
+    """Why the teamserver refused an observation or a task result (extension; docs/team-link.md,
+    "Validation and refusals").
+    """
+
+REFUSAL_UNSPECIFIED: RefusalReason.ValueType  # 0
+NOT_FINITE: RefusalReason.ValueType  # 1
+"""a pose or confidence is NaN or infinite"""
+OUT_OF_FIELD: RefusalReason.ValueType  # 2
+"""a pose lies outside the field (plus its margin)"""
+OUT_OF_RANGE: RefusalReason.ValueType  # 3
+"""a number outside its range (confidence, id, zone, time, robot number)"""
+UNKNOWN_MACHINE: RefusalReason.ValueType  # 4
+"""a machine name that the rules do not know"""
+WRONG_TEAM: RefusalReason.ValueType  # 5
+"""teamColor is not the team of this teamserver"""
+TOO_LONG: RefusalReason.ValueType  # 6
+"""a string longer than its bound"""
+WRONG_ROBOT: RefusalReason.ValueType  # 7
+"""robotId is not the number this link's beacon gave"""
+MALFORMED: RefusalReason.ValueType  # 8
+"""a field combination the team link does not allow"""
+STORE_REFUSED: RefusalReason.ValueType  # 9
+"""the store could not keep it (the teamserver logs why)"""
+Global___RefusalReason: _TypeAlias = RefusalReason  # noqa: Y015
+
 @_typing.final
 class MachineObservation(_message.Message):
     """Table 6.10 plus the measured pose: robot robotId saw machine machineName (from its tag) in
@@ -231,9 +283,42 @@ class ZoneObservation(_message.Message):
 Global___ZoneObservation: _TypeAlias = ZoneObservation  # noqa: Y015
 
 @_typing.final
+class Refusal(_message.Message):
+    """One refused observation (observationId set) or task result (resultTaskId set)."""
+
+    DESCRIPTOR: _descriptor.Descriptor
+
+    OBSERVATIONID_FIELD_NUMBER: _builtins.int
+    RESULTTASKID_FIELD_NUMBER: _builtins.int
+    REASON_FIELD_NUMBER: _builtins.int
+    TEXT_FIELD_NUMBER: _builtins.int
+    observationId: _builtins.int
+    resultTaskId: _builtins.int
+    reason: Global___RefusalReason.ValueType
+    text: _builtins.str
+    """human-readable detail (at most 200 characters)"""
+    def __init__(
+        self,
+        *,
+        observationId: _builtins.int | None = ...,
+        resultTaskId: _builtins.int | None = ...,
+        reason: Global___RefusalReason.ValueType | None = ...,
+        text: _builtins.str | None = ...,
+    ) -> None: ...
+    _HasFieldArgType: _TypeAlias = _typing.Literal["observationId", b"observationId", "reason", b"reason", "resultTaskId", b"resultTaskId", "text", b"text"]  # noqa: Y015
+    def HasField(self, field_name: _HasFieldArgType) -> _builtins.bool: ...
+    _ClearFieldArgType: _TypeAlias = _typing.Literal["observationId", b"observationId", "reason", b"reason", "resultTaskId", b"resultTaskId", "text", b"text"]  # noqa: Y015
+    def ClearField(self, field_name: _ClearFieldArgType) -> None: ...
+    def WhichOneof(self, oneof_group: _Never) -> None: ...
+
+Global___Refusal: _TypeAlias = Refusal  # noqa: Y015
+
+@_typing.final
 class TeamLinkAck(_message.Message):
     """teamserver -> robot: these observations and these task results are committed; do not send
-    them again. Sent after each store commit that contains something of this robot.
+    them again. Sent after each store commit that contains something of this robot. refused
+    (extension) names what the teamserver will never take: the robot drops it and does not send
+    it again either.
     """
 
     DESCRIPTOR: _descriptor.Descriptor
@@ -254,21 +339,25 @@ class TeamLinkAck(_message.Message):
     ROBOTID_FIELD_NUMBER: _builtins.int
     OBSERVATIONIDS_FIELD_NUMBER: _builtins.int
     RESULTTASKIDS_FIELD_NUMBER: _builtins.int
+    REFUSED_FIELD_NUMBER: _builtins.int
     robotId: _builtins.int
     @_builtins.property
     def observationIds(self) -> _containers.RepeatedScalarFieldContainer[_builtins.int]: ...
     @_builtins.property
     def resultTaskIds(self) -> _containers.RepeatedScalarFieldContainer[_builtins.int]: ...
+    @_builtins.property
+    def refused(self) -> _containers.RepeatedCompositeFieldContainer[Global___Refusal]: ...
     def __init__(
         self,
         *,
         robotId: _builtins.int | None = ...,
         observationIds: _abc.Iterable[_builtins.int] | None = ...,
         resultTaskIds: _abc.Iterable[_builtins.int] | None = ...,
+        refused: _abc.Iterable[Global___Refusal] | None = ...,
     ) -> None: ...
     _HasFieldArgType: _TypeAlias = _typing.Literal["robotId", b"robotId"]  # noqa: Y015
     def HasField(self, field_name: _HasFieldArgType) -> _builtins.bool: ...
-    _ClearFieldArgType: _TypeAlias = _typing.Literal["observationIds", b"observationIds", "resultTaskIds", b"resultTaskIds", "robotId", b"robotId"]  # noqa: Y015
+    _ClearFieldArgType: _TypeAlias = _typing.Literal["observationIds", b"observationIds", "refused", b"refused", "resultTaskIds", b"resultTaskIds", "robotId", b"robotId"]  # noqa: Y015
     def ClearField(self, field_name: _ClearFieldArgType) -> None: ...
     def WhichOneof(self, oneof_group: _Never) -> None: ...
 
