@@ -73,24 +73,33 @@ def teamserver(config_file: Path | None, public_ports: str | None, team_ports: s
         sys.exit(2)
     from sqlalchemy.exc import SQLAlchemyError
 
+    from teamserver.store.writer import StoreBroken
+
     try:
         run_loop(_run(settings))
-    except (OSError, SQLAlchemyError) as error:  # a port in use, a store that cannot open
+    except (OSError, SQLAlchemyError, StoreBroken) as error:  # a port in use, a broken store
         click.echo(f"error: {error}", err=True)
         sys.exit(1)
 
 
 async def _run(settings: Any) -> None:
+    """Until a signal asks to stop, or the store breaks (then StoreBroken: exit 1)."""
     from teamserver.service import TeamserverService
+    from teamserver.store.writer import StoreBroken
 
     service = TeamserverService(settings)
     await service.start()
     stop = asyncio.Event()
     stop_on_signals(stop)
+    waits = [asyncio.ensure_future(stop.wait()), asyncio.ensure_future(service.failed.wait())]
     try:
-        await stop.wait()
+        await asyncio.wait(waits, return_when=asyncio.FIRST_COMPLETED)
     finally:
+        for wait in waits:
+            wait.cancel()
         await service.close()
+    if service.failure is not None:
+        raise StoreBroken(service.failure)
 
 
 def main() -> None:

@@ -67,6 +67,9 @@ class TeamserverService:
         )
         self.match: MatchInfo | None = None
         self.errors = 0
+        self.failed = asyncio.Event()  # the store broke: the process must stop (cli: exit 1)
+        self.failure: str | None = None
+        self.store.writer.on_broken = self._store_broken
         self._task: asyncio.Task[None] | None = None
         self._beacon_seq = 0
 
@@ -103,7 +106,8 @@ class TeamserverService:
         w = self.store.writer.stats
         log.info(
             "teamserver stopped", rows=w.rows, batches=w.batches, failures=w.failures,
-            pending=self.store.writer.pending,
+            refused_rows=w.refused, pending=self.store.writer.pending,
+            refused_messages=dict(self.core.refused),
         )  # fmt: skip
 
     async def __aenter__(self) -> TeamserverService:
@@ -112,6 +116,12 @@ class TeamserverService:
 
     async def __aexit__(self, *exc_info: object) -> None:
         await self.close()
+
+    def _store_broken(self, reason: str) -> None:
+        """Nothing can be stored or acknowledged any more: say so and stop, do not play on."""
+        self.failure = f"the store is broken: {reason}"
+        log.error("teamserver stops: the store is broken", reason=reason)
+        self.failed.set()
 
     # -- inputs ----------------------------------------------------------------------------
     def _from_refbox(self, msg: Message) -> None:

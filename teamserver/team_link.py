@@ -261,12 +261,11 @@ def kinds_of(msg: prs.RobotCapabilities) -> frozenset[TaskKind]:
 
 
 def capabilities_message(team: Team, robot: int, kinds: list[TaskKind]) -> prs.RobotCapabilities:
+    """A robot's RobotCapabilities (for tools and robots written in Python)."""
     wire = {v: k for k, v in WIRE_KINDS.items()}
-    return prs.RobotCapabilities(
-        teamColor=int(team),
-        robotId=robot,
-        kinds=[wire[k] for k in kinds],  # type: ignore[arg-type,misc]
-    )
+    msg = prs.RobotCapabilities(teamColor=int(team), robotId=robot)  # type: ignore[arg-type]
+    msg.kinds.extend(wire[k] for k in kinds)  # type: ignore[misc]
+    return msg
 
 
 def server_beacon(

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 from google.protobuf.message import Message
 
-from field_model import MACHINE_NAMES, Pose2D, Team, zone_bounds, zone_of
+from field_model import MACHINE_NAMES, ZONES, Pose2D, Team, in_field, zone_bounds, zone_of
 from robot_agent.executive import Executive, Intention, SkillTable, Status, Var, achieve, fact
 from robot_agent.plans import RobotTask, TaskError, TaskKind, plan_library, task_goal
 from robot_agent.shell.link_skills import light_skill, prepare_skill, report_skill
@@ -32,7 +32,14 @@ from robot_agent.shell.robot_link import (
     perception_of,
     seconds,
 )
-from robot_agent.shell.tasks import FailureReason, failure_reason_of, result_message, robot_task_of
+from robot_agent.shell.tasks import (
+    FailureReason,
+    capabilities_message,
+    failure_reason_of,
+    result_message,
+    robot_task_of,
+    task_content,
+)
 from robot_agent.skills.low_level import LowLevel
 from robot_agent.skills.waypoints import NavigationGoal
 from robot_agent.vocabulary import (
@@ -60,6 +67,7 @@ CAMERA_RATE_HZ = 5.0  # robot_agent.vision.CAMERA_RATE_HZ, without importing cv2
 # many seconds without a task it drives to its start spot in the insertion area.
 PARK_AFTER = 5.0
 PARK_NEAR = 0.8  # m: "at a machine's way-point"
+BELIEF_MARGIN = 1.0  # m around the field where a believed machine pose may lie
 _ANY = Var[Hashable]("_any")
 
 
@@ -124,6 +132,7 @@ class AgentCore:
         self.parking: Intention | None = None
         self._idle_since = 0.0
         self.finished: dict[int, prs.PrsTask] = {}  # task id -> its result
+        self._asked: dict[int, bytes] = {}  # task id -> what it asked (task_content)
         self.results: list[prs.PrsTask] = []
         self._lidar: LidarGeometry | None = None
         self._states: dict[str, str] = {}
@@ -210,8 +219,10 @@ class AgentCore:
 
     # -- team link in ------------------------------------------------------------------------
     def on_teamserver_connected(self) -> None:
-        """A (re)connected team link: introduce ourselves, send again what is unacknowledged."""
+        """A (re)connected team link: introduce ourselves (beacon, then what we run), send
+        again what is unacknowledged."""
         self.to_teamserver.append(self.beacon())
+        self.to_teamserver.append(capabilities_message(self.identity.team, self.identity.number))
         self.to_teamserver.extend(self.outbox.unacknowledged())
 
     def on_field_belief(self, msg: obs.TeamFieldBelief) -> None:
@@ -222,26 +233,46 @@ class AgentCore:
             if m.name not in MACHINE_NAMES:
                 continue
             if m.HasField("pose"):
-                self.low.machines.believe(m.name, Pose2D(m.pose.x, m.pose.y, m.pose.ori))
-            elif m.HasField("zone") and m.zone:
+                x, y, ori = m.pose.x, m.pose.y, m.pose.ori
+                if not (math.isfinite(ori) and in_field(x, y, BELIEF_MARGIN)):  # NaN: False
+                    self._note("belief refused", machine=m.name, pose=(x, y, ori), level="warning")
+                    continue
+                self.low.machines.believe(m.name, Pose2D(x, y, ori))
+            elif m.HasField("zone") and m.zone in ZONES:
                 self.low.machines.believe_zone(m.name, int(m.zone))
 
     def on_ack(self, msg: obs.TeamLinkAck) -> None:
-        self.outbox.acknowledged(msg)
+        for refusal in self.outbox.acknowledged(msg):
+            self._note(
+                "refused by the teamserver", observation=refusal.observationId or None,
+                task=refusal.resultTaskId or None, reason=obs.RefusalReason.Name(refusal.reason),
+                why=refusal.text, level="warning",
+            )  # fmt: skip
 
     def on_task(self, msg: prs.PrsTask) -> None:
+        """A task or a cancel from the teamserver. Every one is answered (docs/team-link.md):
+        a task for another robot number, a reused id with other content, a task while busy or
+        one the agent cannot run with FAIL REJECTED, a cancel of a task it does not run with
+        its result if it finished it, else FAIL CANCELLED."""
         tid = msg.taskId
         if msg.robotId != self.identity.number:
-            self._note("task for another robot ignored", task=tid, robot_id=msg.robotId)
+            why = f"task {tid} is for robot {msg.robotId}, this is robot {self.identity.number}"
+            self._answer_rejected(msg, why)
             return
         if msg.cancel:
             self._cancel(tid)
+            return
+        content = task_content(msg)
+        asked = self._asked.get(tid)
+        if asked is not None and asked != content:
+            self._answer_rejected(msg, f"task id {tid} reused with a different task")
             return
         if self.current is not None and self.current.task.task_id == tid:
             return  # sent again (e.g. after a teamserver restart): already on it
         if tid in self.finished:
             self.to_teamserver.append(self.finished[tid])  # it missed our result
             return
+        self._asked[tid] = content
         self._stop_parking()
         if self.current is not None:
             busy = f"busy with task {self.current.task.task_id}"
@@ -448,10 +479,30 @@ class AgentCore:
         self._send_result(result)
         self._note("task rejected", task=msg.taskId, why=why, level="warning")
 
+    def _answer_rejected(self, msg: prs.PrsTask, why: str) -> None:
+        """FAIL REJECTED for a task that is not this robot's to take; kept nowhere (it is no
+        result of ours: neither re-sent after a reconnect nor given for a later copy)."""
+        result = result_message(
+            self.identity.team, msg.taskId, self.identity.number, False,
+            self.low.senses.holding is not None, FailureReason.REJECTED, why,
+        )  # fmt: skip
+        self.to_teamserver.append(result)
+        self._note("task rejected", task=msg.taskId, why=why, level="warning")
+
     def _cancel(self, task_id: int) -> None:
         current = self.current
         if current is None or current.task.task_id != task_id:
-            self._note("cancel of a task not running ignored", task=task_id)
+            if task_id in self.finished:  # done already: what came of it
+                self.to_teamserver.append(self.finished[task_id])
+                self._note("cancel of a finished task: its result again", task=task_id)
+                return
+            why = f"no task {task_id} to cancel"
+            result = result_message(
+                self.identity.team, task_id, self.identity.number, False,
+                self.low.senses.holding is not None, FailureReason.CANCELLED, why,
+            )  # fmt: skip
+            self.to_teamserver.append(result)
+            self._note("cancel of a task not running", task=task_id)
             return
         self.executive.drop(current.intention)
         self._log_events()

@@ -91,14 +91,22 @@ class TeamOutbox:
         self._results[msg.taskId] = msg
         return msg
 
-    def acknowledged(self, ack: obs.TeamLinkAck) -> None:
-        """Forget what a ``TeamLinkAck`` names (acks for another robot are ignored)."""
+    def acknowledged(self, ack: obs.TeamLinkAck) -> list[obs.Refusal]:
+        """Forget what a ``TeamLinkAck`` names, committed or refused (the teamserver never
+        takes a refused one: sending it again would not help); the refusals, for the log.
+        Acks for another robot are ignored."""
         if ack.robotId != self.robot:
-            return
+            return []
         for oid in ack.observationIds:
             self._observations.pop(oid, None)
         for tid in ack.resultTaskIds:
             self._results.pop(tid, None)
+        for refusal in ack.refused:
+            if refusal.HasField("observationId"):
+                self._observations.pop(refusal.observationId, None)
+            if refusal.HasField("resultTaskId"):
+                self._results.pop(refusal.resultTaskId, None)
+        return list(ack.refused)
 
     def unacknowledged(self) -> Iterable[Outgoing]:
         """Everything not acknowledged yet, observations first, oldest first."""

@@ -2,15 +2,18 @@
 
 A PrsTask carries exactly one sub-task; :func:`robot_task_of` maps it onto the plan library's
 ``RobotTask`` and raises ``TaskError`` for anything the agent cannot run (the robot answers FAIL
-REJECTED). :func:`failure_reason_of` turns a failed intention's reason and the skill that failed
-last into the team link's ``FailureReason``.
+REJECTED with the error as failureText): more than one sub-task, an unknown machine, zone or
+way-point, a point that is not finite or off the field. :func:`failure_reason_of` turns a
+failed intention's reason and the skill that failed last into the team link's
+``FailureReason``.
 """
 
 from __future__ import annotations
 
 import enum
+import math
 
-from field_model import MACHINE_NAMES, Side, Team
+from field_model import MACHINE_NAMES, Side, Team, in_field
 from field_model.products import BaseColor, CapColor, RingColor
 from robot_agent.plans import RobotTask, TaskError, TaskKind
 from robot_agent.vocabulary import (
@@ -20,12 +23,40 @@ from robot_agent.vocabulary import (
     LOOK_AROUND,
     MOVE_TO_WAYPOINT,
     PREPARE_MACHINE,
+    parse_machine_waypoint,
+    parse_zone_waypoint,
     zone_waypoint,
 )
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 
 #: the way-point a MoveTask to a point defines: ``task-<id>``
 POINT_WAYPOINT = "task-{task_id}"
+#: metres around the field where a MoveTask's point may lie (the insertion areas are 1 m deep)
+POINT_MARGIN = 1.0
+#: the sub-task fields of PrsTask
+SUB_TASKS = (
+    "exploreTask", "reportAllMachinesTask", "getWorkPieceTask", "prepareCapTask",
+    "disposeWorkPieceTask", "deliverWorkPieceTask", "mountRingTask", "mountCapTask",
+    "feedSlideTask", "moveTask",
+)  # fmt: skip
+#: the sub-task kinds this agent runs (its RobotCapabilities; not reportAllMachinesTask)
+CAPABILITIES = (
+    prs.EXPLORE, prs.GET_WORKPIECE, prs.PREPARE_CAP, prs.DISPOSE, prs.DELIVER, prs.MOUNT_RING,
+    prs.MOUNT_CAP, prs.FEED_SLIDE, prs.MOVE,
+)  # fmt: skip
+
+
+def capabilities_message(team: Team, robot: int) -> prs.RobotCapabilities:
+    """What this agent runs, for the teamserver (docs/team-link.md, "Capabilities")."""
+    return prs.RobotCapabilities(teamColor=int(team), robotId=robot, kinds=CAPABILITIES)  # type: ignore[arg-type]
+
+
+def task_content(msg: prs.PrsTask) -> bytes:
+    """What a task asks, to tell a re-send from a reused id: the message without cancel."""
+    copy = prs.PrsTask()
+    copy.CopyFrom(msg)
+    copy.ClearField("cancel")
+    return copy.SerializeToString(deterministic=True)
 
 
 class FailureReason(enum.IntEnum):
@@ -51,16 +82,36 @@ _CAPS = {"": None, "BLACK": CapColor.BLACK, "GREY": CapColor.GREY}
 def _zone(text: str, task_id: int) -> int | None:
     if not text:
         return None
-    if text.startswith("Z") and text[1:].isdigit():
-        return int(text[1:])
-    raise TaskError(f"task {task_id}: no zone {text!r}")
+    zone = parse_zone_waypoint(text)
+    if zone is None:
+        raise TaskError(f"task {task_id}: no zone {text[:64]!r}")
+    return zone
+
+
+def _waypoint(name: str, team: Team, task_id: int) -> str:
+    """A way-point name this agent knows: a zone, a machine's side, a start spot."""
+    parsed = parse_machine_waypoint(name)
+    machine = parsed is not None and parsed[0] in MACHINE_NAMES
+    starts = {f"{team.prefix}-START{i}" for i in (1, 2, 3)}
+    if parse_zone_waypoint(name) is None and name not in starts and not machine:
+        raise TaskError(f"task {task_id}: unknown way-point {name[:64]!r}")
+    return name
+
+
+def _point(m: prs.MoveTask, task_id: int) -> tuple[float, float, float]:
+    point = (float(m.x), float(m.y), float(m.ori))
+    if not all(math.isfinite(v) for v in point):
+        raise TaskError(f"task {task_id}: the point {point} is not finite")
+    if not in_field(point[0], point[1], POINT_MARGIN):
+        raise TaskError(f"task {task_id}: the point ({point[0]}, {point[1]}) is off the field")
+    return point
 
 
 def _machine(name: str, task_id: int) -> str | None:
     if not name:
         return None
     if name not in MACHINE_NAMES:
-        raise TaskError(f"task {task_id}: unknown machine {name!r}")
+        raise TaskError(f"task {task_id}: unknown machine {name[:64]!r}")
     return name
 
 
@@ -79,6 +130,9 @@ def robot_task_of(
     tid = msg.taskId
     if msg.teamColor != int(team):
         raise TaskError(f"task {tid}: for the other team")
+    carried = [name for name in SUB_TASKS if msg.HasField(name)]  # type: ignore[arg-type]
+    if len(carried) > 1:
+        raise TaskError(f"task {tid} carries {len(carried)} sub-tasks ({', '.join(carried)})")
     if msg.HasField("exploreTask"):
         e = msg.exploreTask
         if e.side not in _SIDES:
@@ -139,11 +193,11 @@ def robot_task_of(
     if msg.HasField("moveTask"):
         m = msg.moveTask
         if m.HasField("x") and m.HasField("y"):
-            point = (float(m.x), float(m.y), float(m.ori))
+            point = _point(m, tid)
             name = POINT_WAYPOINT.format(task_id=tid)
             return RobotTask(tid, TaskKind.MOVE, waypoint=name), point
         if m.waypoint:
-            return RobotTask(tid, TaskKind.MOVE, waypoint=m.waypoint), None
+            return RobotTask(tid, TaskKind.MOVE, waypoint=_waypoint(m.waypoint, team, tid)), None
         if m.HasField("zone"):
             waypoint = zone_waypoint(_zone(f"Z{m.zone}", tid) or 0)
             return RobotTask(tid, TaskKind.MOVE, waypoint=waypoint), None

@@ -131,11 +131,15 @@ class StoreWriter:
         self._queue.put_nowait(marker)
         await marker.done
 
-    async def close(self) -> None:
-        """Commit what is queued, then stop."""
+    async def close(self, timeout: float = 1.0) -> None:
+        """Commit what is queued (waiting at most ``timeout`` seconds: a database that does not
+        answer must not hold a shutdown), then stop."""
         if self._task is None:
             return
-        await self.flush()
+        try:
+            await asyncio.wait_for(self.flush(), timeout)
+        except TimeoutError:
+            log.error("store writer stopped with rows unwritten", pending=self._queue.qsize())
         self._task.cancel()
         with contextlib.suppress(asyncio.CancelledError):
             await self._task
