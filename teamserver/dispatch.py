@@ -118,6 +118,7 @@ class Dispatcher:
         self.paused = False  # no new tasks (outside the phases a scheduler plays)
         self.deadlines: dict[TaskKind, float] = dict(DEADLINES)
         self.backoff = Backoff()
+        self._deflected: dict[int, Decision] = {}  # robot -> the decision it could not take
 
     # -- robots ----------------------------------------------------------------------------
     def robot(self, number: int) -> RobotRecord:
@@ -298,10 +299,13 @@ class Dispatcher:
                     continue
                 allowed = self.allowed(record, now)
                 decision = self._take_requeued(record.number, allowed)
-                if decision is None and allowed & offered:
+                # one decision in the queue per robot that could not take it, not one a tick
+                waiting = self._deflected.get(record.number)
+                if decision is None and allowed & offered and waiting not in self.requeued:
                     decision = self.scheduler.next_task(record.number, now)
                     if decision is not None and decision.spec.kind not in allowed:
                         self.requeued.append(decision)  # for a robot that can take it
+                        self._deflected[record.number] = decision
                         continue
                 if decision is None:
                     continue

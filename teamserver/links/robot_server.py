@@ -14,6 +14,7 @@ import structlog
 from google.protobuf.message import Message
 
 from teamserver.team_link import TeamLinkError
+from teamserver.team_link_validation import ROBOT_NUMBERS
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2
 from wireformat.transport import NotConnected, Received, StreamConnection, StreamServer
 from wireformat.transport.common import format_address
@@ -84,7 +85,7 @@ class RobotServer:
             if (
                 not msg.HasField("team_color")
                 or msg.team_color != self.team_color
-                or msg.number < 1
+                or msg.number not in ROBOT_NUMBERS
             ):
                 self.errors += 1
                 self.warnings.warn(format_address(conn.peer), "beacon refused", number=msg.number)
