@@ -46,7 +46,7 @@ class TeamserverService:
         self.clock = MatchClock(
             rate=settings.game_speed, max_extrapolation=settings.clock_extrapolation
         )
-        self.store = Store(settings.store)
+        self.store = Store(settings.store, give_up=settings.store_give_up)
         self.core = TeamCore(core_settings(settings), self.store)
         self.refbox = RefboxLink(
             settings.refbox_host,

@@ -58,6 +58,9 @@ class TeamserverSettings(BaseSettings):
     """Never resume: start a new match in the store."""
     resume_window: float = Field(default=900.0, gt=0)
     """Resume only a match that was active at most this many wall seconds ago."""
+    store_give_up: float = Field(default=30.0, gt=0)
+    """Wall seconds a store that does not take writes (unreachable, locked) is retried before
+    the teamserver says the store is broken and exits with status 1."""
     scheduler: Literal["exploration", "random"] = "exploration"
     k: float = Field(default=0.5, ge=0.0, le=1.0)
     """Algorithm 4's decay factor: a zone found empty multiplies its counts by (1 - k)."""

@@ -25,22 +25,26 @@ def is_sqlite(url: str) -> bool:
     return make_url(url).get_backend_name() == "sqlite"
 
 
-def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:
-    # WAL lets readers (a report tool, a test) run beside the writer; NORMAL sync is durable
-    # at every WAL checkpoint and safe against a process kill (not against power loss).
-    cursor = dbapi_connection.cursor()
-    cursor.execute("PRAGMA journal_mode=WAL")
-    cursor.execute("PRAGMA synchronous=NORMAL")
-    cursor.execute("PRAGMA busy_timeout=10000")
-    cursor.execute("PRAGMA foreign_keys=ON")
-    cursor.close()
+def _sqlite_pragmas(busy_timeout: float) -> Any:
+    def set_pragmas(dbapi_connection: Any, _record: Any) -> None:
+        # WAL lets readers (a report tool, a test) run beside the writer; NORMAL sync is durable
+        # at every WAL checkpoint and safe against a process kill (not against power loss).
+        cursor = dbapi_connection.cursor()
+        cursor.execute("PRAGMA journal_mode=WAL")
+        cursor.execute("PRAGMA synchronous=NORMAL")
+        cursor.execute(f"PRAGMA busy_timeout={round(busy_timeout * 1000)}")
+        cursor.execute("PRAGMA foreign_keys=ON")
+        cursor.close()
+
+    return set_pragmas
 
 
-def make_engine(url: str = DEFAULT_URL) -> AsyncEngine:
-    """The async engine for a store URL (SQLite file or PostgreSQL server)."""
+def make_engine(url: str = DEFAULT_URL, busy_timeout: float = 10.0) -> AsyncEngine:
+    """The async engine for a store URL (SQLite file or PostgreSQL server); a write to a
+    SQLite file another program holds waits at most ``busy_timeout`` seconds."""
     url = normalise_url(url)
     if is_sqlite(url):
-        engine = create_async_engine(url, connect_args={"timeout": 10})
-        event.listen(engine.sync_engine, "connect", _sqlite_pragmas)
+        engine = create_async_engine(url, connect_args={"timeout": busy_timeout})
+        event.listen(engine.sync_engine, "connect", _sqlite_pragmas(busy_timeout))
         return engine
     return create_async_engine(url, pool_size=5, max_overflow=5, pool_pre_ping=True)

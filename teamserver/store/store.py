@@ -7,11 +7,13 @@ teamserver needs to resume: the observations in intake order, the reports and ta
 
 from __future__ import annotations
 
+import asyncio
 import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import structlog
 from sqlalchemy import func, insert, select
 from sqlalchemy.ext.asyncio import AsyncEngine
 
@@ -29,6 +31,7 @@ from teamserver.store.writer import StoreWriter, Write, WriteKind
 from teamserver.tasks import TaskSpec
 
 Clock = Callable[[], float]
+log = structlog.get_logger("teamserver.store")
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,10 +57,13 @@ def prepare_row(p: Prepare) -> dict[str, Any]:
 class Store:
     """One store (SQLite file or PostgreSQL database) holding many matches."""
 
-    def __init__(self, url: str, wall_clock: Clock = time.time, max_batch: int = 5000) -> None:
+    def __init__(
+        self, url: str, wall_clock: Clock = time.time, max_batch: int = 5000, give_up: float = 30.0
+    ) -> None:
         self.url = url
-        self.engine: AsyncEngine = make_engine(url)
-        self.writer = StoreWriter(self.engine, max_batch=max_batch)
+        # a locked SQLite file is retried by the writer: one wait no longer than give_up
+        self.engine: AsyncEngine = make_engine(url, busy_timeout=min(10.0, give_up))
+        self.writer = StoreWriter(self.engine, max_batch=max_batch, give_up=give_up)
         self.wall_clock = wall_clock
         self.match_id = 0
 
@@ -66,9 +72,14 @@ class Store:
         await upgrade(self.engine)
         self.writer.start()
 
-    async def close(self) -> None:
-        await self.writer.close()
-        await self.engine.dispose()
+    async def close(self, timeout: float = 1.0) -> None:
+        """Commit what is queued and close the database, each waiting at most ``timeout``
+        seconds (a shutdown must not hang on a database that does not answer)."""
+        await self.writer.close(timeout)
+        try:
+            await asyncio.wait_for(self.engine.dispose(), timeout)
+        except TimeoutError:
+            log.error("store not closed: the database does not answer")
 
     async def flush(self) -> None:
         await self.writer.flush()

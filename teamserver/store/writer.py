@@ -103,6 +103,7 @@ class StoreWriter:
         self.broken: str | None = None
         self.on_broken: Callable[[str], None] | None = None
         self._refused_in_a_row = 0
+        self._markers: list[_Flush] = []
         self._queue: asyncio.Queue[Write | _Flush] = asyncio.Queue()
         self._task: asyncio.Task[None] | None = None
         self._dialect = engine.dialect.name
@@ -160,10 +161,14 @@ class StoreWriter:
     def _break(self, reason: str) -> None:
         self.broken = reason
         log.error("store broken", reason=reason, dropped=self._queue.qsize())
-        while not self._queue.empty():  # release whoever waits for a flush
+        waiting = list(self._markers)
+        while not self._queue.empty():
             item = self._queue.get_nowait()
-            if isinstance(item, _Flush) and not item.done.done():
-                item.done.set_result(None)
+            if isinstance(item, _Flush):
+                waiting.append(item)
+        for marker in waiting:  # release whoever waits for a flush
+            if not marker.done.done():
+                marker.done.set_result(None)
         if self.on_broken is not None:
             self.on_broken(reason)
 
@@ -171,6 +176,7 @@ class StoreWriter:
         while True:
             batch: list[Write] = []
             markers: list[_Flush] = []
+            self._markers = markers  # released by _break if this batch breaks the writer
             item = await self._queue.get()
             if self.linger > 0 and not isinstance(item, _Flush):
                 # Let a batch gather: a transaction costs milliseconds of CPU whatever its
@@ -233,13 +239,13 @@ class StoreWriter:
                 self.stats.failures += 1
                 if time.monotonic() - started >= self.give_up:
                     raise StoreBroken(
-                        f"the store has been unavailable for {self.give_up:g} s: {error}"
+                        f"the store has been unavailable for {self.give_up:g} s: {_first(error)}"
                     ) from error
-                log.warning("store unavailable; retrying", error=str(error), rows=len(batch))
+                log.warning("store unavailable; retrying", error=_first(error), rows=len(batch))
                 await asyncio.sleep(delay)
                 delay = min(2.0, delay * 2)
             except Exception as error:  # the rows' own fault, e.g. a value out of range
-                raise _RowsRefused(f"{type(error).__name__}: {error}") from error
+                raise _RowsRefused(f"{type(error).__name__}: {_first(error)}") from error
 
     async def _write(self, batch: list[Write]) -> None:
         async with self.engine.begin() as conn:
@@ -272,6 +278,11 @@ class StoreWriter:
                 index_elements=list(keys), set_={c: stmt.excluded[c] for c in columns}
             )
         await conn.execute(stmt, rows)
+
+
+def _first(error: BaseException) -> str:
+    """The first line of an error (SQLAlchemy appends the statement and its parameters)."""
+    return (str(error).splitlines() or [""])[0][:300]
 
 
 def _call(callback: Callable[..., None] | None, *args: Any) -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 from field_model import Team
 from teamserver.dispatch import Dispatcher, TaskStatus, Verdict
 from teamserver.knowledge import KnowledgeBase
@@ -113,9 +115,9 @@ def test_a_rejecting_robot_backs_off_instead_of_looping() -> None:
             sent.append(t)
             d.result(TaskResult(a.task.task_id, 1, False, FailureReason.REJECTED, "no"), t)
         t += 0.05
-    gaps = [b - a for a, b in zip(sent, sent[1:], strict=False)]
+    gaps = [b - a for a, b in itertools.pairwise(sent)]
     assert len(sent) <= 8
-    assert all(later >= earlier - 0.06 for earlier, later in zip(gaps, gaps[1:], strict=False))
+    assert all(later >= earlier - 0.06 for earlier, later in itertools.pairwise(gaps))
     assert gaps[0] >= 2.0 - 0.06 and max(gaps) <= BACKOFF_MAX + 0.06
 
 
