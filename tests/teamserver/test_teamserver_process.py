@@ -81,12 +81,9 @@ class Robot:
         self.client.send(b)
 
     def observe(self, oid: int) -> None:
-        self.client.send(
-            obs.MachineObservation(
-                teamColor=0, observationId=oid, robotId=1, machineName="C-CS1",  # type: ignore[arg-type]
-                machineZone=3, machineZoneConfidence=0.9,  # type: ignore[arg-type]
-            )  # fmt: skip
-        )
+        msg = obs.MachineObservation(observationId=oid, robotId=1, machineName="C-CS1")
+        msg.teamColor, msg.machineZone, msg.machineZoneConfidence = 0, 3, 0.9  # type: ignore[assignment]
+        self.client.send(msg)
 
 
 def wait_exit(process: subprocess.Popen[bytes], timeout: float) -> tuple[int, float]:
