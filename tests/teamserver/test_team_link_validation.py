@@ -8,9 +8,18 @@ from typing import Any
 
 import pytest
 from google.protobuf.message import Message
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from field_model import Team
+from teamserver.team_link import TeamLinkError
 from teamserver.team_link_validation import MAX_ID, Refused, check_message
+from tests.teamserver.team_link_strategies import (
+    FOCUS_MACHINE,
+    FOCUS_ZONE,
+    hostile,
+    is_finite_belief,
+)
 from tests.teamserver.test_core import FakeStore, beacon, core
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
@@ -178,3 +187,66 @@ def test_a_row_the_store_refuses_is_answered_refused_also_when_sent_again() -> N
     [ack] = [m for r, m in out.to_robots if isinstance(m, obs.TeamLinkAck)]
     assert not ack.observationIds
     assert [(x.observationId, x.reason) for x in ack.refused] == [(5, R.STORE_REFUSED)] * 2
+
+
+def _focus(oid: int) -> obs.MachineObservation:
+    """A well-formed observation of robot 3 of the machine the hostile messages speak of."""
+    return machine(
+        observationId=oid, robotId=3, machineName=FOCUS_MACHINE, machineZone=FOCUS_ZONE,
+        pose=(3.0, 5.2, 1.0),
+    )  # fmt: skip
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.lists(
+        st.sampled_from([1, 2]).flatmap(lambda n: st.tuples(st.just(n), hostile(n))),
+        max_size=30,
+    )
+)
+def test_every_observation_and_result_is_answered_and_every_belief_is_finite(
+    sent: list[tuple[int, Message]],
+) -> None:
+    """Whatever robots 1 and 2 send (robot 3 sends well-formed observations in between): each
+    observation and result is answered on its link, acknowledged or refused (a robot that follows
+    the doc never re-sends it forever), each refusal is counted, and no TeamFieldBelief carries a
+    number that is not finite."""
+    store = FakeStore()
+    c = core(store)
+    for robot in (1, 2, 3):
+        c.robot_connected(robot, 0.0)
+        c.on_robot(robot, beacon(robot), 0.0)
+    asked: dict[int, set[tuple[str, int]]] = {1: set(), 2: set(), 3: set()}
+    answered: dict[int, set[tuple[str, int]]] = {1: set(), 2: set(), 3: set()}
+    beliefs: list[obs.TeamFieldBelief] = []
+    raised = 0
+    now = 0.0
+    for i, (robot, msg) in enumerate([*sent, *[(3, _focus(100 + k)) for k in range(4)]]):
+        now += 0.3
+        if isinstance(msg, obs.MachineObservation | obs.LightObservation | obs.ZoneObservation):
+            asked[robot].add(("observation", msg.observationId))
+        elif isinstance(msg, prs.PrsTask):
+            asked[robot].add(("result", msg.taskId))
+        try:
+            c.on_robot(robot, msg, now)
+        except Refused:
+            raised += 1
+        except TeamLinkError:
+            pass
+        if i % 2 == 0:
+            c.on_robot(3, _focus(i), now)
+            asked[3].add(("observation", i))
+        store.commit()
+        out = c.tick(now)
+        beliefs += [m for m in out.to_all_robots if isinstance(m, obs.TeamFieldBelief)]
+        for to, m in out.to_robots:
+            if isinstance(m, obs.TeamLinkAck):
+                answered[to] |= {("observation", o) for o in m.observationIds}
+                answered[to] |= {("result", t) for t in m.resultTaskIds}
+                answered[to] |= {("observation", r.observationId) for r in m.refused}
+                answered[to] |= {("result", r.resultTaskId) for r in m.refused}
+    for robot in (1, 2, 3):
+        assert asked[robot] <= answered[robot], robot
+    assert sum(c.refused.values()) == raised
+    assert beliefs and all(is_finite_belief(b) for b in beliefs)
+    assert any(b.name == FOCUS_MACHINE and b.HasField("pose") for b in beliefs[-1].machines)
