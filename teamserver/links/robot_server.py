@@ -2,8 +2,10 @@
 
 A connection is anonymous until its first BeaconSignal of our team; from then on it is robot
 ``number``'s link. A robot that connects again under its number takes over (the older connection
-is closed). Anything a robot sends that the teamserver cannot use is logged and counted; the
-connection stays up.
+is closed). Anything a robot sends that the teamserver cannot use is logged (rate-limited per
+robot: a few lines in full, then a count every 5 s) and counted; the connection stays up. A
+message the core refuses (:class:`~teamserver.team_link_validation.Refused`) is logged as
+"message refused" with its reason; the core has counted and answered it.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import structlog
 from google.protobuf.message import Message
 
 from teamserver.team_link import TeamLinkError
-from teamserver.team_link_validation import ROBOT_NUMBERS
+from teamserver.team_link_validation import ROBOT_NUMBERS, Refused
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2
 from wireformat.transport import NotConnected, Received, StreamConnection, StreamServer
 from wireformat.transport.common import format_address
@@ -101,6 +103,12 @@ class RobotServer:
             self._on_attach(robot)
         try:
             self._on_message(robot, msg)
+        except Refused as refused:  # answered by the core; here logged, rate-limited, counted
+            self.errors += 1
+            self.warnings.warn(
+                f"robot {robot}", "message refused", type=msg.DESCRIPTOR.name,
+                reason=refused.reason_name, why=refused.text[:200],
+            )  # fmt: skip
         except (TeamLinkError, ValueError) as error:
             self.errors += 1
             self.warnings.warn(f"robot {robot}", "bad message from robot", error=str(error))

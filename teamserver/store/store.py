@@ -32,6 +32,7 @@ from teamserver.tasks import TaskSpec
 
 Clock = Callable[[], float]
 log = structlog.get_logger("teamserver.store")
+BUSY_WAIT = 0.25  # wall seconds one SQLite statement waits for a file another program holds
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,8 +62,9 @@ class Store:
         self, url: str, wall_clock: Clock = time.time, max_batch: int = 5000, give_up: float = 30.0
     ) -> None:
         self.url = url
-        # a locked SQLite file is retried by the writer: one wait no longer than give_up
-        self.engine: AsyncEngine = make_engine(url, busy_timeout=min(10.0, give_up))
+        # a locked SQLite file is retried by the writer (for up to give_up); each single wait is
+        # short, since a shutdown has to wait for the one under way (SIGINT: exit within 2 s)
+        self.engine: AsyncEngine = make_engine(url, busy_timeout=min(BUSY_WAIT, give_up))
         self.writer = StoreWriter(self.engine, max_batch=max_batch, give_up=give_up)
         self.wall_clock = wall_clock
         self.match_id = 0

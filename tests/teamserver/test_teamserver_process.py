@@ -154,3 +154,45 @@ async def _locked(process: subprocess.Popen[bytes], port: int, db: Path) -> set[
         await robot.client.close()
         if lock is not None:
             lock.close()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_while_the_store_is_stuck_still_exits_within_2_s(
+    tmp_path: Path, sig: signal.Signals
+) -> None:
+    """Rows wait for a store that does not take them (a locked file, retried for 30 s): a
+    signal still ends the process within 2 s, and what was acknowledged was stored."""
+    process, port, db = start(tmp_path, give_up=30.0)
+    try:
+        code, seconds = asyncio.run(_stuck(port, db, process, sig))
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert seconds < 2.0 * UNIT, seconds
+    assert code in (0, 1), code  # a clean stop, or "the store is broken" (never a hang)
+    with sqlite3.connect(db) as conn:
+        ids = {i for (i,) in conn.execute("select robot_observation_id from robot_observations")}
+    assert 1 in ids and 2 not in ids
+
+
+async def _stuck(
+    port: int, db: Path, process: subprocess.Popen[bytes], sig: int
+) -> tuple[int, float]:
+    """Lock the store with a row pending, signal: (exit status, seconds to the exit)."""
+    robot = Robot(port)
+    lock: sqlite3.Connection | None = None
+    try:
+        await robot.connect(time.monotonic() + 60 * UNIT)
+        robot.observe(1)
+        await eventually(lambda: 1 in robot.acked(), 10 * UNIT)
+        lock = sqlite3.connect(db, isolation_level=None)
+        lock.execute("BEGIN EXCLUSIVE")
+        robot.observe(2)
+        await asyncio.sleep(1.0)  # the writer is retrying the locked file now
+        assert process.poll() is None and 2 not in robot.acked()
+        process.send_signal(sig)  # the file stays locked until the process is gone
+        return await asyncio.to_thread(wait_exit, process, 10 * UNIT)
+    finally:
+        await robot.client.close()
+        if lock is not None:
+            lock.close()
