@@ -56,7 +56,7 @@ def task_content(msg: prs.PrsTask) -> bytes:
     copy = prs.PrsTask()
     copy.CopyFrom(msg)
     copy.ClearField("cancel")
-    return copy.SerializeToString(deterministic=True)
+    return copy.SerializePartialToString(deterministic=True)  # never raises
 
 
 class FailureReason(enum.IntEnum):
