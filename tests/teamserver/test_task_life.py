@@ -1,16 +1,21 @@
-"""Task life in the dispatcher: deadlines, a slot taken over, capabilities, REJECTED back-off."""
+"""Task life in the dispatcher, and through the core's team-link messages: deadlines, a slot
+taken over, capabilities, REJECTED back-off."""
 
 from __future__ import annotations
 
 import itertools
 
 from field_model import Team
+from teamserver.core import TeamCore
 from teamserver.dispatch import Dispatcher, TaskStatus, Verdict
 from teamserver.knowledge import KnowledgeBase
 from teamserver.schedulers.base import Decision, ReportEntry
 from teamserver.schedulers.exploration import ExplorationScheduler
 from teamserver.task_life import BACKOFF_MAX, DEADLINES, Backoff
 from teamserver.tasks import FailureReason, TaskKind, TaskResult, TaskSpec
+from teamserver.team_link import capabilities_message
+from tests.teamserver.test_core import FakeStore, beacon, core, tasks
+from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 
 
 def fleet(n: int = 2) -> Dispatcher:
@@ -128,3 +133,59 @@ def test_a_success_clears_the_back_off_and_it_is_per_kind() -> None:
     assert b.held_back(1, 10.0) == frozenset()
     b.clear(1, TaskKind.DELIVER)
     assert b.strike(1, TaskKind.DELIVER, 20.0) == 22.0
+
+
+# -- the same through the core: the team-link messages in and out --------------------------------
+def _core_with(robots: tuple[int, ...]) -> TeamCore:
+    c = core(FakeStore())
+    for robot in robots:
+        c.robot_connected(robot, 0.0)
+        c.on_robot(robot, beacon(robot), 0.0)
+    return c
+
+
+def test_a_robot_that_announces_only_moves_gets_no_explore_task_over_the_link() -> None:
+    c = _core_with((1, 2))
+    c.on_robot(1, capabilities_message(Team.CYAN, 1, [TaskKind.MOVE]), 0.0)
+    sent = tasks(c.tick(0.1))
+    assert list(sent) == [2] and sent[2].HasField("exploreTask")
+    c.on_robot(1, capabilities_message(Team.CYAN, 1, [TaskKind.MOVE, TaskKind.EXPLORE]), 0.2)
+    assert list(tasks(c.tick(0.3))) == [1]
+
+
+def test_a_robot_number_that_attaches_again_is_sent_its_task_again() -> None:
+    c = _core_with((1,))
+    [(_, first)] = tasks(c.tick(0.1)).items()
+    c.robot_connected(1, 5.0)  # a new connection took the slot over
+    c.on_robot(1, beacon(1), 5.0)
+    again = tasks(c.tick(5.1))
+    assert list(again) == [1] and again[1] == first
+
+
+def _fail(task: prs.PrsTask) -> prs.PrsTask:
+    return prs.PrsTask(
+        teamColor=0, taskId=task.taskId, robotId=task.robotId, executionResult=prs.PrsTask.FAIL,
+        failureReason=prs.MACHINE_NOT_FOUND,
+    )  # fmt: skip
+
+
+def test_a_missed_deadline_cancels_the_task_and_gives_it_to_another_robot() -> None:
+    c = _core_with((1, 2))
+    sent = tasks(c.tick(0.1))
+    first = sent[1]  # robot 1 beacons on but never answers; robot 2 answers everything at once
+    deadline, t = DEADLINES[TaskKind.EXPLORE], 0.1
+    cancels: list[prs.PrsTask] = []
+    zones_to_2: list[str] = []
+    while t < deadline + 5.0 and not (cancels and first.exploreTask.zoneId in zones_to_2):
+        for robot in (1, 2):
+            c.on_robot(robot, beacon(robot), t)
+        if 2 in sent:
+            c.on_robot(2, _fail(sent[2]), t)
+        t += 0.25
+        out = c.tick(t)
+        sent = tasks(out)
+        cancels += [m for _, m in out.to_robots if isinstance(m, prs.PrsTask) and m.cancel]
+        if cancels and 2 in sent:
+            zones_to_2.append(sent[2].exploreTask.zoneId)
+    assert [(m.taskId, m.robotId) for m in cancels] == [(first.taskId, 1)]
+    assert first.exploreTask.zoneId in zones_to_2 and t <= deadline + 5.0
