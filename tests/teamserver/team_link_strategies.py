@@ -29,8 +29,8 @@ def mostly(good: st.SearchStrategy[T], bad: st.SearchStrategy[T]) -> st.SearchSt
 BAD_NUMBERS = st.one_of(
     st.floats(), st.sampled_from([math.nan, math.inf, -math.inf, 1e300, -1e9, 7.6, -0.0])
 )
-xs = mostly(st.floats(-6.9, 6.9), BAD_NUMBERS)
-ys = mostly(st.floats(0.1, 7.9), BAD_NUMBERS)
+xs = mostly(st.floats(-6.0, 6.0), BAD_NUMBERS)  # the field, -6..6 x 0..6 m
+ys = mostly(st.floats(-1.0, 6.0), BAD_NUMBERS)  # with the insertion areas
 headings = mostly(st.floats(-math.pi, math.pi), BAD_NUMBERS)
 confidences = mostly(st.floats(0.0, 1.0), BAD_NUMBERS)
 ids = mostly(
