@@ -103,6 +103,7 @@ class StoreWriter:
         self.broken: str | None = None
         self.on_broken: Callable[[str], None] | None = None
         self._refused_in_a_row = 0
+        self.unavailable = False  # the latest write found the store unavailable (retrying)
         self._markers: list[_Flush] = []
         self._queue: asyncio.Queue[Write | _Flush] = asyncio.Queue()
         self._task: asyncio.Task[None] | None = None
@@ -133,14 +134,18 @@ class StoreWriter:
         await marker.done
 
     async def close(self, timeout: float = 1.0) -> None:
-        """Commit what is queued (waiting at most ``timeout`` seconds: a database that does not
-        answer must not hold a shutdown), then stop."""
+        """Commit what is queued (waiting at most ``timeout`` seconds, not at all while the
+        store is unavailable: a database that does not answer must not hold a shutdown), then
+        stop."""
         if self._task is None:
             return
-        try:
-            await asyncio.wait_for(self.flush(), timeout)
-        except TimeoutError:
+        if self.unavailable:  # no use waiting: the store has not taken a write for a while
             log.error("store writer stopped with rows unwritten", pending=self._queue.qsize())
+        else:
+            try:
+                await asyncio.wait_for(self.flush(), timeout)
+            except TimeoutError:
+                log.error("store writer stopped with rows unwritten", pending=self._queue.qsize())
         self._task.cancel()
         with contextlib.suppress(asyncio.CancelledError):
             await self._task
@@ -232,10 +237,12 @@ class StoreWriter:
         while True:
             try:
                 await self._write(batch)
+                self.unavailable = False
                 return
             except asyncio.CancelledError:
                 raise
             except UNAVAILABLE as error:
+                self.unavailable = True
                 self.stats.failures += 1
                 if time.monotonic() - started >= self.give_up:
                     raise StoreBroken(
@@ -245,6 +252,7 @@ class StoreWriter:
                 await asyncio.sleep(delay)
                 delay = min(2.0, delay * 2)
             except Exception as error:  # the rows' own fault, e.g. a value out of range
+                self.unavailable = False  # the store answered
                 raise _RowsRefused(f"{type(error).__name__}: {_first(error)}") from error
 
     async def _write(self, batch: list[Write]) -> None:

@@ -109,3 +109,24 @@ async def test_a_failing_writer_task_is_reported_not_silent(tmp_path: Path) -> N
     await asyncio.wait_for(store.flush(), 10 * UNIT)
     assert broken == ["the store writer failed: RuntimeError('bug')"]
     await asyncio.wait_for(store.close(), 10 * UNIT)
+
+
+async def test_close_while_the_store_is_locked_waits_for_no_flush(tmp_path: Path) -> None:
+    """A row waits for a locked file (retried for 30 s): close does not wait for it to flush,
+    only for the one short wait under way (a shutdown has 2 s in all)."""
+    path = tmp_path / "s.sqlite"
+    store = await opened(path, give_up=30.0)
+    lock = sqlite3.connect(path, isolation_level=None)
+    lock.execute("BEGIN EXCLUSIVE")
+    try:
+        store.record_sighting(1, 1, MachineSighting(1, 3, "C-RS1"))
+        deadline = time.monotonic() + 10 * UNIT
+        while not store.writer.unavailable:  # the writer is retrying now
+            assert time.monotonic() < deadline
+            await asyncio.sleep(0.02)
+        started = time.monotonic()
+        await asyncio.wait_for(store.close(), 10 * UNIT)
+        assert time.monotonic() - started < 0.6 * UNIT
+    finally:
+        lock.close()
+    assert count(path) == 0
