@@ -6,8 +6,10 @@ Each example starts a real :class:`~teamserver.service.TeamserverService` (robot
 loopback, SQLite store) and three robots over TCP: robots 1 and 2 send arbitrary team-link
 messages (NaN and infinite numbers, ids beyond 2^63, unknown and endless names, the other
 team's colour, other robots' numbers, results for tasks that do not exist, any registered
-message type), robot 3 sends well-formed observations in between. Bounded: a few examples,
-each waiting at most 10 s.
+message type; tests/teamserver/team_link_strategies.py), robot 3 sends well-formed observations
+in between, the game runs (exploration). Each hostile robot ends with a well-formed observation,
+so that once it is acknowledged everything before it on that link was handled. Bounded: 12
+examples of at most 40 messages, each wait at most 10 s (about 1.5 s an example).
 """
 
 from __future__ import annotations
