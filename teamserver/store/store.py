@@ -7,11 +7,13 @@ teamserver needs to resume: the observations in intake order, the reports and ta
 
 from __future__ import annotations
 
+import asyncio
 import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import structlog
 from sqlalchemy import func, insert, select
 from sqlalchemy.ext.asyncio import AsyncEngine
 
@@ -29,6 +31,8 @@ from teamserver.store.writer import StoreWriter, Write, WriteKind
 from teamserver.tasks import TaskSpec
 
 Clock = Callable[[], float]
+log = structlog.get_logger("teamserver.store")
+BUSY_WAIT = 0.25  # wall seconds one SQLite statement waits for a file another program holds
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,10 +58,14 @@ def prepare_row(p: Prepare) -> dict[str, Any]:
 class Store:
     """One store (SQLite file or PostgreSQL database) holding many matches."""
 
-    def __init__(self, url: str, wall_clock: Clock = time.time, max_batch: int = 5000) -> None:
+    def __init__(
+        self, url: str, wall_clock: Clock = time.time, max_batch: int = 5000, give_up: float = 30.0
+    ) -> None:
         self.url = url
-        self.engine: AsyncEngine = make_engine(url)
-        self.writer = StoreWriter(self.engine, max_batch=max_batch)
+        # a locked SQLite file is retried by the writer (for up to give_up); each single wait is
+        # short, since a shutdown has to wait for the one under way (SIGINT: exit within 2 s)
+        self.engine: AsyncEngine = make_engine(url, busy_timeout=min(BUSY_WAIT, give_up))
+        self.writer = StoreWriter(self.engine, max_batch=max_batch, give_up=give_up)
         self.wall_clock = wall_clock
         self.match_id = 0
 
@@ -66,9 +74,14 @@ class Store:
         await upgrade(self.engine)
         self.writer.start()
 
-    async def close(self) -> None:
-        await self.writer.close()
-        await self.engine.dispose()
+    async def close(self, timeout: float = 1.0) -> None:
+        """Commit what is queued and close the database, each waiting at most ``timeout``
+        seconds (a shutdown must not hang on a database that does not answer)."""
+        await self.writer.close(timeout)
+        try:
+            await asyncio.wait_for(self.engine.dispose(), timeout)
+        except TimeoutError:
+            log.error("store not closed: the database does not answer")
 
     async def flush(self) -> None:
         await self.writer.flush()
@@ -136,10 +149,11 @@ class Store:
         kind: WriteKind = WriteKind.INSERT,
         keys: tuple[str, ...] = (),
         on_commit: Callable[[], None] | None = None,
+        on_refuse: Callable[[str], None] | None = None,
     ) -> None:
         values["match_id"] = self.match_id
         table = model.__table__
-        self.writer.put(Write(table, values, kind, keys, on_commit))  # type: ignore[arg-type]
+        self.writer.put(Write(table, values, kind, keys, on_commit, on_refuse))  # type: ignore[arg-type]
 
     def record_phase(self, phase: int, finished: bool) -> None:
         values = {"id": self.match_id, "last_phase": phase, "finished": finished}
@@ -278,8 +292,10 @@ class Store:
         sighting: Sighting,
         extra: Mapping[str, Any] | None = None,
         on_commit: Callable[[], None] | None = None,
+        on_refuse: Callable[[str], None] | None = None,
     ) -> None:
-        """One observation; ``on_commit`` runs once it is committed (then it may be acked)."""
+        """One observation; ``on_commit`` runs once it is committed (then it may be acked),
+        ``on_refuse`` if the store refused it."""
         common: dict[str, Any] = {
             "robot_id": sighting.robot,
             "robot_observation_id": robot_observation_id,
@@ -309,7 +325,7 @@ class Store:
         else:
             model = m.ZoneObservation
             common.update(zone=sighting.zone, empty=True)
-        self._put(model, common, WriteKind.INSERT_NEW, on_commit=on_commit)
+        self._put(model, common, WriteKind.INSERT_NEW, on_commit=on_commit, on_refuse=on_refuse)
 
     def record_task(
         self, task: TaskRecord, scheduler: str, on_commit: Callable[[], None] | None = None
@@ -340,7 +356,11 @@ class Store:
         )
 
     def record_task_status(
-        self, task: TaskRecord, now: float, on_commit: Callable[[], None] | None = None
+        self,
+        task: TaskRecord,
+        now: float,
+        on_commit: Callable[[], None] | None = None,
+        on_refuse: Callable[[str], None] | None = None,
     ) -> None:
         r = task.result
         self._put(
@@ -356,6 +376,7 @@ class Store:
             WriteKind.UPDATE,
             ("match_id", "task_id"),
             on_commit,
+            on_refuse,
         )
 
     # -- referee-box answers ---------------------------------------------------------------
