@@ -70,6 +70,8 @@ watch_owner() {
     kill -TERM "$2" 2>/dev/null
     for _ in $(seq 1 150); do kill -0 "$2" 2>/dev/null || break; sleep 0.2; done
     kill -KILL "$2" 2>/dev/null
+    awk -v run="$3/" '\''index($2, run) == 1 {print $2}'\'' /proc/mounts | sort -r |
+      xargs -r -n 1 umount -l  # dockerd leaves exec/netns/default mounted
     rm -rf "$3"
   ' watch "$OWNER" "$pid" "$RUN" </dev/null >/dev/null 2>&1 &
 }

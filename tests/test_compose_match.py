@@ -59,11 +59,11 @@ def test_a_short_lockstep_exploration_played_by_the_compose_services(tmp_path: P
     services = docker(*compose, "config", "--services", env=env).split()
     assert len(services) == 11  # the match: no profile
     try:
-        check_free(PORTS)
-    except PortInUse as error:
-        pytest.fail(f"the compose match cannot start: {error}", pytrace=False)
-    try:
         built, _ = run([*compose, "build"], env, BUILD_TIMEOUT)
+        try:  # checked after the build, right before the services take the ports
+            check_free(PORTS)
+        except PortInUse as error:
+            pytest.fail(f"the compose match cannot start: {error}", pytrace=False)
         played, output = run(
             [*compose, "up", "--abort-on-container-exit", "--exit-code-from", "referee"],
             env, MATCH_TIMEOUT,
