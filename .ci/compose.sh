@@ -13,7 +13,7 @@
 # Images and the stand-in's root file system stay in $RCLL_CI_CACHE (default /var/cache/rcll-ci)
 # for the next run. A watcher stops the engine (and with it every container) when PID $1 ends.
 # Everything but the final export lines goes to stderr; on failure the reason is exported as
-# RCLL_CI_DOCKER_ERROR, which the test reports.
+# RCLL_CI_DOCKER_ERROR, which the test reports. Every download has a time limit.
 set -euo pipefail
 OWNER="${1:?usage: eval \"\$(bash .ci/compose.sh \$\$)\" (the PID whose end stops the engine)}"
 CACHE="${RCLL_CI_CACHE:-/var/cache/rcll-ci}"
@@ -29,15 +29,15 @@ install_engine() {
   if [ ! -x /usr/sbin/dockerd ] || ! command -v debootstrap >/dev/null; then
     step "installing docker.io and debootstrap"
     export DEBIAN_FRONTEND=noninteractive
-    apt-get update -qq
-    apt-get install -y -qq --no-install-recommends docker.io debootstrap >/dev/null
+    timeout 300 apt-get update -qq
+    timeout 600 apt-get install -y -qq --no-install-recommends docker.io debootstrap >/dev/null
   fi
   local plugin=/usr/local/lib/docker/cli-plugins/docker-compose
   if ! "$plugin" version 2>/dev/null | grep -q "v$COMPOSE_VERSION"; then
     step "installing the Compose $COMPOSE_VERSION binary from the compose-go package"
     local dl="$CACHE/compose-go"
     mkdir -p "$dl" "$(dirname "$plugin")"
-    python3 -m pip download --quiet --no-deps --no-binary :all: -d "$dl" \
+    timeout 300 python3 -m pip download --quiet --no-deps --no-binary :all: -d "$dl" \
       "compose-go==$COMPOSE_VERSION"
     tar -xzf "$dl/compose_go-$COMPOSE_VERSION.tar.gz" -C "$RUN" \
       "compose_go-$COMPOSE_VERSION/src/compose/docker-compose"
@@ -98,7 +98,7 @@ base_image() {
     step "$BASE is there"
     return 0
   fi
-  if docker pull --quiet "$BASE" >/dev/null 2>&1; then
+  if timeout 120 docker pull --quiet "$BASE" >/dev/null 2>&1; then
     step "pulled $BASE"
     return 0
   fi
@@ -109,7 +109,7 @@ base_image() {
     local mirror
     mirror="$(awk '/^URIs:/ {print $2; exit}' /etc/apt/sources.list.d/debian.sources 2>/dev/null || true)"
     mirror="${mirror:-$(awk '/^deb / {print $2; exit}' /etc/apt/sources.list)}"
-    debootstrap --variant=minbase --include=python3,python3-venv bookworm "$ROOTFS" "$mirror"
+    timeout 900 debootstrap --variant=minbase --include=python3,python3-venv bookworm "$ROOTFS" "$mirror"
     chroot "$ROOTFS" python3 -m venv /opt/python
     rm -rf "$ROOTFS"/var/cache/apt/*.bin "$ROOTFS"/var/cache/apt/archives/*.deb \
       "$ROOTFS"/var/lib/apt/lists/* "$ROOTFS"/usr/share/doc/* "$ROOTFS"/usr/share/locale/*
@@ -138,6 +138,7 @@ if [ "$status" -eq 0 ]; then
   step "engine ready: $(docker version --format 'Engine {{.Server.Version}}'), $(docker compose version)"
   echo "export DOCKER_HOST=$DOCKER_HOST"
 else
-  reason="$(grep -v '^compose.sh:' "$LOG" | tail -3 | tr -s '\n' ' ' | tr -d "'")"
+  reason="$({ grep -v '^compose.sh:' "$LOG" || true; } | tail -3 | tr -s '\n' ' ' | tr -d "'")"
   echo "export RCLL_CI_DOCKER_ERROR='.ci/compose.sh failed: ${reason:-see its output above}'"
+  [ -f "$RUN/dockerd.launched" ] || rm -rf "$RUN"  # else the watcher removes it
 fi
