@@ -73,7 +73,7 @@ services:
               "4442/4447", --host, "127.255.255.255", --report, /match/refbox-report.json,
               --log-file, /match/refbox.log.jsonl, --wait-for-simulator, --machines, simulator,
               --seed, "0", --team-key, Carologistics=randomkey, --team-key, GRIPS=grips-key,
-              --team, Carologistics, --team, GRIPS]
+              --team, Carologistics, --team, GRIPS, --behave, emulator]
     healthcheck:
       <<: *listening
       test: ["CMD", "grep", "-qsE", ":115C [0-9A-F]+:0000 0A", "/proc/net/tcp", "/proc/net/tcp6"]
