@@ -26,6 +26,7 @@ _MACHINE_MESSAGE = re.compile(
     r"^(?P<clock>\d\d):(?P<min>\d\d):(?P<sec>[\d.]+) .*(?P<message>Add base to machine "
     r"(?P<machine>\S+)|Received state \S+ for machine (?P<of>\S+))"
 )
+_CLOCK = re.compile(r"^(?P<h>\d\d):(?P<m>\d\d):(?P<s>\d\d(?:\.\d+)?) ")
 _BROKEN = re.compile(r"Machine (?P<machine>[CM]-[A-Z]+\d?) broken: (?P<reason>.*)$")
 _EXPLORED = re.compile(
     r"^(?P<verdict>Correct|Wrong) partial exploration report for .*: (?P<what>zone|type) ="
@@ -50,6 +51,7 @@ class TeamTally:
     additional_bases: int = 0  # "Added additional base to ..." awards
     repeated: int = 0  # "Add base to machine" or "Received state" again in one cycle: a re-fire
     broken: list[str] = field(default_factory=list)  # "C-CS1: <reason>"
+    broken_by_repeat: int = 0  # of those, within REFIRE_WINDOW after a repeated message
 
 
 @dataclass(slots=True)
@@ -64,12 +66,17 @@ def tally(lines: Iterable[str]) -> RefboxTally:
     """Every award and breakage in a refbox console output, per team (``CYAN``/``MAGENTA``)."""
     result = RefboxTally()
     last: dict[str, float] = {}  # machine message -> when it was printed last
+    repeated_at: dict[str, float] = {}  # machine -> when a message of it was printed again
+    clock = 0.0  # the console time of the latest timed line
     for line in lines:
+        if (stamp := _CLOCK.match(line)) is not None:
+            clock = int(stamp["h"]) * 3600 + int(stamp["m"]) * 60 + float(stamp["s"])
         if (said := _MACHINE_MESSAGE.search(line)) is not None:
             at = int(said["clock"]) * 3600 + int(said["min"]) * 60 + float(said["sec"])
             machine, message = said["machine"] or said["of"], said["message"]
             if message in last and abs(at - last[message]) < REFIRE_WINDOW:
                 result.team(TEAM_OF_LETTER.get(machine[0], "?")).repeated += 1
+                repeated_at[machine] = at
             last[message] = at
         elif (award := _AWARD.search(line)) is not None:
             team = result.team(award["team"])
@@ -89,6 +96,9 @@ def tally(lines: Iterable[str]) -> RefboxTally:
             elif reason.startswith("Added additional base"):
                 team.additional_bases += 1
         elif (broken := _BROKEN.search(line)) is not None:
-            owner = TEAM_OF_LETTER[broken["machine"][0]]
-            result.team(owner).broken.append(f"{broken['machine']}: {broken['reason'].strip()}")
+            machine = broken["machine"]
+            team = result.team(TEAM_OF_LETTER[machine[0]])
+            team.broken.append(f"{machine}: {broken['reason'].strip()}")
+            if machine in repeated_at and clock - repeated_at[machine] < REFIRE_WINDOW:
+                team.broken_by_repeat += 1
     return result

@@ -14,6 +14,7 @@ no task goes out (reports still do while paused, as the referee box accepts them
 from __future__ import annotations
 
 import random
+import time
 from collections import Counter, defaultdict
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -73,6 +74,7 @@ class CoreSettings:
     production: bool = True
     max_products: int = 2
     robot_timeout: float = 2.0
+    robot_wall_silence: float = 0.0  # wall s a robot must also be silent to be lost (0: off)
     seed: int = 0
     report_period: float = 1.0
     report_repeats: int = 3
@@ -97,7 +99,12 @@ class Outbox:
 
 
 class TeamCore:
-    def __init__(self, settings: CoreSettings, recorder: Store | None = None) -> None:
+    def __init__(
+        self,
+        settings: CoreSettings,
+        recorder: Store | None = None,
+        wall: Callable[[], float] = time.monotonic,
+    ) -> None:
         self.settings = settings
         self.team = settings.team
         self.recorder = recorder
@@ -116,7 +123,12 @@ class TeamCore:
         self.production = ProductionScheduler(
             self.view, dict(settings.cap_colors), max_products=settings.max_products
         )
-        self.dispatcher = Dispatcher(self.exploration, settings.robot_timeout)
+        self.dispatcher = Dispatcher(
+            self.exploration,
+            settings.robot_timeout,
+            wall=wall,
+            min_wall_silence=settings.robot_wall_silence,
+        )
         self.dispatcher.paused = True
         self.reports = ReportBook(settings.team, settings.report_period, settings.report_repeats)
         self.prepares = PrepareBook(settings.team, settings.prepare_period)

@@ -3,7 +3,8 @@
 A robot is live while its link is up and its latest beacon is at most ``robot_timeout`` seconds of
 game time old, counted on the game time a GameState confirmed (:meth:`Dispatcher.game_state`): the
 teamserver's clock runs on between GameStates at the speed it learnt, and a game that slowed down (a
-lockstep world waiting for a slow robot) must not make a robot look silent. A robot that is not live
+lockstep world waiting for a slow robot) must not make a robot look silent; and, if
+``min_wall_silence`` is set, for at least that many wall seconds. A robot that is not live
 is lost: its task goes back to the queue (the scheduler says how) and the next free live robot gets
 it, first in line before anything new. A lost robot that beacons again over a live link is
 re-attached under its number; if its old task went to someone else, a cancel for it goes out and the
@@ -25,7 +26,7 @@ from __future__ import annotations
 
 import enum
 from collections import deque
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 from teamserver.schedulers.base import Decision, Scheduler
@@ -51,6 +52,7 @@ class RobotRecord:
     lost: bool = True
     pose: tuple[float, float, float] | None = None
     kinds: frozenset[TaskKind] | None = None  # announced (RobotCapabilities); None: all
+    heard_wall: float = float("-inf")  # wall time of its latest beacon
 
 
 @dataclass
@@ -108,10 +110,17 @@ class Dispatcher:
     """Robots, tasks and the queue of returned decisions, around one exchangeable scheduler."""
 
     def __init__(
-        self, scheduler: Scheduler, robot_timeout: float = 2.0, first_task_id: int = 1
+        self,
+        scheduler: Scheduler,
+        robot_timeout: float = 2.0,
+        first_task_id: int = 1,
+        wall: Callable[[], float] | None = None,
+        min_wall_silence: float = 0.0,
     ) -> None:
         self.scheduler = scheduler
         self.robot_timeout = robot_timeout
+        self._wall = wall or (lambda: 0.0)
+        self.min_wall_silence = min_wall_silence  # and this many wall s silent to be lost
         self.robots: dict[int, RobotRecord] = {}
         self.tasks: dict[int, TaskRecord] = {}
         self.requeued: deque[Decision] = deque()
@@ -132,8 +141,14 @@ class Dispatcher:
         return self.robots[number]
 
     def is_live(self, record: RobotRecord, now: float) -> bool:
+        if not record.connected:
+            return False
         seen = now if self.confirmed is None else min(now, self.confirmed)
-        return record.connected and seen - record.last_beacon <= self.robot_timeout
+        if seen - record.last_beacon <= self.robot_timeout:
+            return True
+        # silent long enough in game time; and in wall time (a starved teamserver reads queued
+        # GameStates before queued beacons)?
+        return self._wall() - record.heard_wall < self.min_wall_silence
 
     def game_state(self, since: float, shown: float, now: float) -> None:
         """A GameState set the clock to ``now``; it showed ``shown`` just before and ``since``
@@ -189,6 +204,7 @@ class Dispatcher:
     ) -> None:
         record = self.robot(number)
         record.last_beacon = max(record.last_beacon, now)
+        record.heard_wall = self._wall()
         self._beaconed.add(number)
         record.name = name or record.name
         record.pose = pose or record.pose

@@ -36,6 +36,7 @@ def core_settings(s: TeamserverSettings) -> CoreSettings:
         production=s.production,
         max_products=s.max_products,
         robot_timeout=s.robot_timeout,
+        robot_wall_silence=s.robot_wall_silence,
         seed=s.seed,
     )
 

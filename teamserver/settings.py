@@ -71,6 +71,9 @@ class TeamserverSettings(BaseSettings):
     max_products: int = Field(default=2, ge=1)
     robot_timeout: float = Field(default=2.0, gt=0)
     """Game seconds without a beacon after which a robot is lost (its task is re-queued)."""
+    robot_wall_silence: float = Field(default=0.5, ge=0)
+    """And at least this many wall seconds without one: a teamserver starved of CPU reads
+    queued GameStates before the robots' queued beacons (0: game time only)."""
     seed: int = 0
     refbox_host: str = "127.0.0.1"
     public_send: int = 4445

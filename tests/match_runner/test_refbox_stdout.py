@@ -26,6 +26,7 @@ RefBox: using config dir cfg-match
 07:52:49.950000 C: Received state AVAILABLE for machine M-CS2
 07:52:49.990000 C: Received state PROCESSED for machine M-CS2
 07:52:50.000000 C: Machine M-CS2 broken: Input belt occupied
+07:53:50.000000 C: Machine C-RS1 broken: C-RS1: too many additional bases loaded
 """
 
 
@@ -38,10 +39,12 @@ def test_awards_verdicts_deliveries_and_breakages_go_to_their_teams() -> None:
     assert (cyan.deliveries, cyan.too_many, cyan.additional_bases) == (2, 1, 1)
     assert cyan.wrong_gate == 1
     assert cyan.repeated == 1  # the second of 07:52:45, not the one 35 s before
-    assert cyan.broken == []
+    assert cyan.broken == ["C-RS1: C-RS1: too many additional bases loaded"]
+    assert cyan.broken_by_repeat == 0  # the team's own fault, no message handled twice
     assert magenta.points == -4 and magenta.verdicts == {"Zr": 0, "Zw": 1, "Lr": 0, "Lw": 1}
     assert magenta.broken == ["M-CS2: Input belt occupied"]
     assert magenta.repeated == 1  # AVAILABLE twice; PROCESSED is another message
+    assert magenta.broken_by_repeat == 1  # 50 ms after the repeated AVAILABLE
 
 
 def test_a_console_without_awards_has_no_teams() -> None:

@@ -128,3 +128,22 @@ def test_a_clock_that_moves_only_with_game_states_loses_a_silent_robot() -> None
         d.game_state(t, t, t + 0.5)  # stood still, then the GameState
         t += 0.5
     assert not d.is_live(d.robot(1), t)
+
+
+def test_a_robot_silent_in_game_time_but_heard_a_moment_ago_in_wall_time_is_not_lost() -> None:
+    """A teamserver starved of CPU reads a burst of queued GameStates before the robots' queued
+    beacons: with ``min_wall_silence`` a robot is lost only when also silent in wall time."""
+    wall = [100.0]
+    d = Dispatcher(
+        ExplorationScheduler(KnowledgeBase(Team.CYAN), o_min=1),
+        robot_timeout=2.0,
+        wall=lambda: wall[0],
+        min_wall_silence=0.5,
+    )
+    d.link_up(1, 0.0)
+    d.beacon(1, 10.0)
+    wall[0] = 100.1
+    d.game_state(10.0, 10.5, 17.5)  # the burst: 7 game s in 0.1 wall s
+    assert d.is_live(d.robot(1), 17.5)
+    wall[0] = 100.6  # silent in wall time too
+    assert not d.is_live(d.robot(1), 17.5)
