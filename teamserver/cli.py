@@ -49,6 +49,12 @@ def _pair(text: str | None, what: str) -> tuple[int, int] | None:
 @click.option("--o-min", type=float, help="Report threshold O_min of Algorithm 4. [25]")
 @click.option("--production/--no-production", default=None, help="Play the production phase.")
 @click.option("--robot-timeout", type=float, help="Game seconds of silence until a robot is lost.")
+@click.option(
+    "--robot-wall-silence",
+    type=float,
+    help="And wall seconds of silence (a starved teamserver reads queued GameStates before "
+    "queued beacons). [0.5]",
+)
 @click.option("--seed", type=int, help="Seed of the schedulers' random choices.")
 @click.option("--refbox-host", help="Address the UDP channels send to. [127.0.0.1]")
 @click.option("--public", "public_ports", help="Public channel SEND/RECV ports. [4445/4444]")
