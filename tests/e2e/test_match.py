@@ -212,3 +212,50 @@ async def test_a_match_against_an_external_referee_box_uses_only_what_a_real_one
     assert {k: ex[k] for k in ("Zr", "Zw", "Lr", "Lw")} == {
         k: judged[k] for k in ("Zr", "Zw", "Lr", "Lw")
     }
+
+
+async def test_a_team_deaf_to_a_unicast_referee_box_fails_the_match_with_the_cause(
+    tmp_path: Path,
+) -> None:
+    """The real refbox's shipped peers send to 127.0.0.1: on one host only one of the sockets
+    bound to a channel's port gets a unicast datagram (the agents', bound after the
+    teamserver's), so the teamserver is deaf. The runner ends the match with exit 1 and says so
+    instead of playing a game of zeros."""
+    refbox_base = free_port_base()
+    p = Ports.offset(refbox_base)
+    refbox_dir = tmp_path / "refbox"
+    refbox_dir.mkdir()
+    emulator = subprocess.Popen(
+        [sys.executable, "-m", "refbox_emulator", "--tcp-port", str(p.refbox_tcp),
+         "--public", f"{p.public[0]}/{p.public[1]}", "--cyan", f"{p.cyan[0]}/{p.cyan[1]}",
+         "--magenta", f"{p.magenta[0]}/{p.magenta[1]}", "--host", "127.0.0.1",
+         "--behave", "real-2016-1", "--machines", "simulator", "--seed", "1",
+         "--log-file", str(refbox_dir / "refbox.log.jsonl")],
+        stdout=(refbox_dir / "refbox.out").open("wb"), stderr=subprocess.STDOUT,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 30 * UNIT
+        log = refbox_dir / "refbox.log.jsonl"
+        while not (log.exists() and "refbox started" in log.read_text()):
+            assert emulator.poll() is None and time.monotonic() < deadline, "emulator down"
+            await asyncio.sleep(0.1)
+        runner = await asyncio.create_subprocess_exec(
+            sys.executable, "-m", "match_runner", "match",
+             "--refbox", f"127.0.0.1:{p.refbox_tcp}",
+             "--refbox-public", f"{p.public[0]}/{p.public[1]}",
+             "--refbox-cyan", f"{p.cyan[0]}/{p.cyan[1]}",
+             "--refbox-magenta", f"{p.magenta[0]}/{p.magenta[1]}",
+             "--refbox-udp-host", "127.0.0.1",
+             "--port-base", str(_other_port_base(refbox_base)),
+             "--teams", "1", "--robots", "3", "--seed", "1", "--lockstep",
+             "--phases", "exploration", "--exploration-time", "60",
+             "--startup-timeout", str(60 * UNIT), "--run-dir", str(tmp_path / "match"),
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT,
+        )  # fmt: skip
+        out, err = (x.decode() for x in await asyncio.wait_for(runner.communicate(), 300 * UNIT))
+    finally:
+        emulator.send_signal(signal.SIGINT)
+        emulator.wait(30 * UNIT)
+    print(out[-1500:], err[-1500:], sep="\n")
+    assert runner.returncode == 1, err[-2000:]
+    assert "hears" in err and "unicast" in err and "Carologistics (cyan)" in err
