@@ -84,7 +84,7 @@ services:
       simulator --refbox 127.0.0.1:4444 --robot-port 4450 --seed 0 --speed ${RCLL_SPEED:-1.0}
       --picture /match/field.png --log-file /match/simulator.log.jsonl
       --processing-time-scale 1.0 --time-sync-hz 60 --time-sync-wall-hz 0
-      --fresh-refbox --refbox-echoes --expected-robots 6
+      --fresh-refbox --refbox-echoes --refire-gap 0 --expected-robots 6
       ${RCLL_LOCKSTEP:+--lockstep --steps-per-tick 1}
     healthcheck:
       <<: *listening

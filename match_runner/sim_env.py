@@ -203,6 +203,9 @@ class SimEnvironment:
             # whether it echoes is known, not guessed from a wall-clock timeout
             "--fresh-refbox",
             "--refbox-echoes" if s.sim_link_extensions else "--refbox-does-not-echo",
+            # the emulator in its own behaviour handles every message as it comes (no rule
+            # cycles to share with a sync): the re-fire guard would only coarsen its clock
+            "--refire-gap", "0",
         ]  # fmt: skip
 
     # -- lifecycle -------------------------------------------------------------------------
