@@ -21,8 +21,11 @@ seconds:
 * two syncs go out at least ``gap`` apart (syncs that come sooner are left out; only the newest
   is kept: the refbox adds the difference between successive syncs to its game time, so leaving
   syncs out loses no game time, it only makes the refbox's clock step more coarsely);
-* a batch of events goes out alone, at least ``gap`` after the last sync, and the next sync at
-  least ``gap`` after it.
+* an event goes out alone, at least ``gap`` after the last sync and the last event, and the next
+  sync at least ``gap`` after it. One event per cycle: in a cycle the refbox's rules do not go
+  in the order the messages came (seen: a delivery station's SetOrderDeliveredByColor handled
+  after the AVAILABLE of the next workpiece, which had set the station's gate to the next
+  order's, so the product scored "wrong delivery gate").
 
 Any two syncs are then ``gap`` apart, and the two syncs nearest an event ``2 * gap``: a cycle
 delayed by less than ``2 * gap`` takes in an event with at most one sync. ``gap`` grows with the
@@ -57,7 +60,6 @@ NORMAL_SILENCE = 0.25  # the refbox's RobotInfo/MachineInfo period: no stall up 
 @dataclass(slots=True)
 class RefireGuardStats:
     events: int = 0  # events sent
-    batches: int = 0  # batches of events sent
     syncs_sent: int = 0
     syncs_left_out: int = 0  # superseded by a newer sync within a gap
     held: float = 0.0  # wall seconds events waited, in total
@@ -72,8 +74,7 @@ class RefireGuard:
     gap: float = DEFAULT_GAP
     stats: RefireGuardStats = field(default_factory=RefireGuardStats)
     _sync: Message | None = None  # the newest sync not sent yet
-    _events: list[Message] = field(default_factory=list)
-    _events_since: float = 0.0  # when the oldest waiting event came
+    _events: list[tuple[Message, float]] = field(default_factory=list)  # (event, came at)
     _last_sync: float = -math.inf  # wall time of the last sync sent
     _last_events: float = -math.inf  # wall time of the last event batch sent
     _heard: float | None = None  # when the refbox's stream last said something
@@ -109,21 +110,18 @@ class RefireGuard:
                 self.stats.syncs_left_out += self._sync is not None
                 self._sync = message
             else:
-                if not self._events:
-                    self._events_since = now
-                self._events.append(message)
+                self._events.append((message, now))
 
     def release(self, now: float) -> list[Message]:
         """What may go out at wall time ``now``, in order."""
         if self._events:
-            if now < self._last_sync + self._gap_now():
+            if now < self._events_due:
                 return []
-            out, self._events = self._events, []
-            self.stats.events += len(out)
-            self.stats.batches += 1
-            self.stats.held += now - self._events_since
+            event, since = self._events.pop(0)
+            self.stats.events += 1
+            self.stats.held += now - since
             self._last_events = now
-            return out
+            return [event]
         if self._sync is None or now < self._due:
             return []
         out = [self._sync]
@@ -138,6 +136,11 @@ class RefireGuard:
         return gap
 
     @property
+    def _events_due(self) -> float:
+        """When the next event may go: a gap after the last sync and after the last event."""
+        return max(self._last_sync, self._last_events) + self._gap_now()
+
+    @property
     def _due(self) -> float:
         """When the next sync may go."""
         return max(self._last_sync, self._last_events) + self._gap_now()
@@ -146,7 +149,7 @@ class RefireGuard:
     def release_at(self) -> float | None:
         """The wall time at which something waiting may go out (None: nothing waits)."""
         if self._events:
-            return self._last_sync + self._gap_now()
+            return self._events_due
         if self._sync is not None:
             return self._due
         return None
@@ -154,6 +157,6 @@ class RefireGuard:
     def flush(self) -> list[Message]:
         """Everything waiting, in order, whatever the gap (the link is closing, or the referee
         box turned out to acknowledge syncs). A silence across it is no stall."""
-        out = [m for m in (*self._events, self._sync) if m is not None]
+        out = [m for m, _ in self._events] + ([self._sync] if self._sync is not None else [])
         self._sync, self._events, self._heard = None, [], None
         return out

@@ -15,7 +15,11 @@ time). Two things a team sees follow from that:
   base added; two syncs, two; three syncs, three.
 
 So a cycle with k >= 1 clock-moving syncs handles each of those three messages k times and
-every other message once (syncs that do not move the clock count as none). :func:`cycle_steps`
+every other message once (syncs that do not move the clock count as none). The three rules have
+one salience, and CLIPS fires the newest activation first: of two such messages in one cycle the
+later is handled first (seen on the real refbox: a delivery station's SetOrderDeliveredByColor
+handled after the AVAILABLE of the next workpiece, which had set the station's gate to the next
+order's: "wrong delivery gate"). :func:`cycle_steps`
 lays a cycle out in that order: each sync, and after the first one everything else, after each
 further one the re-firing messages again.
 """
@@ -77,7 +81,10 @@ def cycle_steps(
     that does not move the clock does not rewrite the game state and so re-fires nothing."""
     is_sync = [isinstance(m, SimTimeSync_pb2.SimTimeSync) for m, _ in pending]
     others = [item for item, sync in zip(pending, is_sync, strict=True) if not sync]
-    refiring = [(m, o) for m, o in others if isinstance(m, REFIRING)]
+    # the three rules share a salience, and CLIPS fires the newest activation first: a later
+    # message of a cycle (with what its rule sets off) goes before an earlier one
+    refiring = [(m, o) for m, o in reversed(others) if isinstance(m, REFIRING)]
+    others = [(m, o) for m, o in others if not isinstance(m, REFIRING)] + refiring
     steps: list[tuple[Message, Origin]] = []
     moved = 0
     for item, sync in zip(pending, is_sync, strict=True):

@@ -47,18 +47,20 @@ def test_an_event_goes_alone_a_gap_after_the_last_sync_and_the_next_sync_a_gap_a
     assert g.release_at == pytest.approx(10.4)
     assert g.release(10.39) == []
     assert g.release(10.4) == [sync(1.1)]
-    assert g.stats.batches == 1 and g.stats.events == 1
+    assert g.stats.events == 1
     assert abs(g.stats.held - 0.15) < 1e-9
 
 
-def test_events_in_a_row_need_no_sync_between_them() -> None:
+def test_events_go_one_at_a_time_a_gap_apart() -> None:
+    """In one cycle the refbox's rules do not keep the messages' order (a delivery after the
+    next workpiece's AVAILABLE took that order's gate): one event per cycle."""
     g = RefireGuard(gap=0.2)
-    g.push([add_base("C-RS1")], now=0.0)
+    g.push([add_base("C-RS1"), add_base("C-RS2")], now=0.0)
     assert g.release(0.0) == [add_base("C-RS1")]
-    g.push([add_base("C-RS2")], now=0.05)
-    assert g.release(0.05) == [add_base("C-RS2")]
     g.push([sync(1.0)], now=0.1)
-    assert g.release(0.2) == [] and g.release(0.25) == [sync(1.0)]
+    assert g.release(0.1) == []
+    assert g.release(0.2) == [add_base("C-RS2")]  # events before syncs, a gap apart
+    assert g.release(0.3) == [] and g.release(0.4) == [sync(1.0)]
 
 
 def test_a_silent_refbox_widens_the_gap_for_a_while() -> None:

@@ -5,7 +5,12 @@ are the ones measured against the real refbox (docs/match.md)."""
 from __future__ import annotations
 
 from refbox_emulator.cycles import CycleInbox, cycle_steps
-from wireformat.msgs.llsf_msgs import GameInfo_pb2, MachineCommands_pb2, SimTimeSync_pb2
+from wireformat.msgs.llsf_msgs import (
+    GameInfo_pb2,
+    MachineCommands_pb2,
+    OrderInfo_pb2,
+    SimTimeSync_pb2,
+)
 
 
 def sync(t: float) -> SimTimeSync_pb2.SimTimeSync:
@@ -52,3 +57,13 @@ def test_the_inbox_counts_re_fires_and_keeps_the_last_sync_across_cycles() -> No
         inbox.add(m, i)
     assert [o for _, o in inbox.take()] == [1, 0, 2, 0]
     assert inbox.refired == 1 and len(inbox) == 0
+
+
+def test_of_two_machine_messages_in_a_cycle_the_later_is_handled_first() -> None:
+    """CLIPS fires the newest activation first: a delivery report and the next workpiece's
+    AVAILABLE of one cycle go AVAILABLE first (its gate then counts for the delivery)."""
+    delivered = OrderInfo_pb2.SetOrderDeliveredByColor(team_color=0)
+    available = MachineCommands_pb2.SetMachineState(machine_name="C-DS", state="AVAILABLE")
+    pending = [(sync(1.04), 0), (delivered, 1), (available, 2)]
+    steps, _ = cycle_steps(pending, 1.0)  # type: ignore[arg-type]
+    assert [o for _, o in steps] == [0, 2, 1]
