@@ -126,7 +126,10 @@ async def play(folder: Path, sent: list[tuple[int, Message]]) -> None:
         good = robots[GOOD]
         await eventually(lambda: set(good_ids) <= good.acked(), 10 * UNIT)
         await eventually(lambda: all(LAST in robots[n].acked() for n in HOSTILE), 10 * UNIT)
-        # a belief sent after all of the above, with the well-formed robots' machine
+        # a belief sent after all of the above, with the well-formed robots' machine; a fresh
+        # GameState first: the clock runs on only max_extrapolation past the last one, and on a
+        # loaded machine the waits above can take longer than that
+        service._from_refbox(game_state(GS.EXPLORATION, 20.0))
         seen = len(good.beliefs())
         await eventually(lambda: len(good.beliefs()) > seen, 5 * UNIT)
         assert any(b.name == FOCUS_MACHINE for b in good.beliefs()[-1].machines)
