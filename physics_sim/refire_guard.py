@@ -21,11 +21,13 @@ seconds:
 * two syncs go out at least ``gap`` apart (syncs that come sooner are left out; only the newest
   is kept: the refbox adds the difference between successive syncs to its game time, so leaving
   syncs out loses no game time, it only makes the refbox's clock step more coarsely);
-* an event goes out alone, at least ``gap`` after the last sync and the last event, and the next
-  sync at least ``gap`` after it. One event per cycle: in a cycle the refbox's rules do not go
-  in the order the messages came (seen: a delivery station's SetOrderDeliveredByColor handled
-  after the AVAILABLE of the next workpiece, which had set the station's gate to the next
-  order's, so the product scored "wrong delivery gate").
+* events go out without a sync, at least ``gap`` after the last sync and the last events, and the
+  next sync at least ``gap`` after them; at most one event per station at a time: in a cycle the
+  refbox's rules do not go in the order the messages came (seen: a delivery station's
+  SetOrderDeliveredByColor handled after the AVAILABLE of the next workpiece, which had set the
+  station's gate to the next order's, so the product scored "wrong delivery gate"). Events of
+  different stations go together (one at a time, a gap apart, held events long enough to
+  stall production in lockstep, where a wall second is nine game seconds).
 
 Any two syncs are then ``gap`` apart, and the two syncs nearest an event ``2 * gap``: a cycle
 delayed by less than ``2 * gap`` takes in an event with at most one sync. ``gap`` grows with the
@@ -45,7 +47,7 @@ from dataclasses import dataclass, field
 
 from google.protobuf.message import Message
 
-from wireformat.msgs.llsf_msgs import SimTimeSync_pb2
+from wireformat.msgs.llsf_msgs import OrderInfo_pb2, SimTimeSync_pb2
 
 DEFAULT_GAP = 0.2
 """Wall seconds between two syncs, and on each side of an event batch (5 cycles of 40 ms); an
@@ -55,6 +57,13 @@ ADAPT = 0.75
 SILENCE_WINDOW = 30.0
 MAX_GAP = 1.0
 NORMAL_SILENCE = 0.25  # the refbox's RobotInfo/MachineInfo period: no stall up to this
+
+
+def station(event: Message) -> str:
+    """The station an event is about: its machine, a delivery report its team's DS."""
+    if isinstance(event, OrderInfo_pb2.SetOrderDeliveredByColor):
+        return "C-DS" if event.team_color == 0 else "M-DS"
+    return str(getattr(event, "machine_name", ""))
 
 
 @dataclass(slots=True)
@@ -117,11 +126,16 @@ class RefireGuard:
         if self._events:
             if now < self._events_due:
                 return []
-            event, since = self._events.pop(0)
-            self.stats.events += 1
-            self.stats.held += now - since
+            out: list[Message] = []
+            stations: set[str] = set()
+            while self._events and station(self._events[0][0]) not in stations:
+                event, since = self._events.pop(0)
+                stations.add(station(event))
+                out.append(event)
+                self.stats.events += 1
+                self.stats.held += now - since
             self._last_events = now
-            return [event]
+            return out
         if self._sync is None or now < self._due:
             return []
         out = [self._sync]
@@ -137,7 +151,7 @@ class RefireGuard:
 
     @property
     def _events_due(self) -> float:
-        """When the next event may go: a gap after the last sync and after the last event."""
+        """When the next events may go: a gap after the last sync and after the last events."""
         return max(self._last_sync, self._last_events) + self._gap_now()
 
     @property

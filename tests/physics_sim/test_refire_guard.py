@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from physics_sim.refbox_messages import sim_time_sync
 from physics_sim.refire_guard import ADAPT, MAX_GAP, RefireGuard
 from refbox_emulator.cycles import CYCLE_PERIOD
-from wireformat.msgs.llsf_msgs import MachineCommands_pb2, SimTimeSync_pb2
+from wireformat.msgs.llsf_msgs import MachineCommands_pb2, OrderInfo_pb2, SimTimeSync_pb2
 
 
 def add_base(name: str = "C-RS1") -> MachineCommands_pb2.MachineAddBase:
@@ -51,15 +51,17 @@ def test_an_event_goes_alone_a_gap_after_the_last_sync_and_the_next_sync_a_gap_a
     assert abs(g.stats.held - 0.15) < 1e-9
 
 
-def test_events_go_one_at_a_time_a_gap_apart() -> None:
+def test_events_of_one_station_go_a_gap_apart_others_together() -> None:
     """In one cycle the refbox's rules do not keep the messages' order (a delivery after the
-    next workpiece's AVAILABLE took that order's gate): one event per cycle."""
+    next workpiece's AVAILABLE took that order's gate): one event per station at a time."""
     g = RefireGuard(gap=0.2)
-    g.push([add_base("C-RS1"), add_base("C-RS2")], now=0.0)
-    assert g.release(0.0) == [add_base("C-RS1")]
+    delivered = OrderInfo_pb2.SetOrderDeliveredByColor(team_color=0)
+    available = MachineCommands_pb2.SetMachineState(machine_name="C-DS", state="AVAILABLE")
+    g.push([add_base("C-RS1"), delivered, add_base("C-RS2"), available], now=0.0)
+    assert g.release(0.0) == [add_base("C-RS1"), delivered, add_base("C-RS2")]
     g.push([sync(1.0)], now=0.1)
     assert g.release(0.1) == []
-    assert g.release(0.2) == [add_base("C-RS2")]  # events before syncs, a gap apart
+    assert g.release(0.2) == [available]  # the same station: another cycle
     assert g.release(0.3) == [] and g.release(0.4) == [sync(1.0)]
 
 
