@@ -133,17 +133,12 @@ def _other_port_base(taken: int) -> int:
     raise RuntimeError("no second free port base")
 
 
-async def test_a_match_against_an_external_referee_box_uses_only_what_a_real_one_offers(
-    tmp_path: Path,
-) -> None:
-    """``rcll match --refbox`` against our emulator in a real refbox's role (its own process,
-    port base and channels, its own clock until the simulator's sync comes; ``--behave
-    real-2016-1``: no echo, no pushed MachineInfo, rule cycles, GameState per wall second,
-    verdicts only in EXPLORATION): the runner starts no emulator, names the team over TCP, and
-    builds the summary from what it saw there. Paced at 3x, exploration and a short production:
-    checks are on what does not depend on load, plus the equality of the observed summary with
-    the report this emulator writes (the same game seen twice, the verdicts as they stood when
-    EXPLORATION ended)."""
+async def _match_against_emulator(
+    tmp_path: Path, host: str, emulator_args: list[str], match_args: list[str]
+) -> tuple[Ports, Path, int | None, str, str, float]:
+    """Our emulator as an external referee box (its own process and port base, peers on
+    ``host``, ``--behave real-2016-1``) and ``rcll match --refbox`` against it; returns the
+    emulator's ports, its folder, the runner's exit code, stdout, stderr and wall time."""
     refbox_base = free_port_base()
     p = Ports.offset(refbox_base)
     refbox_dir = tmp_path / "refbox"
@@ -151,14 +146,11 @@ async def test_a_match_against_an_external_referee_box_uses_only_what_a_real_one
     emulator = subprocess.Popen(
         [sys.executable, "-m", "refbox_emulator", "--tcp-port", str(p.refbox_tcp),
          "--public", f"{p.public[0]}/{p.public[1]}", "--cyan", f"{p.cyan[0]}/{p.cyan[1]}",
-         "--magenta", f"{p.magenta[0]}/{p.magenta[1]}", "--host", "127.255.255.255",
-         "--behave", "real-2016-1", "--machines", "simulator",
-         "--seed", "1", "--team-key", "Carologistics=randomkey",
-         "--report", str(refbox_dir / "report.json"),
-         "--log-file", str(refbox_dir / "refbox.log.jsonl")],
+         "--magenta", f"{p.magenta[0]}/{p.magenta[1]}", "--host", host,
+         "--behave", "real-2016-1", "--machines", "simulator", "--seed", "1",
+         "--log-file", str(refbox_dir / "refbox.log.jsonl"), *emulator_args],
         stdout=(refbox_dir / "refbox.out").open("wb"), stderr=subprocess.STDOUT,
     )  # fmt: skip
-    run = tmp_path / "match"
     try:
         deadline = time.monotonic() + 30 * UNIT
         log = refbox_dir / "refbox.log.jsonl"
@@ -173,10 +165,8 @@ async def test_a_match_against_an_external_referee_box_uses_only_what_a_real_one
              "--refbox-cyan", f"{p.cyan[0]}/{p.cyan[1]}",
              "--refbox-magenta", f"{p.magenta[0]}/{p.magenta[1]}",
              "--port-base", str(_other_port_base(refbox_base)),
-             "--teams", "1", "--robots", "3", "--seed", "1", "--speed", "3",
-             "--phases", "exploration,production", "--exploration-time", "45",
-             "--production-time", "30",
-             "--startup-timeout", str(60 * UNIT), "--run-dir", str(run),
+             "--teams", "1", "--robots", "3", "--seed", "1",
+             "--startup-timeout", str(60 * UNIT), *match_args,
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT,
         )  # fmt: skip
         out, err = (x.decode() for x in await asyncio.wait_for(runner.communicate(), 300 * UNIT))
@@ -184,8 +174,31 @@ async def test_a_match_against_an_external_referee_box_uses_only_what_a_real_one
     finally:
         emulator.send_signal(signal.SIGINT)
         emulator.wait(30 * UNIT)
+    return p, refbox_dir, runner.returncode, out, err, wall
+
+
+async def test_a_match_against_an_external_referee_box_uses_only_what_a_real_one_offers(
+    tmp_path: Path,
+) -> None:
+    """``rcll match --refbox`` against our emulator in a real refbox's role (its own process,
+    port base and channels, its own clock until the simulator's sync comes; ``--behave
+    real-2016-1``: no echo, no pushed MachineInfo, rule cycles, GameState per wall second,
+    verdicts only in EXPLORATION): the runner starts no emulator, names the team over TCP, and
+    builds the summary from what it saw there. Paced at 3x, exploration and a short production:
+    checks are on what does not depend on load, plus the equality of the observed summary with
+    the report this emulator writes (the same game seen twice, the verdicts as they stood when
+    EXPLORATION ended)."""
+    run = tmp_path / "match"
+    p, refbox_dir, code, out, err, wall = await _match_against_emulator(
+        tmp_path,
+        "127.255.255.255",
+        ["--team-key", "Carologistics=randomkey",
+         "--report", str(tmp_path / "refbox" / "report.json")],
+        ["--speed", "3", "--phases", "exploration,production", "--exploration-time", "45",
+         "--production-time", "30", "--run-dir", str(run)],
+    )  # fmt: skip
     print(out[-3000:], err[-3000:], f"wall {wall:.1f} s", sep="\n")
-    assert runner.returncode == 0, err[-2000:]
+    assert code == 0, err[-2000:]
     summary = json.loads((run / "summary.json").read_text())
     report = json.loads((refbox_dir / "report.json").read_text())
     assert summary["played"] and summary["source"] == "referee box TCP"
@@ -221,41 +234,13 @@ async def test_a_team_deaf_to_a_unicast_referee_box_fails_the_match_with_the_cau
     bound to a channel's port gets a unicast datagram (the agents', bound after the
     teamserver's), so the teamserver is deaf. The runner ends the match with exit 1 and says so
     instead of playing a game of zeros."""
-    refbox_base = free_port_base()
-    p = Ports.offset(refbox_base)
-    refbox_dir = tmp_path / "refbox"
-    refbox_dir.mkdir()
-    emulator = subprocess.Popen(
-        [sys.executable, "-m", "refbox_emulator", "--tcp-port", str(p.refbox_tcp),
-         "--public", f"{p.public[0]}/{p.public[1]}", "--cyan", f"{p.cyan[0]}/{p.cyan[1]}",
-         "--magenta", f"{p.magenta[0]}/{p.magenta[1]}", "--host", "127.0.0.1",
-         "--behave", "real-2016-1", "--machines", "simulator", "--seed", "1",
-         "--log-file", str(refbox_dir / "refbox.log.jsonl")],
-        stdout=(refbox_dir / "refbox.out").open("wb"), stderr=subprocess.STDOUT,
+    _, _, code, out, err, _ = await _match_against_emulator(
+        tmp_path,
+        "127.0.0.1",
+        [],
+        ["--refbox-udp-host", "127.0.0.1", "--lockstep", "--phases", "exploration",
+         "--exploration-time", "60", "--run-dir", str(tmp_path / "match")],
     )  # fmt: skip
-    try:
-        deadline = time.monotonic() + 30 * UNIT
-        log = refbox_dir / "refbox.log.jsonl"
-        while not (log.exists() and "refbox started" in log.read_text()):
-            assert emulator.poll() is None and time.monotonic() < deadline, "emulator down"
-            await asyncio.sleep(0.1)
-        runner = await asyncio.create_subprocess_exec(
-            sys.executable, "-m", "match_runner", "match",
-             "--refbox", f"127.0.0.1:{p.refbox_tcp}",
-             "--refbox-public", f"{p.public[0]}/{p.public[1]}",
-             "--refbox-cyan", f"{p.cyan[0]}/{p.cyan[1]}",
-             "--refbox-magenta", f"{p.magenta[0]}/{p.magenta[1]}",
-             "--refbox-udp-host", "127.0.0.1",
-             "--port-base", str(_other_port_base(refbox_base)),
-             "--teams", "1", "--robots", "3", "--seed", "1", "--lockstep",
-             "--phases", "exploration", "--exploration-time", "60",
-             "--startup-timeout", str(60 * UNIT), "--run-dir", str(tmp_path / "match"),
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT,
-        )  # fmt: skip
-        out, err = (x.decode() for x in await asyncio.wait_for(runner.communicate(), 300 * UNIT))
-    finally:
-        emulator.send_signal(signal.SIGINT)
-        emulator.wait(30 * UNIT)
     print(out[-1500:], err[-1500:], sep="\n")
-    assert runner.returncode == 1, err[-2000:]
+    assert code == 1, err[-2000:]
     assert "hears" in err and "unicast" in err and "Carologistics (cyan)" in err
