@@ -23,8 +23,7 @@ _AWARD = re.compile(
     r"\((?P<phase>[A-Z_]+) @ (?P<time>[-\d.e]+)\)\s*$"
 )
 _MACHINE_MESSAGE = re.compile(
-    r"^(?P<clock>\d\d):(?P<min>\d\d):(?P<sec>[\d.]+) .*(?P<message>Add base to machine "
-    r"(?P<machine>\S+)|Received state \S+ for machine (?P<of>\S+))"
+    r"(?P<message>Add base to machine (?P<machine>\S+)|Received state \S+ for machine (?P<of>\S+))"
 )
 _CLOCK = re.compile(r"^(?P<h>\d\d):(?P<m>\d\d):(?P<s>\d\d(?:\.\d+)?) ")
 _BROKEN = re.compile(r"Machine (?P<machine>[CM]-[A-Z]+\d?) broken: (?P<reason>.*)$")
@@ -34,8 +33,8 @@ _EXPLORED = re.compile(
 TEAM_OF_LETTER = {"C": "CYAN", "M": "MAGENTA"}
 REFIRE_WINDOW = 0.1
 """Wall seconds: the same "Add base" or "Received state" line of one machine twice within
-this came from one message (the
-refbox's rule cycle is 40 ms; a robot takes seconds between two bases)."""
+this came from one message (the refbox's rule cycle is 40 ms; a robot takes seconds between two
+bases)."""
 
 
 @dataclass(slots=True)
@@ -72,12 +71,11 @@ def tally(lines: Iterable[str]) -> RefboxTally:
         if (stamp := _CLOCK.match(line)) is not None:
             clock = int(stamp["h"]) * 3600 + int(stamp["m"]) * 60 + float(stamp["s"])
         if (said := _MACHINE_MESSAGE.search(line)) is not None:
-            at = int(said["clock"]) * 3600 + int(said["min"]) * 60 + float(said["sec"])
             machine, message = said["machine"] or said["of"], said["message"]
-            if message in last and abs(at - last[message]) < REFIRE_WINDOW:
+            if message in last and abs(clock - last[message]) < REFIRE_WINDOW:
                 result.team(TEAM_OF_LETTER.get(machine[0], "?")).repeated += 1
-                repeated_at[machine] = at
-            last[message] = at
+                repeated_at[machine] = clock
+            last[message] = clock
         elif (award := _AWARD.search(line)) is not None:
             team = result.team(award["team"])
             points, reason, phase = int(award["points"]), award["reason"], award["phase"]
