@@ -259,11 +259,13 @@ class Match:
                 log.poll()
             if running_since is None and view.state == "RUNNING" and view.phase in TIMED:
                 running_since = time.monotonic()
+            over = view.phase == "POST_GAME"
             if (
                 not heard
                 and running_since is not None
                 and view.game_time >= HEARING_GAME_TIME
-                and time.monotonic() - running_since >= HEARING_WALL_TIME
+                # a fast lockstep game can end before the wall time has passed: check then
+                and (over or time.monotonic() - running_since >= HEARING_WALL_TIME)
             ):
                 heard = True
                 reason = deafness(self.settings, {c: t.activity for c, t in self.team_logs.items()})
