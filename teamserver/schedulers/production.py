@@ -275,6 +275,7 @@ class ProductionScheduler:
     def next_task(self, robot: int, now: float) -> Decision | None:
         now -= self.epoch  # production game time, the time of the order windows
         self._drop_unreachable()
+        self._note_retrieved_caps()
         chore = self._chore(robot)
         if chore is not None or robot in self.strays or robot in self.stuck:
             return chore  # a robot with a stray workpiece in its gripper can do nothing else
@@ -422,6 +423,26 @@ class ProductionScheduler:
                         self.strays.setdefault(product.holder, 0)
                     self._abandon(product)
                     break
+
+    def _note_retrieved_caps(self) -> None:
+        """A cap step whose task failed after the carrier went in (the robot gave up waiting
+        while the cap station was DOWN, or its view lagged) is done all the same once the
+        station shows our RETRIEVE_CAP processed: the cap is on the shelf, the carrier at the
+        output. Left PENDING, the step would wait for an IDLE the station never reaches with
+        the carrier at its output, and the product with it."""
+        consumed = (MachineState.PROCESSING, MachineState.PROCESSED, READY)
+        for product in self.products:
+            for step in product.steps.values():
+                if step.state is not StepState.PENDING or step.spec.kind is not TaskKind.PREPARE_CAP:
+                    continue
+                cs = step.spec.machine
+                ours = any(self.prepared.get(p.machine) == p for p in step.prepares)
+                if ours and step.tries > 0 and self.state_of(cs) in consumed:
+                    step.state = StepState.DONE
+                    for p in step.prepares:
+                        self.prepared.pop(p.machine, None)
+                    self.loaded_caps.add(cs)
+                    self.carriers.add(cs)
 
     def _start(self, product: Product, step: Step, robot: int, reason: str) -> Decision:
         step.state = StepState.RUNNING

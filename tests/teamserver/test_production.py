@@ -358,3 +358,37 @@ def test_the_base_and_delivery_stations_are_never_given_up_and_bs_clearing_is_bo
             text = "the machine in front is not C-BS"
             _finish(s, d, False, reason=FailureReason.ALIGNMENT_FAILED, text=text)
     assert len(chores) == 3  # then left alone: no chore every few seconds all game
+
+
+def test_a_cap_step_given_up_while_the_station_was_down_counts_once_the_carrier_is_out() -> None:
+    """Seen against the real refbox: C-CS2 went DOWN while it retrieved the cap, the robot gave
+    up waiting (MACHINE_NOT_READY), the station came up READY-AT-OUTPUT with the carrier and
+    stayed so; the cap step waited for an IDLE that never came and the team built nothing for
+    the rest of the game."""
+    from teamserver.tasks import FailureReason
+
+    view = f16_view(ORDER1)
+    s = ProductionScheduler(view, max_products=1)
+    decisions = [s.next_task(r, 0.0) for r in (1, 2)]
+    cap = next(d for d in decisions if d is not None and d.key.endswith("-cap"))
+    base = next(d for d in decisions if d is not None and d.key.endswith("-base"))
+    _finish(s, base, True)
+    view.machines["C-CS1"].state = MachineState.DOWN
+    _finish(s, cap, False, reason=FailureReason.MACHINE_NOT_READY, holding=False)
+    assert s.next_task(1, 10.0) is None  # the station is DOWN: nothing to do there yet
+    view.machines["C-CS1"].state = MachineState.READY_AT_OUTPUT  # the cap went in after all
+    d = s.next_task(1, 20.0)
+    assert d is not None and d.key.endswith("-carrier") and d.spec.kind is TaskKind.DISPOSE
+    assert "C-CS1" in s.loaded_caps
+    s.task_done(d, TaskResult(0, 1, True), 20.0)
+    view.machines["C-CS1"].state = MachineState.IDLE
+    d = s.next_task(base.robot or 2, 30.0)
+    assert d is not None and d.key.endswith("-capping")
+
+
+def test_a_station_ready_by_someone_elses_prepare_does_not_count_as_our_cap() -> None:
+    view = f16_view(ORDER1)
+    s = ProductionScheduler(view, max_products=1)
+    view.machines["C-CS1"].state = MachineState.READY_AT_OUTPUT  # before we sent anything
+    s.next_task(1, 0.0)
+    assert "C-CS1" not in s.loaded_caps
