@@ -433,7 +433,10 @@ class ProductionScheduler:
         consumed = (MachineState.PROCESSING, MachineState.PROCESSED, READY)
         for product in self.products:
             for step in product.steps.values():
-                if step.state is not StepState.PENDING or step.spec.kind is not TaskKind.PREPARE_CAP:
+                if (
+                    step.state is not StepState.PENDING
+                    or step.spec.kind is not TaskKind.PREPARE_CAP
+                ):
                     continue
                 cs = step.spec.machine
                 ours = any(self.prepared.get(p.machine) == p for p in step.prepares)
