@@ -33,11 +33,20 @@ a ring station's slide (DISPOSE); a workpiece an abandoned product left in a rin
 station is taken from its output and put on a slide too, so that the station is free again.
 Carriers and stray workpieces go to the slide with the fewest bases (a slide breaks its station
 above ``slide_capacity``; each base fed scores 2).
+
+Slides: the team channel does not say how many bases a slide holds (the 2016 refbox sends that
+count to TCP clients only), so the scheduler counts its own: a base put on a slide is one more,
+a mounted ring takes its cost, a ring station seen BROKEN holds none (the refbox voids them).
+No feed goes onto a slide whose count and running puts reach ``slide_capacity``; a feed for a
+ring whose slide is already full is not needed and counts as done; a carrier bound for a full
+slide goes to the other one if it has room (else it goes on: the station breaks and its slide is
+emptied, which frees the cap station; waiting could stall every product). A ring is mounted only
+on a slide that holds its cost; one that lost its bases (a break) gets its feeds again.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import count
 
 from field_model import MACHINE_NAMES, MachineState
@@ -45,7 +54,9 @@ from teamserver.machines import Prepare
 from teamserver.referee_view import Order, RefereeView
 from teamserver.schedulers.base import Decision, ReportEntry
 from teamserver.schedulers.product_graph import (
+    OUTPUT_SIDE,
     READY,
+    RED_BASE,
     Product,
     Step,
     StepState,
@@ -53,6 +64,15 @@ from teamserver.schedulers.product_graph import (
     product_steps,
 )
 from teamserver.tasks import FailureReason, MachinePoint, TaskKind, TaskResult, TaskSpec
+
+
+def put_target(step: Step) -> str:
+    """The slide a step puts a base on ("" for a step that puts none)."""
+    if step.spec.kind is TaskKind.FEED_SLIDE:
+        return step.spec.machine
+    if step.spec.kind is TaskKind.DISPOSE:
+        return step.spec.source
+    return ""
 
 
 @dataclass(frozen=True)
@@ -133,14 +153,40 @@ class ProductionScheduler:
     def slide(self, avoid: str = "") -> str:
         """The ring station slide with the fewest bases of ours (a reachable one if any)."""
         names = [self.machine(short) for short in ("RS1", "RS2")]
-        names.sort(key=lambda n: (not self.reachable(n), n == avoid, self.slide_loads.get(n, 0)))
+        names.sort(key=lambda n: (not self.reachable(n), n == avoid, self.slide_load(n)))
         return names[0]
+
+    def slide_load(self, slide: str) -> int:
+        """Bases on ``slide`` by our count, plus those running tasks are putting there."""
+        return self.slide_loads.get(slide, 0) + sum(
+            1 for target in self._running_puts() if target == slide
+        )
+
+    def slide_full(self, slide: str) -> bool:
+        return self.slide_load(slide) >= self.slide_capacity
 
     def slide_has_room(self) -> bool:
         return any(
-            self.reachable(n) and self.slide_loads.get(n, 0) < self.slide_capacity
+            self.reachable(n) and not self.slide_full(n)
             for n in (self.machine("RS1"), self.machine("RS2"))
         )
+
+    def _running_puts(self) -> list[str]:
+        """The slide each running task that puts a base on a slide puts it on."""
+        puts = [c.slide for c in self.chores.values()]
+        for product in self.products:
+            for step in product.steps.values():
+                if step.state is StepState.RUNNING and (target := put_target(step)):
+                    puts.append(target)
+        return puts
+
+    def _void_broken_slides(self) -> None:
+        """A ring station seen BROKEN loses the bases on its slide (2016 refbox: on recovery
+        ``bases-used`` becomes ``bases-added``)."""
+        for short in ("RS1", "RS2"):
+            name = self.machine(short)
+            if self.state_of(name) is MachineState.BROKEN:
+                self.slide_loads[name] = 0
 
     def ring_station(self, color: int) -> str | None:
         for short in ("RS1", "RS2"):
@@ -244,6 +290,12 @@ class ProductionScheduler:
             return False
         if any(product.steps[k].state is not StepState.DONE for k in step.after):
             return False
+        if step.spec.kind is TaskKind.FEED_SLIDE and self.slide_full(step.spec.machine):
+            return False
+        if step.spec.kind is TaskKind.MOUNT_RING:
+            cost = self.view.ring_costs.get(step.spec.color or 0, 0)
+            if self.slide_loads.get(step.spec.machine, 0) < cost:
+                return False
         if not all(self.usable(p.machine) for p in step.prepares) or not self.usable(
             step.spec.machine
         ):
@@ -276,6 +328,8 @@ class ProductionScheduler:
         now -= self.epoch  # production game time, the time of the order windows
         self._drop_unreachable()
         self._note_retrieved_caps()
+        self._void_broken_slides()
+        self._settle_slides()
         chore = self._chore(robot)
         if chore is not None or robot in self.strays or robot in self.stuck:
             return chore  # a robot with a stray workpiece in its gripper can do nothing else
@@ -327,9 +381,11 @@ class ProductionScheduler:
             and not self._wanted(left)
         ):
             # a base dispensed for a step no product will take: onto a slide with it
+            slide = self.slide()
+            if self.slide_full(slide):
+                return None  # no room on any slide: the base waits at the output
             self.bs_clearings += 1
             key = f"chore-{bs}-{next(self._numbers)}"
-            slide = self.slide()
             self.chores[key] = Chore(robot, bs, slide)
             spec = TaskSpec(
                 TaskKind.FEED_SLIDE, machine=slide, source=bs, point=MachinePoint.OUTPUT,
@@ -339,8 +395,10 @@ class ProductionScheduler:
         for station in sorted(self.orphans - taken):
             if not self.usable(station) or self.state_of(station) is not READY:
                 continue
-            key = f"chore-{station}-{next(self._numbers)}"
             slide = self.slide(avoid=station)
+            if self.slide_full(slide):
+                continue
+            key = f"chore-{station}-{next(self._numbers)}"
             self.chores[key] = Chore(robot, station, slide)
             spec = TaskSpec(TaskKind.DISPOSE, machine=station, source=slide)
             return Decision(spec, f"clear the output of {station}", key=key, robot=robot)
@@ -352,19 +410,21 @@ class ProductionScheduler:
         tries = self.strays[robot]
         ds = self.machine("DS")
         prepares: tuple[Prepare, ...] = ()
-        if tries <= self.retries:
-            target = self.slide()
+        target = self.slide()
+        if tries <= self.retries and not self.slide_full(target):
             spec = TaskSpec(TaskKind.DISPOSE, machine=target, source=target)
-        elif tries == self.retries + 1:
+            self.strays[robot] = tries + 1
+        elif tries <= self.retries + 1:  # tried, or both slides are full
             if ds in self.busy_machines() or self.state_of(ds) not in (MachineState.IDLE, None):
                 return None  # wait for the delivery station
             target = ds
             spec = TaskSpec(TaskKind.DELIVER, machine=ds, point=MachinePoint.INPUT, gate=0)
             prepares = (Prepare(ds, ds_gate=0),)
+            tries = self.retries + 1
+            self.strays[robot] = tries + 1
         else:
             self.stuck.add(robot)
             return None
-        self.strays[robot] = tries + 1
         key = f"chore-r{robot}-{tries + 1}"
         self.chores[key] = Chore(robot, "", target)
         why = f"put a stray workpiece {'into' if target == ds else 'on the slide of'} {target}"
@@ -423,6 +483,47 @@ class ProductionScheduler:
                         self.strays.setdefault(product.holder, 0)
                     self._abandon(product)
                     break
+
+    def _settle_slides(self) -> None:
+        """Feeds against the slide's count: a pending feed at a full slide is not needed (a
+        full slide holds more than any ring costs); a pending carrier bound for a full slide
+        goes to the other one if it has room; a ring whose slide lost its bases (a break)
+        gets as many feeds again as it is short."""
+        for product in self.products:
+            for step in list(product.steps.values()):
+                if step.state is not StepState.PENDING:
+                    continue
+                target = put_target(step)
+                if (
+                    step.spec.kind is TaskKind.FEED_SLIDE
+                    and self.slide_loads.get(target, 0) >= self.slide_capacity
+                ):
+                    step.state = StepState.DONE  # a full slide holds enough for any ring
+                elif step.spec.kind is TaskKind.DISPOSE and target and self.slide_full(target):
+                    other = self.slide(avoid=target)
+                    if other != target and not self.slide_full(other):
+                        step.spec = replace(step.spec, source=other)
+                elif step.spec.kind is TaskKind.MOUNT_RING:
+                    self._refeed(product, step)
+
+    def _refeed(self, product: Product, ring: Step) -> None:
+        """Feeds again for a ring whose slide holds less than its cost and gets nothing."""
+        rs = ring.spec.machine
+        cost = self.view.ring_costs.get(ring.spec.color or 0, 0)
+        short = cost - self.slide_load(rs)
+        feeds = [product.steps[k] for k in ring.after if put_target(product.steps[k]) == rs]
+        if short <= 0 or any(f.state is not StepState.DONE for f in feeds):
+            return  # enough, or feeds still to come
+        for n in range(short):
+            key = f"{ring.key}-refeed-{len(product.steps)}-{n}"
+            spec = TaskSpec(
+                TaskKind.FEED_SLIDE, machine=rs, source=self.machine("BS"),
+                point=MachinePoint.OUTPUT, color=RED_BASE,
+            )  # fmt: skip
+            bs = self.machine("BS")
+            prepares = (Prepare(bs, bs_side=OUTPUT_SIDE, bs_color=RED_BASE),)
+            product.steps[key] = Step(key, spec, prepares)
+            ring.after = (*ring.after, key)
 
     def _note_retrieved_caps(self) -> None:
         """A cap step whose task failed after the carrier went in (the robot gave up waiting

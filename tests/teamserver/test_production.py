@@ -392,3 +392,66 @@ def test_a_station_ready_by_someone_elses_prepare_does_not_count_as_our_cap() ->
     view.machines["C-CS1"].state = MachineState.READY_AT_OUTPUT  # before we sent anything
     s.next_task(1, 0.0)
     assert "C-CS1" not in s.loaded_caps
+
+
+BLUE_ORDER = Order(7, 1, BLACK_BASE, (BLUE,), CAP_GREY, 1, 0, 0.0, 900.0, 2)  # BLUE costs 2
+
+
+def test_a_slide_that_is_full_gets_no_feed_and_its_bases_pay_the_ring() -> None:
+    """Seen against the real refbox: a fourth base on M-RS2 ("too many additional bases
+    loaded") while a prepared ring waited for its workpiece; the refbox then voided the bases
+    and the ring broke the station again ("insufficient bases (0 < 2)")."""
+    s = ProductionScheduler(f16_view(BLUE_ORDER))
+    s.slide_loads["C-RS1"] = 3  # e.g. carriers and stray workpieces of earlier products
+    log = run(s, 3, 0.0)
+    steps = [step for _r, step in log]
+    assert "ring-1" in steps and not any(step.startswith("feed") for step in steps)
+    assert s.slide_loads["C-RS1"] == 1  # the ring took its 2 bases from the full slide
+    assert s.slide_loads.get("C-RS2", 0) == 1  # the carrier went to the slide with room
+
+
+def test_bases_on_their_way_count_and_a_carrier_goes_to_the_slide_with_room() -> None:
+    view = f16_view(BLUE_ORDER)
+    s = ProductionScheduler(view, max_products=1)
+    s.slide_loads["C-RS1"] = 2
+    decisions = {d.key.split("-", 2)[2]: d for r in (1, 2) if (d := s.next_task(r, 0.0))}
+    assert set(decisions) == {"cap", "base"}
+    s.task_done(decisions["base"], TaskResult(0, decisions["base"].robot or 2, True), 0.0)
+    feed = s.next_task(3, 0.0)
+    assert feed is not None and feed.key.endswith("-feed-1-1")
+    assert s.slide_full("C-RS1") and s.slide_load("C-RS1") == 3
+    s.task_done(decisions["cap"], TaskResult(0, decisions["cap"].robot or 1, True), 0.0)
+    carrier = s.next_task(1, 10.0)
+    assert carrier is not None and carrier.key.endswith("-carrier")
+    assert carrier.spec.source == "C-RS2"  # not a fourth base on RS1
+
+
+def test_a_slide_emptied_by_a_break_is_fed_again_before_the_ring() -> None:
+    view = f16_view(BLUE_ORDER)
+    s = ProductionScheduler(view, max_products=1)
+    ring = None
+    for _ in range(20):
+        for robot in (1, 2, 3):
+            d = s.next_task(robot, 0.0)
+            if d is None:
+                continue
+            if d.spec.kind is TaskKind.MOUNT_RING:
+                ring = d
+                break
+            s.task_done(d, TaskResult(0, d.robot or robot, True), 0.0)
+        if ring is not None:
+            break
+    assert ring is not None and s.slide_loads["C-RS1"] == 2
+    s.task_done(ring, TaskResult(0, ring.robot or 1, False, holding=True), 0.0)  # try again
+    view.machines["C-RS1"].state = MachineState.BROKEN  # a break voids the slide
+    assert s.next_task(3, 0.0) is None or s.slide_loads["C-RS1"] == 0
+    view.machines["C-RS1"].state = MachineState.IDLE
+    kinds = []
+    for _ in range(10):
+        for robot in (1, 2, 3):
+            d = s.next_task(robot, 0.0)
+            if d is not None:
+                kinds.append((d.spec.kind, d.spec.machine))
+                s.task_done(d, TaskResult(0, d.robot or robot, True), 0.0)
+    assert kinds[:2] == [(TaskKind.FEED_SLIDE, "C-RS1")] * 2
+    assert (TaskKind.MOUNT_RING, "C-RS1") in kinds
