@@ -30,7 +30,10 @@ robot says it still holds the workpiece, else the product is abandoned. A machin
 stand in any orientation, a side facing a wall or corner); products that need it are abandoned
 and no order that needs it is chosen. A robot left holding a workpiece of no product puts it on
 a ring station's slide (DISPOSE); a workpiece an abandoned product left in a ring or cap
-station is taken from its output and put on a slide too, so that the station is free again.
+station is taken from its output and put on a slide too, so that the station is free again. A
+carrier step tried before whose cap station shows IDLE is done: the carrier left the output
+(taken and lost), and a cap step given up while its station was DOWN is done once the station
+shows our RETRIEVE_CAP processed.
 Carriers and stray workpieces go to the slide with the fewest bases (a slide breaks its station
 above ``slide_capacity``; each base fed scores 2).
 
@@ -505,6 +508,8 @@ class ProductionScheduler:
                         step.spec = replace(step.spec, source=other)
                 elif step.spec.kind is TaskKind.MOUNT_RING:
                     self._refeed(product, step)
+                if step.state is StepState.PENDING:
+                    self._carrier_gone(step)
 
     def _refeed(self, product: Product, ring: Step) -> None:
         """Feeds again for a ring whose slide holds less than its cost and gets nothing."""
@@ -524,6 +529,21 @@ class ProductionScheduler:
             prepares = (Prepare(bs, bs_side=OUTPUT_SIDE, bs_color=RED_BASE),)
             product.steps[key] = Step(key, spec, prepares)
             ring.after = (*ring.after, key)
+
+    def _carrier_gone(self, step: Step) -> bool:
+        """A carrier step tried before whose cap station is IDLE: the carrier left the output
+        (a robot took it and lost it) and there is nothing to take. Retried, the step would
+        fail for ever, and every later product at that cap station with it."""
+        cs = step.spec.machine
+        is_carrier = step.spec.kind is TaskKind.DISPOSE and cs in self.cap_stations()
+        if not is_carrier or step.tries == 0 or self.state_of(cs) is not MachineState.IDLE:
+            return False
+        step.state = StepState.DONE
+        self.carriers.discard(cs)
+        return True
+
+    def cap_stations(self) -> tuple[str, ...]:
+        return tuple(self.machine(short) for short in sorted(self.cap_colors))
 
     def _note_retrieved_caps(self) -> None:
         """A cap step whose task failed after the carrier went in (the robot gave up waiting
@@ -629,6 +649,8 @@ class ProductionScheduler:
                 step.state = StepState.DONE  # the carrier is off the output: the robot has it
                 self.carriers.discard(step.spec.machine)
                 return
+        if self._carrier_gone(step):
+            return
         if step.key.endswith("-base"):
             if holding or not retry:
                 self._abandon(product)

@@ -455,3 +455,41 @@ def test_a_slide_emptied_by_a_break_is_fed_again_before_the_ring() -> None:
                 s.task_done(d, TaskResult(0, d.robot or robot, True), 0.0)
     assert kinds[:2] == [(TaskKind.FEED_SLIDE, "C-RS1")] * 2
     assert (TaskKind.MOUNT_RING, "C-RS1") in kinds
+
+
+def test_a_carrier_taken_and_lost_does_not_block_the_cap_station_for_ever() -> None:
+    """Seen against the real refbox (paced, seed 2): the robot took the carrier off M-CS1
+    (RETRIEVED), lost it, and every later try and every later product at M-CS1 failed with
+    MACHINE_NOT_READY at an empty output: magenta delivered nothing in 900 s."""
+    from teamserver.tasks import FailureReason
+
+    view = f16_view(ORDER1)
+    s = ProductionScheduler(view, max_products=1)
+    cap = s.next_task(1, 0.0)
+    assert cap is not None and cap.key.endswith("-cap")
+    s.task_done(cap, TaskResult(0, 1, True), 0.0)
+    view.machines["C-CS1"].state = MachineState.READY_AT_OUTPUT
+    carrier = s.next_task(1, 10.0)
+    assert carrier is not None and carrier.key.endswith("-carrier")
+    view.machines["C-CS1"].state = MachineState.IDLE  # taken off the output, then it fell
+    _finish(s, carrier, False, reason=FailureReason.FAILURE_UNSPECIFIED, holding=False)
+    assert "C-CS1" not in s.carriers
+    decisions = [d for r in (1, 2) if (d := s.next_task(r, 20.0)) is not None]
+    assert not any(d.key.endswith("-carrier") for d in decisions)
+    assert any(d.key.endswith("-base") for d in decisions)
+
+
+def test_a_carrier_still_at_the_output_is_tried_again() -> None:
+    from teamserver.tasks import FailureReason
+
+    view = f16_view(ORDER1)
+    s = ProductionScheduler(view, max_products=1)
+    cap = s.next_task(1, 0.0)
+    assert cap is not None
+    s.task_done(cap, TaskResult(0, 1, True), 0.0)
+    view.machines["C-CS1"].state = MachineState.READY_AT_OUTPUT
+    carrier = s.next_task(1, 10.0)
+    assert carrier is not None
+    _finish(s, carrier, False, reason=FailureReason.NAVIGATION_FAILED, holding=False)
+    again = s.next_task(1, 20.0)
+    assert again is not None and again.key == carrier.key and "C-CS1" in s.carriers
