@@ -260,9 +260,12 @@ def machine_info_full(
             type=m.type.value,
             state=m.state.value if in_production else "",
             team_color=int(m.team),
-            loaded_with=m.loaded if m.type is MachineType.RS else 0,
             ring_colors=[int(r) for r in m.ring_colors],
         )
+        if m.type is MachineType.RS:  # the 2016 refbox: bases on the slide, RS and CS only
+            entry.loaded_with = m.loaded
+        elif m.type is MachineType.CS:  # ... and 1 while a CS holds a retrieved cap
+            entry.loaded_with = 1 if m.holds_cap else 0
         if with_zones:
             entry.zone = _zone(m.zone)
         _lights(entry.lights, m.lights)

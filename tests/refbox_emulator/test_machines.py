@@ -324,3 +324,21 @@ def test_a_machine_prepared_just_before_its_down_time_is_steady_green_after_it()
     m.tick(100.0, fx)
     m.tick(101.0, fx)
     assert (m.state, m.lights) == (S.PREPARED, GREEN_ON)
+
+
+def test_tcp_machine_info_counts_slide_bases_and_a_retrieved_cap_like_the_2016_refbox() -> None:
+    """net.clp's net-create-Machine for TCP clients: ``loaded_with`` is bases-added minus
+    bases-used on an RS, 1 or 0 for a CS by cs-retrieved, and not set for the others."""
+    from refbox_emulator.messages import machine_info_full
+
+    ring, fx = rs(), MachineEffects()
+    ring.add_base(1.0, fx)
+    ring.add_base(2.0, fx)
+    cs = Machine("C-CS1", Team.CYAN, MachineType.CS, 24)
+    cs.holds_cap = True
+    bs = Machine("C-BS", Team.CYAN, MachineType.BS, 9)
+    msg = machine_info_full([ring, cs, bs], True, None, {}, 0.0)
+    by_name = {m.name: m for m in msg.machines}
+    assert by_name[ring.name].loaded_with == 2
+    assert by_name["C-CS1"].HasField("loaded_with") and by_name["C-CS1"].loaded_with == 1
+    assert not by_name["C-BS"].HasField("loaded_with")
