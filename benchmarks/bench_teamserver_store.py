@@ -19,6 +19,7 @@ from pathlib import Path
 from sqlalchemy.dialects import sqlite
 
 from field_model import MACHINE_NAMES
+from teamserver.events import ObservationAccepted
 from teamserver.knowledge import MachineSighting
 from teamserver.store import models as m
 from teamserver.store.store import Store
@@ -30,20 +31,17 @@ async def ingest(url: str, n: int) -> tuple[float, int]:
     await store.begin_match("bench", 0, "bench", "exploration", {})
     rng = random.Random(1)
     acked = 0
-
-    def ack() -> None:
-        nonlocal acked
-        acked += 1
-
     start = time.perf_counter()
     for i in range(n):
         sighting = MachineSighting(
             1 + i % 3, rng.randint(1, 24), rng.choice(MACHINE_NAMES), 0.9, i * 0.01
         )
-        store.record_sighting(i + 1, i + 1, sighting, on_commit=ack)
+        store.record(ObservationAccepted(i + 1, i + 1, sighting))
         if i % 500 == 499:
             await asyncio.sleep(0)  # robots' messages arrive over time; let the writer run
+            acked += len(store.settled())
     await store.flush()
+    acked += len(store.settled())
     elapsed = time.perf_counter() - start
     batches = store.writer.stats.batches
     await store.close()

@@ -2,9 +2,10 @@
 
 :class:`TeamCore` is fed what the referee box and the robots send (already parsed) together with
 the current time, and :meth:`TeamCore.tick` returns what to send: tasks, cancels and acks to
-robots, MachineReport and PrepareMachine to the referee box. The store is given every row as it
-happens (its calls only queue; see :mod:`teamserver.store.writer`); acknowledgements to robots
-are produced only once the store has committed what they acknowledge.
+robots, MachineReport and PrepareMachine to the referee box. What happens is told to a
+:class:`~teamserver.events.MatchRecord` as domain events (:mod:`teamserver.events`; the store
+turns them into rows); acknowledgements to robots are produced only once the record reports
+what they acknowledge durable (:meth:`~teamserver.events.MatchRecord.settled`).
 
 Phases: in EXPLORATION the configured exploration scheduler (Algorithm 4 or the random baseline)
 plays, in PRODUCTION the production scheduler; outside those, and while the game is not running,
@@ -17,13 +18,14 @@ import random
 import time
 from collections import Counter, defaultdict
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import structlog
 from google.protobuf.message import Message
 
 from field_model import Team
+from teamserver import events as ev
 from teamserver import team_link
 from teamserver.dispatch import Dispatcher, DispatchEvents, TaskRecord, TaskStatus, Verdict
 from teamserver.knowledge import KnowledgeBase
@@ -33,7 +35,7 @@ from teamserver.schedulers.base import Decision, ReportEntry, Scheduler
 from teamserver.schedulers.exploration import ExplorationScheduler
 from teamserver.schedulers.production import ProductionScheduler
 from teamserver.schedulers.random_baseline import RandomBaselineScheduler
-from teamserver.tasks import MachinePoint, TaskKind, TaskSpec
+from teamserver.tasks import TaskKind
 from teamserver.team_link_validation import Refused, check_message
 from wireformat.msgs.llsf_msgs import (
     BeaconSignal_pb2,
@@ -49,7 +51,6 @@ from wireformat.msgs.rcll_team import PrsTask_pb2, TeamObservations_pb2
 
 if TYPE_CHECKING:
     from teamserver.store.resume import Snapshot
-    from teamserver.store.store import Store
 
 log = structlog.get_logger("teamserver")
 
@@ -92,7 +93,9 @@ class _Answers:
 
 
 @dataclass
-class Outbox:
+class CoreOutput:
+    """What one tick sends: to single robots, to every robot, to the referee box."""
+
     to_robots: list[tuple[int, Message]] = field(default_factory=list)
     to_all_robots: list[Message] = field(default_factory=list)
     to_refbox: list[Message] = field(default_factory=list)
@@ -102,7 +105,7 @@ class TeamCore:
     def __init__(
         self,
         settings: CoreSettings,
-        recorder: Store | None = None,
+        recorder: ev.MatchRecord | None = None,
         wall: Callable[[], float] = time.monotonic,
     ) -> None:
         self.settings = settings
@@ -139,8 +142,8 @@ class TeamCore:
         self._phase: int | None = None
         self._acked_machines: set[str] = set()
         self._belief_sent: tuple[float, int] = (float("-inf"), -1)  # (time, kb version)
-        # what was taken in but is not committed yet: acks of its re-sends wait for the commit
-        self._uncommitted: dict[tuple[str, int, int], list[Callable[[], None]]] = {}
+        # what was taken in but is not durable yet -> how many re-sends wait for its ack
+        self._uncommitted: dict[tuple[str, int, int], int] = {}
         self._store_refusals: dict[tuple[str, int, int], TeamObservations_pb2.Refusal] = {}
 
     @property
@@ -148,21 +151,22 @@ class TeamCore:
         return self.dispatcher.scheduler
 
     # -- recording helpers -----------------------------------------------------------------
-    def _decide(self, now: float, kind: str, reason: str, **kw: Any) -> None:
+    def _record(self, event: ev.MatchEvent) -> None:
         if self.recorder is not None:
-            self.recorder.record_decision(now, self.scheduler.name, kind, reason, **kw)
+            self.recorder.record(event)
+
+    def _decide(self, now: float, kind: str, reason: str, **kw: Any) -> None:
+        self._record(ev.DecisionMade(now, self.scheduler.name, kind, reason, **kw))
 
     # -- referee box -----------------------------------------------------------------------
     def on_refbox(self, msg: Message, now: float) -> None:
         """A message from the public or the team channel."""
-        rec = self.recorder
         if isinstance(msg, GameState_pb2.GameState):
             self.view.on_game_state(msg)
-            if rec is not None:
-                rec.record_game_state(
-                    (msg.team_cyan, msg.team_magenta), (msg.points_cyan, msg.points_magenta),
-                    self.view.game_time, msg.phase, msg.state,
-                )  # fmt: skip
+            self._record(ev.GameStateHeard(
+                (msg.team_cyan, msg.team_magenta), (msg.points_cyan, msg.points_magenta),
+                self.view.game_time, msg.phase, msg.state,
+            ))  # fmt: skip
             self._on_phase(now)
         elif isinstance(msg, ExplorationInfo_pb2.ExplorationInfo):
             before = (self.view.exploration_zones, self.view.signals)
@@ -170,43 +174,42 @@ class TeamCore:
             if (self.view.exploration_zones, self.view.signals) != before:
                 zones = {t: zs for t, zs in self.view.exploration_zones.items()}
                 self.kb.set_exploration_info(zones, self.view.signals)
-                if rec is not None:
-                    rec.record_signals(self.view.signals)
+                self._record(ev.SignalsLearned(dict(self.view.signals)))
         elif isinstance(msg, MachineReport_pb2.MachineReportInfo):
             self.view.on_machine_report_info(msg)
             for machine in sorted(self.view.reported - self._acked_machines):
                 self._acked_machines.add(machine)
-                if rec is not None:
-                    rec.record_report_ack(machine, now)
+                self._record(ev.ReportListed(machine, now))
         elif isinstance(msg, MachineInfo_pb2.MachineInfo):
             changed = self.view.on_machine_info(msg, now)
             if self.view.phase == Phase.PRODUCTION:
                 for view in self.view.machines.values():
                     if view.zone is not None and view.name not in self.kb.certain:
                         self.kb.set_certain(view.name, view.zone)
-            if changed and rec is not None:
-                rec.record_machines(changed, int(self.team))
+            if changed:
+                copies = tuple(replace(view) for view in changed)
+                self._record(ev.MachinesChanged(copies, int(self.team)))
         elif isinstance(msg, RingInfo_pb2.RingInfo):
             before_costs = dict(self.view.ring_costs)
             self.view.on_ring_info(msg)
-            if self.view.ring_costs != before_costs and rec is not None:
-                rec.record_rings(self.view.ring_costs)
+            if self.view.ring_costs != before_costs:
+                self._record(ev.RingCostsChanged(dict(self.view.ring_costs)))
         elif isinstance(msg, OrderInfo_pb2.OrderInfo):
             before_orders = dict(self.view.orders)
             self.view.on_order_info(msg)
             changed_orders = [o for i, o in self.view.orders.items() if before_orders.get(i) != o]
-            if changed_orders and rec is not None:
-                rec.record_orders(changed_orders, int(self.team))
+            if changed_orders:
+                self._record(ev.OrdersChanged(tuple(changed_orders), int(self.team)))
         elif isinstance(msg, RobotInfo_pb2.RobotInfo):
             before_robots = set(self.view.robots)
             self.view.on_robot_info(msg)
             if set(self.view.robots) != before_robots:
                 log.info("referee box sees robots", robots=sorted(self.view.robots))
-        elif isinstance(msg, BeaconSignal_pb2.BeaconSignal) and rec is not None and msg.number == 0:
+        elif isinstance(msg, BeaconSignal_pb2.BeaconSignal) and msg.number == 0:
             # the referee box's own beacon (robots' beacons on the team channel are not ours to
             # keep: the robots beacon to us over the team link)
             time_ns = msg.time.sec * 1_000_000_000 + msg.time.nsec
-            rec.record_refbox_beacon(msg.seq, time_ns, msg.peer_name, msg.team_name)
+            self._record(ev.RefboxBeaconHeard(msg.seq, time_ns, msg.peer_name, msg.team_name))
 
     def _on_phase(self, now: float) -> None:
         phase = self.view.phase
@@ -222,8 +225,7 @@ class TeamCore:
                     "for a new match)"
                 )
             self._phase = phase
-            if self.recorder is not None:
-                self.recorder.record_phase(phase, finished=phase == Phase.POST_GAME)
+            self._record(ev.PhaseEntered(phase, finished=phase == Phase.POST_GAME))
             if phase == Phase.PRODUCTION and self.settings.production:
                 # order windows are production game time: the referee box's clock restarts
                 self.production.epoch = now - self.view.game_time
@@ -254,6 +256,7 @@ class TeamCore:
         """A message on robot ``robot``'s link (the link was attached by its beacon). A message
         that :func:`~teamserver.team_link_validation.check_message` refuses is counted, answered
         (an observation or a result, in the next TeamLinkAck) and raised for the link to log."""
+        self._settle()
         try:
             check_message(msg, self.team, robot)
         except Refused as refused:
@@ -264,12 +267,11 @@ class TeamCore:
         if isinstance(msg, BeaconSignal_pb2.BeaconSignal):
             pose = (msg.pose.x, msg.pose.y, msg.pose.ori) if msg.HasField("pose") else None
             self.dispatcher.beacon(robot, now, msg.peer_name, pose)
-            if self.recorder is not None:
-                time_ns = msg.time.sec * 1_000_000_000 + msg.time.nsec
-                color = msg.team_color if msg.HasField("team_color") else None
-                self.recorder.record_robot_beacon(
-                    robot, msg.seq, time_ns, color, msg.peer_name, msg.team_name, pose
-                )
+            time_ns = msg.time.sec * 1_000_000_000 + msg.time.nsec
+            color = msg.team_color if msg.HasField("team_color") else None
+            self._record(ev.RobotBeaconHeard(
+                robot, msg.seq, time_ns, color, msg.peer_name, msg.team_name, pose
+            ))  # fmt: skip
         elif isinstance(msg, PrsTask_pb2.PrsTask):
             self._on_result(robot, msg, now)
         elif isinstance(msg, OBSERVATIONS):
@@ -284,113 +286,94 @@ class TeamCore:
         if result.robot != robot:
             raise team_link.TeamLinkError(f"robot {robot} sent a result as robot {result.robot}")
         verdict = self.dispatcher.result(result, now)
+        key = ("result", robot, result.task_id)
         if verdict is not Verdict.ACCEPTED:
-            ack = self._ack_later(robot, task=result.task_id)
-            waiting = self._uncommitted.get(("result", robot, result.task_id))
-            if waiting is not None:
-                waiting.append(ack)  # a re-send of a result whose commit is under way
+            if key in self._uncommitted:
+                self._uncommitted[key] += 1  # a re-send of a result on its way to the record
                 return
             self._decide(
                 now, "stale", f"{verdict.value} result ignored", robot=robot, task_id=result.task_id
             )
-            ack()
+            self._ack(robot, task=result.task_id)
             return
         task = self.dispatcher.tasks[result.task_id]
         log.info(
             "task result", robot=robot, task=task.task_id, success=result.success,
             reason=result.reason.name, game_time=now,
         )  # fmt: skip
-        key = ("result", robot, result.task_id)
-        ack = self._committed(key, robot, task=result.task_id)
-        if self.recorder is not None:
-            refuse = self._store_refused(key, robot, task=result.task_id)
-            self.recorder.record_task_status(task, now, on_commit=ack, on_refuse=refuse)
-        else:
-            ack()
+        if self.recorder is None:
+            self._ack(robot, task=result.task_id)
+            return
+        self._uncommitted[key] = 0
+        self.recorder.record(ev.ResultAccepted(robot, task.task_id, task.status, task.result, now))
 
     def _on_observation(self, robot: int, msg: Message, now: float) -> None:
         sender, oid, sighting = team_link.sighting_of(msg)
         if sender != robot:
             raise team_link.TeamLinkError(f"robot {robot} sent an observation as robot {sender}")
-        refusal = self._store_refusals.get(("observation", robot, oid))
+        key = ("observation", robot, oid)
+        refusal = self._store_refusals.get(key)
         if refusal is not None:  # a re-send of one the store refused
             self._acks[robot].refused.append(refusal)
             return
         if (robot, oid) in self.seen:  # a re-send of something taken in already
-            ack = self._ack_later(robot, observation=oid)
-            waiting = self._uncommitted.get(("observation", robot, oid))
-            if waiting is not None:
-                waiting.append(ack)  # acknowledged with the first copy's commit
+            if key in self._uncommitted:
+                self._uncommitted[key] += 1  # acknowledged when the first copy is durable
             else:
-                ack()
+                self._ack(robot, observation=oid)
             return
-        key = ("observation", robot, oid)
-        ack = self._committed(key, robot, observation=oid)
         self.seen.add((robot, oid))
         self.kb.add(sighting)
         self.arrival += 1
-        if self.recorder is not None:
-            extra: dict[str, Any] = {}
-            pose = getattr(msg, "pose", None)
-            if pose is not None and msg.HasField("pose"):
-                extra = {"pose_x": pose.x, "pose_y": pose.y, "pose_theta": pose.ori}
-            if isinstance(msg, TeamObservations_pb2.LightObservation):
-                extra["machine_type"] = msg.machineType or None
-                extra["intern_id"] = msg.internId if msg.HasField("internId") else None
-            refuse = self._store_refused(key, robot, observation=oid)
-            self.recorder.record_sighting(
-                self.arrival, oid, sighting, extra, on_commit=ack, on_refuse=refuse
-            )
-        else:
-            ack()
+        if self.recorder is None:
+            self._ack(robot, observation=oid)
+            return
+        pose = getattr(msg, "pose", None)
+        light = isinstance(msg, TeamObservations_pb2.LightObservation)
+        wall = msg.observationTimeAbsolut if msg.HasField("observationTimeAbsolut") else None  # type: ignore[attr-defined]
+        self._uncommitted[key] = 0
+        self.recorder.record(ev.ObservationAccepted(
+            self.arrival, oid, sighting,
+            pose=(pose.x, pose.y, pose.ori) if pose is not None and msg.HasField("pose") else None,
+            machine_type=(msg.machineType or None) if light else None,  # type: ignore[attr-defined]
+            intern_id=msg.internId if light and msg.HasField("internId") else None,  # type: ignore[attr-defined]
+            robot_wall_time=None if wall is None else team_link.game_seconds(wall),
+        ))  # fmt: skip
 
-    def _ack_later(
-        self, robot: int, observation: int | None = None, task: int | None = None
-    ) -> Callable[[], None]:
-        """A callback that queues the acknowledgement for the next tick."""
+    def _ack(self, robot: int, observation: int | None = None, task: int | None = None) -> None:
+        """Queue an acknowledgement for the next tick."""
+        if observation is not None:
+            self._acks[robot].observations.append(observation)
+        if task is not None:
+            self._acks[robot].tasks.append(task)
 
-        def ack() -> None:
-            if observation is not None:
-                self._acks[robot].observations.append(observation)
-            if task is not None:
-                self._acks[robot].tasks.append(task)
-
-        return ack
-
-    def _store_refused(
-        self, key: tuple[str, int, int], robot: int, observation: int | None = None,
-        task: int | None = None,
-    ) -> Callable[[str], None]:  # fmt: skip
-        """The on-refuse callback of something taken in: the store could not keep it, so it and
-        its re-sends are answered refused (the robot stops sending it)."""
-
-        def on_refuse(why: str) -> None:
+    def _settle(self) -> None:
+        """Acknowledge what the record made durable, each copy the robot sent; answer what it
+        refused as refused, now and on every re-send (the robot stops sending it)."""
+        if self.recorder is None:
+            return
+        for settled in self.recorder.settled():
+            event = settled.event
+            if isinstance(event, ev.ObservationAccepted):
+                key = ("observation", event.robot, event.observation_id)
+                observation, task = event.observation_id, None
+            else:
+                key, observation, task = ("result", event.robot, event.task_id), None, event.task_id
+            copies = 1 + self._uncommitted.pop(key, 0)
+            if settled.refused is None:
+                for _ in range(copies):
+                    self._ack(event.robot, observation, task)
+                continue
+            why = settled.refused
             refused = Refused(TeamObservations_pb2.STORE_REFUSED, why, observation, task)
             self.refused[refused.reason_name] += 1
             refusal = self._store_refusals[key] = refused.refusal()
-            for _ in [None, *self._uncommitted.pop(key, [])]:
-                self._acks[robot].refused.append(refusal)
-
-        return on_refuse
-
-    def _committed(
-        self, key: tuple[str, int, int], robot: int, observation: int | None = None,
-        task: int | None = None,
-    ) -> Callable[[], None]:  # fmt: skip
-        """The on-commit callback of something taken in: acknowledges it and its re-sends."""
-        self._uncommitted[key] = []
-        ack = self._ack_later(robot, observation, task)
-
-        def on_commit() -> None:
-            ack()
-            for waiting in self._uncommitted.pop(key, []):
-                waiting()
-
-        return on_commit
+            self._acks[event.robot].refused.extend([refusal] * copies)
 
     # -- the tick --------------------------------------------------------------------------
-    def tick(self, now: float) -> Outbox:
-        out = Outbox()
+    def tick(self, now: float) -> CoreOutput:
+        self._settle()
+        out = CoreOutput()
         events = self.dispatcher.tick(now)
         self._dispatched(events, now, out)
         if self.view.phase == Phase.EXPLORATION:
@@ -409,8 +392,7 @@ class TeamCore:
                     entry.reason,
                     detail={"machine": entry.machine, "zone": entry.zone, "type": entry.type},
                 )
-                if self.recorder is not None:
-                    self.recorder.record_report(entry, now)
+                self._record(ev.ReportSent(entry, now))
             self.reports.add(entries)
             report = self.reports.due(now, self.view.reported)
             if self.reports.resent:
@@ -426,9 +408,8 @@ class TeamCore:
         out.to_refbox.extend(prepares)
         for outcome in outcomes:
             p = outcome.pending
-            if self.recorder is not None:
-                state = None if outcome.state is None else outcome.state.value
-                self.recorder.record_prepare_outcome(p.prepare, p.first_sent, p.sends, state, now)
+            state = None if outcome.state is None else outcome.state.value
+            self._record(ev.PrepareSettled(p.prepare, p.first_sent, p.sends, state, now))
         sent_at, version = self._belief_sent
         changed = self.kb.version != version
         if (changed and now - sent_at >= BELIEF_MIN_PERIOD) or now - sent_at >= BELIEF_PERIOD:
@@ -442,7 +423,7 @@ class TeamCore:
         self._acks.clear()
         return out
 
-    def _dispatched(self, events: DispatchEvents, now: float, out: Outbox) -> None:
+    def _dispatched(self, events: DispatchEvents, now: float, out: CoreOutput) -> None:
         rec = self.recorder
         for robot in events.lost:
             record = self.dispatcher.robot(robot)
@@ -462,9 +443,12 @@ class TeamCore:
             if rec is None:
                 continue
             if task.task_id in assigned:
-                rec.record_task(task, self.scheduler.name)
+                rec.record(ev.TaskAssigned(
+                    task.task_id, task.robot, self.scheduler.name, task.decision, task.sent_at,
+                    task.status,
+                ))  # fmt: skip
             else:
-                rec.record_task_status(task, now)
+                rec.record(ev.TaskStatusChanged(task.task_id, task.status, task.result, now))
             if task.status is TaskStatus.REQUEUED and task not in events.expired:
                 self._decide(now, "requeue", "robot lost", robot=task.robot, task_id=task.task_id)
         for task in events.expired:
@@ -507,8 +491,7 @@ class TeamCore:
             )
             for prepare in d.prepares:
                 self.prepares.add(prepare, task.task_id, now)
-                if rec is not None:
-                    rec.record_prepare(prepare, task.task_id, now)
+                self._record(ev.PrepareSent(prepare, task.task_id, now))
 
     # -- restart ---------------------------------------------------------------------------
     def restore(self, snapshot: Snapshot, now: float) -> None:
@@ -533,7 +516,7 @@ class TeamCore:
         for stored in snapshot.tasks:
             if stored.status != TaskStatus.RUNNING.value:
                 continue
-            spec = spec_from_row(stored.spec)
+            spec = stored.spec
             decision = Decision(spec, stored.reason, stored.key, robot=stored.pinned_robot)
             record = TaskRecord(stored.task_id, stored.robot, decision, now)
             if stored.scheduler in ("exploration", "random") and spec.kind is TaskKind.EXPLORE:
@@ -548,11 +531,3 @@ class TeamCore:
             "resumed match", observations=len(snapshot.sightings), reports=len(snapshot.reports),
             tasks=len(snapshot.tasks),
         )  # fmt: skip
-
-
-def spec_from_row(row: dict[str, Any]) -> TaskSpec:
-    values = dict(row)
-    kind = TaskKind(values.pop("kind"))
-    if "point" in values:
-        values["point"] = MachinePoint(values["point"])
-    return TaskSpec(kind, **values)

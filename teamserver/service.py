@@ -15,7 +15,7 @@ import structlog
 from google.protobuf.message import Message
 
 from teamserver.clock import MatchClock
-from teamserver.core import CoreSettings, Outbox, TeamCore
+from teamserver.core import CoreOutput, CoreSettings, TeamCore
 from teamserver.links.refbox_link import RefboxLink
 from teamserver.links.robot_server import RobotServer
 from teamserver.settings import TeamserverSettings
@@ -157,7 +157,7 @@ class TeamserverService:
                 )
                 self.robots.broadcast(beacon)
 
-    def _deliver(self, out: Outbox) -> None:
+    def _deliver(self, out: CoreOutput) -> None:
         for robot, message in out.to_robots:
             if not self.robots.send(robot, message):
                 log.debug("robot not connected; dropped", robot=robot, type=message.DESCRIPTOR.name)

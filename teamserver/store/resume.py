@@ -13,6 +13,8 @@ from teamserver.clock import RESETTING_PHASES
 from teamserver.knowledge import EmptyZoneSighting, LightSighting, MachineSighting, Sighting
 from teamserver.lights import LampPattern
 from teamserver.store import models as m
+from teamserver.store.rows import spec_of
+from teamserver.tasks import TaskSpec
 
 
 @dataclass(frozen=True, slots=True)
@@ -20,7 +22,7 @@ class StoredTask:
     task_id: int
     robot: int
     scheduler: str
-    spec: dict[str, Any]
+    spec: TaskSpec
     key: str
     reason: str
     pinned_robot: int | None
@@ -82,7 +84,7 @@ async def load_snapshot(engine: AsyncEngine, match_id: int) -> Snapshot:
                     r.task_id,
                     r.robot_id,
                     r.scheduler,
-                    dict(r.spec),
+                    spec_of(r.spec),
                     r.decision_key,
                     r.reason,
                     r.pinned_robot,

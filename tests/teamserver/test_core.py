@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 from field_model import Team
 from teamserver.clock import MatchClock
 from teamserver.core import CoreSettings, TeamCore
+from teamserver.events import ReportListed, ReportSent
+from teamserver.store.memory import MemoryRecord
 from teamserver.store.resume import Snapshot, StoredTask
+from teamserver.tasks import TaskKind, TaskSpec
 from wireformat.msgs.llsf_msgs import (
     BeaconSignal_pb2,
     ExplorationInfo_pb2,
@@ -24,30 +26,6 @@ from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
 
 GS = GameState_pb2.GameState
 CYAN_ZONES = [1, 2, 3, 4, 5, 6, 7, 8, 9, 22, 11, 24]
-
-
-class FakeStore:
-    """Records every call; ``commit()`` runs the pending on_commit callbacks."""
-
-    def __init__(self) -> None:
-        self.calls: list[tuple[str, tuple[Any, ...], dict[str, Any]]] = []
-        self.pending: list[Callable[[], None]] = []
-
-    def __getattr__(self, name: str) -> Callable[..., None]:
-        def record(*args: Any, **kwargs: Any) -> None:
-            self.calls.append((name, args, kwargs))
-            if kwargs.get("on_commit") is not None:
-                self.pending.append(kwargs["on_commit"])
-
-        return record
-
-    def commit(self) -> None:
-        pending, self.pending = self.pending, []
-        for callback in pending:
-            callback()
-
-    def names(self) -> list[str]:
-        return [c[0] for c in self.calls]
 
 
 def game_state(phase: int, t: float, state: int = GS.RUNNING) -> GameState_pb2.GameState:
@@ -78,9 +56,9 @@ def beacon(number: int) -> BeaconSignal_pb2.BeaconSignal:
     return b
 
 
-def core(store: FakeStore | None = None, **kw: Any) -> TeamCore:
+def core(store: MemoryRecord | None = None, **kw: Any) -> TeamCore:
     settings = CoreSettings(Team.CYAN, "Carologistics", o_min=3, **kw)
-    c = TeamCore(settings, store)  # type: ignore[arg-type]
+    c = TeamCore(settings, store)
     c.on_refbox(game_state(GS.EXPLORATION, 0.0), 0.0)
     c.on_refbox(exploration_info(), 0.0)
     return c
@@ -125,7 +103,7 @@ def test_no_task_outside_a_running_phase() -> None:
 
 
 def test_observations_are_acknowledged_only_after_the_commit_and_reports_repeat() -> None:
-    store = FakeStore()
+    store = MemoryRecord()
     c = core(store)
     c.robot_connected(1, 0.0)
     c.on_robot(1, beacon(1), 0.0)
@@ -158,7 +136,7 @@ def test_observations_are_acknowledged_only_after_the_commit_and_reports_repeat(
         machineZoneConfidence=0.9,
     ), 4.0)  # fmt: skip
     assert c.kb.zones[9].counts["C-BS"] == 3
-    assert store.names().count("record_report") == 1 and "record_report_ack" in store.names()
+    assert len(store.of(ReportSent)) == 1 and store.of(ReportListed) == [ReportListed("C-BS", 1.6)]
 
 
 def production_messages(c: TeamCore, t: float, game_time: float | None = None) -> None:
@@ -237,7 +215,7 @@ def test_restore_replays_observations_and_never_reports_twice() -> None:
                 7,
                 2,
                 "exploration",
-                {"kind": "explore", "zone": 22},
+                TaskSpec(TaskKind.EXPLORE, zone=22),
                 "Z22",
                 "swapped",
                 None,
@@ -283,7 +261,7 @@ def test_match_clock_is_continuous_across_phases_and_extrapolates_boundedly() ->
 
 
 def test_a_resend_before_the_commit_is_acknowledged_only_with_the_commit() -> None:
-    store = FakeStore()
+    store = MemoryRecord()
     c = core(store)
     c.robot_connected(1, 0.0)
     c.on_robot(1, beacon(1), 0.0)

@@ -7,7 +7,8 @@ from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
 from sqlalchemy import func, select
 
-from teamserver.dispatch import TaskRecord, TaskStatus
+from teamserver import events as ev
+from teamserver.dispatch import TaskStatus
 from teamserver.knowledge import EmptyZoneSighting, LightSighting, MachineSighting
 from teamserver.lights import LampPattern, LampState
 from teamserver.referee_view import Order
@@ -45,14 +46,16 @@ async def test_an_observation_is_acknowledged_only_once_committed(store_url: str
     store = await opened(store_url)
     try:
         match = await store.begin_match("t", 0, "Carologistics", "exploration", {"k": 0.5})
-        acked: list[int] = []
         for oid in (1, 2, 1):  # the third is a robot's re-send of the first
-            store.record_sighting(
-                oid, oid, MachineSighting(1, 3, "C-RS1"), on_commit=lambda o=oid: acked.append(o)
-            )
-        assert acked == []  # nothing is acknowledged before the commit
+            store.record(ev.ObservationAccepted(oid, oid, MachineSighting(1, 3, "C-RS1")))
+        store.record(ev.DecisionMade(1.0, "exploration", "task", "why"))  # not acknowledged
+        assert store.settled() == []  # nothing is durable before the commit
         await store.flush()
-        assert acked == [1, 2, 1]
+        settled = store.settled()
+        assert [(s.event.observation_id, s.refused) for s in settled] == [  # type: ignore[union-attr]
+            (1, None), (2, None), (1, None),
+        ]  # fmt: skip
+        assert store.settled() == []  # each comes back once
         other = Store(store_url)
         async with other.engine.connect() as conn:
             rows = (
@@ -74,30 +77,30 @@ async def test_a_match_is_resumed_with_its_observations_reports_and_tasks(store_
     match = await store.begin_match("final", 1, "Solidus", "exploration", {"o_min": 25})
     assert not match.resumed
     pattern = LampPattern(ON, OFF, ON)
-    store.record_sighting(1, 10, MachineSighting(2, 24, "M-CS1", 0.9, 12.5))
-    store.record_sighting(2, 11, EmptyZoneSighting(2, 17, 13.0))
-    store.record_sighting(3, 12, LightSighting(2, 24, "M-CS1", pattern, 0.8, 14.0))
+    store.record(ev.ObservationAccepted(
+        1, 10, MachineSighting(2, 24, "M-CS1", 0.9, 12.5), robot_wall_time=1_700_000_000.5
+    ))  # fmt: skip
+    store.record(ev.ObservationAccepted(2, 11, EmptyZoneSighting(2, 17, 13.0)))
+    store.record(ev.ObservationAccepted(3, 12, LightSighting(2, 24, "M-CS1", pattern, 0.8, 14.0)))
     # exploration ran to 240 s, production to 15 s: the clock stood at 255 s
-    store.record_game_state(("Carologistics", "Solidus"), (0, 0), 239.0, 20, 1)
-    store.record_game_state(("Carologistics", "Solidus"), (0, 0), 240.0, 20, 1)
-    store.record_game_state(("Carologistics", "Solidus"), (0, 8), 2.0, 30, 1)
-    store.record_game_state(("Carologistics", "Solidus"), (0, 8), 15.0, 30, 2)
-    store.record_report(ReportEntry("M-CS1", 24, None, "count"), 15.0)
-    store.record_report_ack("M-CS1", 16.0)
+    names = ("Carologistics", "Solidus")
+    store.record(ev.GameStateHeard(names, (0, 0), 239.0, 20, 1))
+    store.record(ev.GameStateHeard(names, (0, 0), 240.0, 20, 1))
+    store.record(ev.GameStateHeard(names, (0, 8), 2.0, 30, 1))
+    store.record(ev.GameStateHeard(names, (0, 8), 15.0, 30, 2))
+    store.record(ev.ReportSent(ReportEntry("M-CS1", 24, None, "count"), 15.0))
+    store.record(ev.ReportListed("M-CS1", 16.0))
     spec = TaskSpec(TaskKind.EXPLORE, machine="M-CS1", zone=24)
-    task = TaskRecord(7, 2, Decision(spec, "swapped zone", key="Z24"), 11.0)
-    store.record_task(task, "exploration")
-    done = TaskRecord(
-        8, 3, Decision(TaskSpec(TaskKind.EXPLORE, zone=17), "random", key="Z17"), 11.0
-    )
-    store.record_task(done, "exploration")
-    done.status, done.result = TaskStatus.SUCCEEDED, TaskResult(8, 3, True)
-    store.record_task_status(done, 13.0)
-    store.record_orders([Order(1, 0, 2, (), 2, 1, 0, 0.0, 900.0, 2)], 1)
-    store.record_orders([Order(1, 0, 2, (), 2, 1, 1, 0.0, 900.0, 2)], 1)  # updated in place
-    store.record_rings({1: 2, 2: 1})
-    store.record_decision(11.0, "exploration", "task", "swapped zone", robot=2, task_id=7)
-    store.record_phase(20, finished=False)
+    decision = Decision(spec, "swapped zone", key="Z24")
+    store.record(ev.TaskAssigned(7, 2, "exploration", decision, 11.0, TaskStatus.RUNNING))
+    decision = Decision(TaskSpec(TaskKind.EXPLORE, zone=17), "random", key="Z17")
+    store.record(ev.TaskAssigned(8, 3, "exploration", decision, 11.0, TaskStatus.RUNNING))
+    store.record(ev.ResultAccepted(3, 8, TaskStatus.SUCCEEDED, TaskResult(8, 3, True), 13.0))
+    store.record(ev.OrdersChanged((Order(1, 0, 2, (), 2, 1, 0, 0.0, 900.0, 2),), 1))
+    store.record(ev.OrdersChanged((Order(1, 0, 2, (), 2, 1, 1, 0.0, 900.0, 2),), 1))  # in place
+    store.record(ev.RingCostsChanged({1: 2, 2: 1}))
+    store.record(ev.DecisionMade(11.0, "exploration", "task", "swapped zone", robot=2, task_id=7))
+    store.record(ev.PhaseEntered(20, finished=False))
     await store.close()
 
     clock[0] = 1100.0
@@ -115,8 +118,8 @@ async def test_a_match_is_resumed_with_its_observations_reports_and_tasks(store_
         assert snap.max_arrival == 3 and snap.reports == [("M-CS1", 24, None)]
         assert snap.unlisted_reports == []  # MachineReportInfo listed it
         assert [(t.task_id, t.status, t.spec) for t in snap.tasks] == [
-            (7, "running", {"kind": "explore", "machine": "M-CS1", "zone": 24}),
-            (8, "succeeded", {"kind": "explore", "zone": 17}),
+            (7, "running", TaskSpec(TaskKind.EXPLORE, machine="M-CS1", zone=24)),
+            (8, "succeeded", TaskSpec(TaskKind.EXPLORE, zone=17)),
         ]
         assert snap.max_task_id == 8 and snap.last_phase == 20
         assert snap.clock == (30, pytest.approx(15.0), pytest.approx(255.0))
@@ -126,7 +129,8 @@ async def test_a_match_is_resumed_with_its_observations_reports_and_tasks(store_
                 .scalars()
                 .all()
             )
-        assert delivered == [1]
+            robot_time = await conn.execute(select(m.RobotObservation.observation_time_absolut))
+        assert delivered == [1] and robot_time.scalars().all() == [1_700_000_000.5]
         other = await again.begin_match("other", 1, "Solidus", "random", {})
         assert not other.resumed and other.id != match.id
     finally:
@@ -141,7 +145,7 @@ async def test_a_stale_or_finished_match_is_not_resumed(store_url: str) -> None:
         clock[0] = 5000.0  # long silent: a new match
         second = await store.begin_match("m", 0, "A", "exploration", {}, resume_window=900.0)
         assert not second.resumed and second.id != first.id
-        store.record_phase(40, finished=True)
+        store.record(ev.PhaseEntered(40, finished=True))
         await store.flush()
         third = await store.begin_match("m", 0, "A", "exploration", {})
         assert not third.resumed
@@ -188,10 +192,8 @@ async def test_a_refused_row_is_dropped_without_its_ack_and_blocks_nothing(store
         )  # type: ignore[arg-type]
         await store.flush()
         assert acked == ["a", "c"]
-        store.record_sighting(
-            4, 4, MachineSighting(1, 9, "C-BS"), on_commit=lambda: acked.append("d")
-        )
+        store.record(ev.ObservationAccepted(4, 4, MachineSighting(1, 9, "C-BS")))
         await store.flush()
-        assert acked == ["a", "c", "d"]
+        assert acked == ["a", "c"] and [s.refused for s in store.settled()] == [None]
     finally:
         await store.close()

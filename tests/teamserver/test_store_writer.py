@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from teamserver.events import ObservationAccepted
 from teamserver.knowledge import MachineSighting
 from teamserver.store import models as m
 from teamserver.store.store import Store
@@ -30,6 +31,19 @@ async def opened(path: Path, give_up: float = 30.0) -> Store:
     return store
 
 
+def seen(oid: int) -> ObservationAccepted:
+    return ObservationAccepted(oid, oid, MachineSighting(1, 3, "C-RS1"))
+
+
+def settle(store: Store, acked: list[int], refused: list[tuple[int, str]]) -> None:
+    for s in store.settled():
+        assert isinstance(s.event, ObservationAccepted)
+        if s.refused is None:
+            acked.append(s.event.observation_id)
+        else:
+            refused.append((s.event.observation_id, s.refused))
+
+
 def count(path: Path) -> int:
     with sqlite3.connect(path) as db:
         [(n,)] = db.execute("select count(*) from robot_observations")
@@ -44,18 +58,14 @@ async def test_an_id_beyond_the_signed_column_is_refused_alone_and_the_writer_go
     refused: list[tuple[int, str]] = []
     try:
         for oid in (1, 2**63, 3):  # uint64 on the wire, BigInteger (signed) in the store
-            store.record_sighting(
-                oid, oid, MachineSighting(1, 3, "C-RS1"),
-                on_commit=lambda o=oid: acked.append(o),
-                on_refuse=lambda why, o=oid: refused.append((o, why)),
-            )  # fmt: skip
+            store.record(seen(oid))
         await asyncio.wait_for(store.flush(), 10 * UNIT)
+        settle(store, acked, refused)
         assert acked == [1, 3]
         assert [o for o, _ in refused] == [2**63] and "OverflowError" in refused[0][1]
-        store.record_sighting(
-            4, 4, MachineSighting(1, 3, "C-RS1"), on_commit=lambda: acked.append(4)
-        )
+        store.record(seen(4))
         await asyncio.wait_for(store.flush(), 10 * UNIT)
+        settle(store, acked, refused)
         assert acked == [1, 3, 4] and store.writer.broken is None
         assert store.writer.stats.refused == 1 and count(tmp_path / "s.sqlite") == 3
     finally:
@@ -85,10 +95,10 @@ async def test_a_locked_store_is_broken_after_give_up_and_close_is_prompt(tmp_pa
     lock = sqlite3.connect(path, isolation_level=None)
     lock.execute("BEGIN EXCLUSIVE")  # another program holds the file: every write is refused
     try:
-        store.record_sighting(1, 1, MachineSighting(1, 3, "C-RS1"))
+        store.record(seen(1))
         await asyncio.wait_for(store.flush(), 20 * UNIT)
         assert broken and "unavailable for 0.5 s" in broken[0] and "locked" in broken[0]
-        store.record_sighting(2, 2, MachineSighting(1, 3, "C-RS1"))  # dropped, nothing waits
+        store.record(seen(2))  # dropped, nothing waits
         started = time.monotonic()
         await asyncio.wait_for(store.close(), 10 * UNIT)
         assert time.monotonic() - started < 2.0
@@ -105,7 +115,7 @@ async def test_a_failing_writer_task_is_reported_not_silent(tmp_path: Path) -> N
         raise RuntimeError("bug")
 
     store.writer._commit = crash  # type: ignore[method-assign]
-    store.record_sighting(1, 1, MachineSighting(1, 3, "C-RS1"))
+    store.record(seen(1))
     await asyncio.wait_for(store.flush(), 10 * UNIT)
     assert broken == ["the store writer failed: RuntimeError('bug')"]
     await asyncio.wait_for(store.close(), 10 * UNIT)
@@ -119,7 +129,7 @@ async def test_close_while_the_store_is_locked_waits_for_no_flush(tmp_path: Path
     lock = sqlite3.connect(path, isolation_level=None)
     lock.execute("BEGIN EXCLUSIVE")
     try:
-        store.record_sighting(1, 1, MachineSighting(1, 3, "C-RS1"))
+        store.record(seen(1))
         deadline = time.monotonic() + 10 * UNIT
         while not store.writer.unavailable:  # the writer is retrying now
             assert time.monotonic() < deadline

@@ -11,10 +11,11 @@ from teamserver.dispatch import Dispatcher, TaskStatus, Verdict
 from teamserver.knowledge import KnowledgeBase
 from teamserver.schedulers.base import Decision, ReportEntry
 from teamserver.schedulers.exploration import ExplorationScheduler
+from teamserver.store.memory import MemoryRecord
 from teamserver.task_life import BACKOFF_MAX, DEADLINES, Backoff
 from teamserver.tasks import FailureReason, TaskKind, TaskResult, TaskSpec
 from teamserver.team_link import capabilities_message
-from tests.teamserver.test_core import FakeStore, beacon, core, tasks
+from tests.teamserver.test_core import beacon, core, tasks
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 
 
@@ -137,7 +138,7 @@ def test_a_success_clears_the_back_off_and_it_is_per_kind() -> None:
 
 # -- the same through the core: the team-link messages in and out --------------------------------
 def _core_with(robots: tuple[int, ...]) -> TeamCore:
-    c = core(FakeStore())
+    c = core(MemoryRecord())
     for robot in robots:
         c.robot_connected(robot, 0.0)
         c.on_robot(robot, beacon(robot), 0.0)

@@ -12,6 +12,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from field_model import Team
+from teamserver.events import ObservationAccepted
+from teamserver.store.memory import MemoryRecord
 from teamserver.team_link import TeamLinkError
 from teamserver.team_link_validation import MAX_ID, Refused, check_message
 from tests.teamserver.team_link_strategies import (
@@ -20,7 +22,7 @@ from tests.teamserver.team_link_strategies import (
     hostile,
     is_finite_belief,
 )
-from tests.teamserver.test_core import FakeStore, beacon, core
+from tests.teamserver.test_core import beacon, core
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
 
@@ -151,7 +153,7 @@ def test_a_good_message_passes(msg: Message) -> None:
 
 
 def test_a_refused_observation_is_answered_counted_and_never_reaches_the_belief() -> None:
-    store = FakeStore()
+    store = MemoryRecord()
     c = core(store)
     c.robot_connected(1, 0.0)
     c.on_robot(1, beacon(1), 0.0)
@@ -168,20 +170,20 @@ def test_a_refused_observation_is_answered_counted_and_never_reaches_the_belief(
         (7, R.NOT_FINITE), (2**63, R.OUT_OF_RANGE),
     ]  # fmt: skip
     assert c.refused == {"NOT_FINITE": 1, "OUT_OF_RANGE": 1}
-    assert [name for name in store.names() if name == "record_sighting"] == ["record_sighting"]
+    assert [e.observation_id for e in store.of(ObservationAccepted)] == [11]
     [belief] = [m for m in out.to_all_robots if isinstance(m, obs.TeamFieldBelief)]
     poses = [(b.pose.x, b.pose.y, b.pose.ori) for b in belief.machines if b.HasField("pose")]
     assert poses and all(math.isfinite(v) for p in poses for v in p)
 
 
 def test_a_row_the_store_refuses_is_answered_refused_also_when_sent_again() -> None:
-    store = FakeStore()
+    store = MemoryRecord()
     c = core(store)
     c.robot_connected(1, 0.0)
     c.on_robot(1, beacon(1), 0.0)
     c.on_robot(1, machine(observationId=5), 0.1)
-    [(_, _, kwargs)] = [call for call in store.calls if call[0] == "record_sighting"]
-    kwargs["on_refuse"]("IntegrityError: no")
+    [_] = store.of(ObservationAccepted)
+    store.refuse("IntegrityError: no")
     c.on_robot(1, machine(observationId=5), 0.2)  # the robot had sent it again meanwhile
     out = c.tick(0.3)
     [ack] = [m for r, m in out.to_robots if isinstance(m, obs.TeamLinkAck)]
@@ -211,7 +213,7 @@ def test_every_observation_and_result_is_answered_and_every_belief_is_finite(
     observation and result is answered on its link, acknowledged or refused (a robot that follows
     the doc never re-sends it forever), each refusal is counted, and no TeamFieldBelief carries a
     number that is not finite."""
-    store = FakeStore()
+    store = MemoryRecord()
     c = core(store)
     for robot in (1, 2, 3):
         c.robot_connected(robot, 0.0)
