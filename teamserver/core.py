@@ -506,7 +506,7 @@ class TeamCore:
             self.kb.add(sighting)
         self.arrival = snapshot.max_arrival
         for machine, zone, type_string in snapshot.reports:
-            self.exploration.book.restore(machine, zone, type_string)
+            self.exploration.proposed_reports.restore(machine, zone, type_string)
         # the same entries again until MachineReportInfo lists them (identical content: the
         # referee box scores each field once, so this cannot report a machine differently)
         self.reports.add(

@@ -1,4 +1,4 @@
-"""The knowledge base of section 6.5.2.1: the zone matrix, observations, the belief of the field.
+"""The knowledge base of section 6.5.2.1: the zone matrix, observations, the team's field.
 
 I/O-free and clock-free: it is fed observations (with their game time) and answers questions.
 
@@ -15,12 +15,10 @@ I/O-free and clock-free: it is fed observations (with their game time) and answe
   < RS1 < RS2), then the lower zone number. A pair placed in z also takes mirrored(z). When the
   referee box's ExplorationInfo has named the team's zones, a team's machines are only placed in
   that team's zones (team-visible information, not ground truth).
-* Belief per machine over zones (section 3.4, eq. 3.29): a Bayesian filter with this sensor
-  model: a sighting of machine m in zone z with confidence p is evidence p for "m in z" against
-  (1-p)/(n-1) for each other zone; a search that finds z empty has likelihood ``miss_rate`` under
-  "m in z" and 1 otherwise; mirrored sightings count for the counterpart. The prior is uniform
-  over the zones the machine may stand in. Zones made certain (team MachineInfo at production
-  start) have belief 1.
+* Share (:meth:`KnowledgeBase.share`): the part of a machine's merged count that lies in one
+  zone, what TeamFieldBelief sends as its probability (1 for a zone made certain by the team
+  MachineInfo at production start). The Bayesian belief of section 3.4 (eq. 3.29) is not kept:
+  nothing decided on it; issue 26 (an uncertain world) brings it back where a decision needs it.
 """
 
 from __future__ import annotations
@@ -31,7 +29,7 @@ from collections import Counter, defaultdict
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
-from field_model import MACHINE_NAMES, Team, counterpart, machine_team
+from field_model import MACHINE_NAMES, Pose2D, Team, counterpart, machine_team, mirror_pose
 from teamserver.field import RCLL2016_LAYOUT, FieldLayout
 from teamserver.lights import LampPattern, type_of_pattern
 
@@ -119,14 +117,12 @@ class KnowledgeBase:
         layout: FieldLayout = RCLL2016_LAYOUT,
         decay: float = 0.5,
         machines: Iterable[str] = MACHINE_NAMES,
-        miss_rate: float = 0.1,
     ) -> None:
         if not 0.0 <= decay <= 1.0:
             raise ValueError(f"decay factor k must be in [0, 1], got {decay}")
         self.team = team
         self.layout = layout
         self.decay = decay
-        self.miss_rate = miss_rate
         self.machines = tuple(machines)
         self.pairs = tuple(sorted({pair_of(m) for m in self.machines}))
         self.zones = {
@@ -136,7 +132,6 @@ class KnowledgeBase:
         self.team_zones: dict[Team, frozenset[int]] = {}
         self.signals: dict[str, LampPattern] = {}
         self.certain: dict[str, int] = {}
-        self._log_odds: dict[str, dict[int, float]] = defaultdict(dict)
         self._lights: dict[str, Counter[tuple[int, LampPattern]]] = defaultdict(Counter)
         self._mirror = {z: layout.mirror(z) for z in layout.zones}
         self._mate = {m: counterpart(m) for m in self.machines}
@@ -183,10 +178,6 @@ class KnowledgeBase:
             self._merge(sighting.machine, sighting.zone, 1.0)
             if sighting.pose is not None:
                 self._add_pose(sighting.machine, sighting.zone, sighting.pose)
-            p = min(max(sighting.confidence, 0.5), 0.999)
-            n = len(self.layout.zones)
-            weight = math.log(p * (n - 1) / (1 - p))
-            self._evidence(sighting.machine, sighting.zone, weight)
         elif isinstance(sighting, LightSighting):
             if sighting.machine not in self._mate:
                 return
@@ -201,14 +192,12 @@ class KnowledgeBase:
             for machine, old in cell.counts.items():
                 cell.counts[machine] = old * factor
                 self._merge(machine, sighting.zone, old * factor - old)
-            for machine in self.machines:
-                self._evidence(machine, sighting.zone, math.log(self.miss_rate))
         cell.observations.append(sighting)
         self._version += 1
 
     def _add_pose(self, machine: str, zone: int, pose: tuple[float, float, float]) -> None:
-        x, y, yaw = pose
-        mirrored = (-x, y, math.pi - yaw)  # the counterpart stands mirrored (field_model)
+        mirror = mirror_pose(Pose2D(*pose))  # the counterpart stands mirrored
+        mirrored = (mirror.x, mirror.y, mirror.yaw)
         for m, z, (px, py, pyaw) in (
             (machine, zone, pose),
             (self._mate[machine], self._mirror[zone], mirrored),
@@ -235,11 +224,6 @@ class KnowledgeBase:
     def version(self) -> int:
         """Changes with every observation and referee-box fact."""
         return self._version
-
-    def _evidence(self, machine: str, zone: int, weight: float) -> None:
-        self._log_odds[machine][zone] = self._log_odds[machine].get(zone, 0.0) + weight
-        mate, mirror = counterpart(machine), self.layout.mirror(zone)
-        self._log_odds[mate][mirror] = self._log_odds[mate].get(mirror, 0.0) + weight
 
     # -- Algorithm 2 and 3 -----------------------------------------------------------------
     def _merge(self, machine: str, zone: int, delta: float) -> None:
@@ -304,17 +288,15 @@ class KnowledgeBase:
         machine = by_zone.get(zone)
         return 0.0 if machine is None else placed[machine].count
 
-    # -- belief (section 3.4) --------------------------------------------------------------
-    def belief(self, machine: str) -> dict[int, float]:
-        """P(machine in zone | observations) over the zones it may stand in."""
+    # -- how sure the field is -------------------------------------------------------------
+    def share(self, machine: str, zone: int) -> float:
+        """The part of the machine's merged count (Algorithm 2) that lies in ``zone``, in [0, 1];
+        1 where the referee box said the machine is."""
         if machine in self.certain:
-            return {self.certain[machine]: 1.0}
-        zones = self.team_zones.get(machine_team(machine)) or frozenset(self.layout.zones)
-        odds = self._log_odds.get(machine, {})
-        top = max((odds.get(z, 0.0) for z in zones), default=0.0)
-        weights = {z: math.exp(odds.get(z, 0.0) - top) for z in zones}
-        total = sum(weights.values())
-        return {z: w / total for z, w in weights.items()}
+            return 1.0 if self.certain[machine] == zone else 0.0
+        counts = self._merged.get(machine, {})
+        total = sum(c for c in counts.values() if c > 0.0)
+        return min(1.0, max(0.0, counts.get(zone, 0.0)) / total) if total > 0.0 else 0.0
 
     # -- light pattern -> type string ------------------------------------------------------
     def pattern_of(self, machine: str, anywhere: bool = False) -> LampPattern | None:

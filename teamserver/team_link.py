@@ -288,7 +288,7 @@ def field_belief_message(kb: KnowledgeBase, game_time: float) -> obs.TeamFieldBe
     msg = obs.TeamFieldBelief()
     for name, placed in sorted(kb.conflict_free().items()):
         entry = msg.machines.add(name=name, zone=placed.zone)
-        entry.probability = kb.belief(name).get(placed.zone, 0.0)
+        entry.probability = kb.share(name, placed.zone)
         if placed.certain:
             entry.certain = True
         pose = kb.pose_of(name)

@@ -89,7 +89,7 @@ def candidate_zones(kb: KnowledgeBase) -> list[int]:
     return sorted(own) if own else list(kb.layout.zones)
 
 
-class InfoGrace:
+class ZoneListWait:
     """Hold exploration tasks back until ExplorationInfo named the team's zones, for at most
     ``grace`` game seconds after the first request (the referee box sends it once a second)."""
 
@@ -117,8 +117,8 @@ class ExplorationScheduler:
         self.kb = kb
         self.o_min = o_min
         self.rng = rng or random.Random(0)
-        self.book = ExplorationReports(kb)
-        self.info_grace = InfoGrace()
+        self.proposed_reports = ExplorationReports(kb)
+        self.zone_list_wait = ZoneListWait()
         self.failures: dict[int, int] = {}  # zone -> explorations failed in a row (unsearched)
         self.resting: dict[int, float] = {}  # zone -> game time before which it is not handed out
 
@@ -143,11 +143,14 @@ class ExplorationScheduler:
 
     def done(self) -> bool:
         """Every machine of the team has its zone and type reported."""
-        own = self.book.own_machines()
-        return all(m in self.book.zone_sent and m in self.book.type_sent for m in own)
+        own = self.proposed_reports.own_machines()
+        return all(
+            m in self.proposed_reports.zone_sent and m in self.proposed_reports.type_sent
+            for m in own
+        )
 
     def next_task(self, robot: int, now: float) -> Decision | None:
-        if self.done() or self.info_grace.waiting(self.kb, now):
+        if self.done() or self.zone_list_wait.waiting(self.kb, now):
             return None  # nothing left that could score, or the team's zones not known yet
         queue = [z for z in self.queue() if self.resting.get(z, -1.0) <= now]
         if queue:
@@ -187,14 +190,14 @@ class ExplorationScheduler:
     def reports(self, now: float) -> list[ReportEntry]:
         entries: list[ReportEntry] = []
         placed = self.kb.conflict_free()
-        for machine in self.book.own_machines():
+        for machine in self.proposed_reports.own_machines():
             p = placed.get(machine)
             if p is None:
                 continue
             zone = p.zone if p.count > 0 and p.count >= self.o_min else None
             type_string = self.kb.type_of(machine)
             reason = f"count {p.count:g} >= O_min {self.o_min:g}" if zone else "light seen"
-            entry = self.book.propose(machine, zone, type_string, reason)
+            entry = self.proposed_reports.propose(machine, zone, type_string, reason)
             if entry is not None:
                 entries.append(entry)
         return entries

@@ -31,8 +31,8 @@ stand in any orientation, a side facing a wall or corner); products that need it
 and no order that needs it is chosen. A robot left holding a workpiece of no product puts it on
 a ring station's slide (DISPOSE); a workpiece an abandoned product left in a ring or cap
 station is taken from its output and put on a slide too, so that the station is free again.
-Carriers and stray workpieces go to the slide with the fewest bases (a slide breaks its station
-above ``slide_capacity``; each base fed scores 2).
+Carriers and workpieces of no product go to the slide with the fewest bases (a slide breaks its
+station above ``slide_capacity``; each base fed scores 2).
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ from teamserver.tasks import FailureReason, MachinePoint, TaskKind, TaskResult, 
 
 
 @dataclass(frozen=True)
-class Chore:
+class Disposal:
     """A task for a workpiece of no product: ``robot`` puts what it holds (or what it takes
     from ``station``'s output) on ``slide``."""
 
@@ -95,11 +95,13 @@ class ProductionScheduler:
         self.slide_capacity = slide_capacity
         self.nav_failures: dict[str, int] = {}  # machine -> failures to get there in a row
         self.slide_loads: dict[str, int] = {}  # ring station -> bases on its slide (ours)
-        self.strays: dict[int, int] = {}  # robot holding a workpiece of no product -> tries
-        self.stuck: set[int] = set()  # robots that could not get rid of a stray workpiece
-        self.bs_clearings = 0  # chores to clear the BS output in a row (reset by a base taken)
-        self.orphans: set[str] = set()  # stations holding a workpiece of an abandoned product
-        self.chores: dict[str, Chore] = {}  # running chores by decision key
+        self.ownerless_held: dict[int, int] = {}  # robot holding a workpiece of no product -> tries
+        self.stuck: set[int] = set()  # robots that could not get rid of a workpiece of no product
+        self.bs_clearings = 0  # disposals to clear the BS output in a row (reset by a base taken)
+        self.ownerless_in_stations: set[str] = (
+            set()
+        )  # stations holding a workpiece of an abandoned product
+        self.disposals: dict[str, Disposal] = {}  # running disposals by decision key
         self.prepared: dict[str, Prepare] = {}  # the last prepare we sent each machine
         self.epoch = 0.0
         """The teamserver's time at production time 0 (its clock runs on across phases; order
@@ -275,9 +277,9 @@ class ProductionScheduler:
     def next_task(self, robot: int, now: float) -> Decision | None:
         now -= self.epoch  # production game time, the time of the order windows
         self._drop_unreachable()
-        chore = self._chore(robot)
-        if chore is not None or robot in self.strays or robot in self.stuck:
-            return chore  # a robot with a stray workpiece in its gripper can do nothing else
+        disposal = self._disposal(robot)
+        if disposal is not None or robot in self.ownerless_held or robot in self.stuck:
+            return disposal  # a robot with a workpiece of no product in hand can do nothing else
         holding = [p for p in self.products if p.holder == robot]
         candidates = holding or sorted(self.products, key=lambda p: (p.order.end, p.number))
         busy = self.busy_machines()
@@ -302,19 +304,19 @@ class ProductionScheduler:
                 return self._start(product, step, robot, f"new product for order {order.id}: {why}")
         return None
 
-    # -- chores: workpieces of no product ----------------------------------------------------
-    def _chore(self, robot: int) -> Decision | None:
-        """A robot holding a stray workpiece puts it on a slide; a free robot clears the
+    # -- disposals: workpieces of no product ----------------------------------------------------
+    def _disposal(self, robot: int) -> Decision | None:
+        """A robot holding a workpiece of no product puts it on a slide; a free robot clears the
         output of a station an abandoned product left a workpiece in."""
-        if any(c.robot == robot for c in self.chores.values()):
+        if any(c.robot == robot for c in self.disposals.values()):
             return None
         if robot in self.stuck:
             return None
-        if robot in self.strays:
-            return self._stray_chore(robot)
+        if robot in self.ownerless_held:
+            return self._dispose_held(robot)
         if any(p.holder == robot for p in self.products):
             return None
-        taken = {c.station for c in self.chores.values()} | self.busy_machines()
+        taken = {c.station for c in self.disposals.values()} | self.busy_machines()
         bs = self.machine("BS")
         left = self.prepared.get(bs)
         tried = self.bs_clearings < self.retries + 1
@@ -327,28 +329,28 @@ class ProductionScheduler:
         ):
             # a base dispensed for a step no product will take: onto a slide with it
             self.bs_clearings += 1
-            key = f"chore-{bs}-{next(self._numbers)}"
+            key = f"dispose-{bs}-{next(self._numbers)}"
             slide = self.slide()
-            self.chores[key] = Chore(robot, bs, slide)
+            self.disposals[key] = Disposal(robot, bs, slide)
             spec = TaskSpec(
                 TaskKind.FEED_SLIDE, machine=slide, source=bs, point=MachinePoint.OUTPUT,
                 color=left.bs_color,
             )  # fmt: skip
             return Decision(spec, f"clear the output of {bs}", key=key, robot=robot)
-        for station in sorted(self.orphans - taken):
+        for station in sorted(self.ownerless_in_stations - taken):
             if not self.usable(station) or self.state_of(station) is not READY:
                 continue
-            key = f"chore-{station}-{next(self._numbers)}"
+            key = f"dispose-{station}-{next(self._numbers)}"
             slide = self.slide(avoid=station)
-            self.chores[key] = Chore(robot, station, slide)
+            self.disposals[key] = Disposal(robot, station, slide)
             spec = TaskSpec(TaskKind.DISPOSE, machine=station, source=slide)
             return Decision(spec, f"clear the output of {station}", key=key, robot=robot)
         return None
 
-    def _stray_chore(self, robot: int) -> Decision | None:
+    def _dispose_held(self, robot: int) -> Decision | None:
         """Onto a slide (``retries`` + 1 tries), then into the delivery station (no order has
         a lone base: no points), then the robot is stuck and gets no more tasks."""
-        tries = self.strays[robot]
+        tries = self.ownerless_held[robot]
         ds = self.machine("DS")
         prepares: tuple[Prepare, ...] = ()
         if tries <= self.retries:
@@ -363,9 +365,9 @@ class ProductionScheduler:
         else:
             self.stuck.add(robot)
             return None
-        self.strays[robot] = tries + 1
-        key = f"chore-r{robot}-{tries + 1}"
-        self.chores[key] = Chore(robot, "", target)
+        self.ownerless_held[robot] = tries + 1
+        key = f"dispose-r{robot}-{tries + 1}"
+        self.disposals[key] = Disposal(robot, "", target)
         why = f"put a stray workpiece {'into' if target == ds else 'on the slide of'} {target}"
         return Decision(spec, why, key=key, prepares=prepares, robot=robot)
 
@@ -377,19 +379,21 @@ class ProductionScheduler:
             for step in product.steps.values()
         )
 
-    def _chore_done(self, key: str, result: TaskResult | None) -> None:
-        chore = self.chores.pop(key)
+    def _disposal_done(self, key: str, result: TaskResult | None) -> None:
+        disposal = self.disposals.pop(key)
         if result is not None and result.success:
-            if chore.station == self.machine("BS"):
+            if disposal.station == self.machine("BS"):
                 self.bs_clearings = 0
-            self.strays.pop(chore.robot, None)
-            self.orphans.discard(chore.station)
-            self._fed(chore.slide)
+            self.ownerless_held.pop(disposal.robot, None)
+            self.ownerless_in_stations.discard(disposal.station)
+            self._fed(disposal.slide)
         elif result is not None and result.holding:
-            self.strays.setdefault(chore.robot, 0)  # it has the workpiece: the station is clear
-            self.orphans.discard(chore.station)
-        elif result is not None and result.holding is False and not chore.station:
-            del self.strays[chore.robot]  # nothing in hand after all
+            self.ownerless_held.setdefault(
+                disposal.robot, 0
+            )  # it has the workpiece: the station is clear
+            self.ownerless_in_stations.discard(disposal.station)
+        elif result is not None and result.holding is False and not disposal.station:
+            del self.ownerless_held[disposal.robot]  # nothing in hand after all
 
     # -- bookkeeping ---------------------------------------------------------------------------
     def _fed(self, slide: str) -> None:
@@ -419,7 +423,7 @@ class ProductionScheduler:
                 if step.state is StepState.PENDING and not all(map(self.reachable, machines)):
                     base = next(v for k, v in product.steps.items() if k.endswith("-base"))
                     if product.holder is not None and base.state is StepState.DONE:
-                        self.strays.setdefault(product.holder, 0)
+                        self.ownerless_held.setdefault(product.holder, 0)
                     self._abandon(product)
                     break
 
@@ -446,13 +450,13 @@ class ProductionScheduler:
 
     def task_done(self, decision: Decision, result: TaskResult, now: float) -> None:
         self._note_reach(decision.spec.machine, result)
-        if decision.key in self.chores:
-            self._chore_done(decision.key, result)
+        if decision.key in self.disposals:
+            self._disposal_done(decision.key, result)
             return
         found = self._find(decision.key)
         if found is None:  # its product was abandoned meanwhile
             if result.holding:
-                self.strays.setdefault(result.robot, 0)
+                self.ownerless_held.setdefault(result.robot, 0)
             return
         product, step = found
         if result.success:
@@ -491,15 +495,17 @@ class ProductionScheduler:
                 step.state = StepState.PENDING  # the holder still has it: try again
                 return
             if holding is False and step.spec.kind in (TaskKind.MOUNT_RING, TaskKind.MOUNT_CAP):
-                self.orphans.add(step.spec.machine)  # the workpiece went into the station
+                self.ownerless_in_stations.add(
+                    step.spec.machine
+                )  # the workpiece went into the station
                 if step.spec.kind is TaskKind.MOUNT_CAP:
                     self.loaded_caps.discard(step.spec.machine)
             if holding and robot is not None:
-                self.strays.setdefault(robot, 0)
+                self.ownerless_held.setdefault(robot, 0)
             self._abandon(product)
             return
         if holding and robot is not None:
-            self.strays.setdefault(robot, 0)
+            self.ownerless_held.setdefault(robot, 0)
             if step.spec.kind is TaskKind.DISPOSE:
                 step.state = StepState.DONE  # the carrier is off the output: the robot has it
                 self.carriers.discard(step.spec.machine)
@@ -515,8 +521,8 @@ class ProductionScheduler:
         step.state = StepState.PENDING
 
     def task_returned(self, decision: Decision, now: float) -> Decision | None:
-        if decision.key in self.chores:
-            self._chore_done(decision.key, None)
+        if decision.key in self.disposals:
+            self._disposal_done(decision.key, None)
             return None
         found = self._find(decision.key)
         if found is not None:

@@ -21,7 +21,7 @@ from teamserver.schedulers.base import Decision, ReportEntry
 from teamserver.schedulers.exploration import (
     SEARCHED,
     ExplorationReports,
-    InfoGrace,
+    ZoneListWait,
     candidate_zones,
     explore_decision,
 )
@@ -35,12 +35,12 @@ class RandomBaselineScheduler:
     def __init__(self, kb: KnowledgeBase, rng: random.Random | None = None) -> None:
         self.kb = kb
         self.rng = rng or random.Random(0)
-        self.book = ExplorationReports(kb)
+        self.proposed_reports = ExplorationReports(kb)
         self._found: set[str] = set()  # machine pairs seen during a finished task
-        self.info_grace = InfoGrace()
+        self.zone_list_wait = ZoneListWait()
 
     def next_task(self, robot: int, now: float) -> Decision | None:
-        if self.info_grace.waiting(self.kb, now):
+        if self.zone_list_wait.waiting(self.kb, now):
             return None
         zones = candidate_zones(self.kb)
         for wanted in ((ZoneState.UNEXPLORED,), (ZoneState.EXPLORED, ZoneState.LIGHT_FOUND)):
@@ -72,7 +72,7 @@ class RandomBaselineScheduler:
 
     def reports(self, now: float) -> list[ReportEntry]:
         entries: list[ReportEntry] = []
-        for machine in self.book.own_machines():
+        for machine in self.proposed_reports.own_machines():
             if machine[2:] not in self._found:
                 continue
             zone = self.max_vote_zone(machine)
@@ -81,7 +81,7 @@ class RandomBaselineScheduler:
             reason = "maximum votes" + (
                 f" (mirrored from {counterpart(machine)})" if mirrored else ""
             )
-            entry = self.book.propose(machine, zone, type_string, reason)
+            entry = self.proposed_reports.propose(machine, zone, type_string, reason)
             if entry is not None:
                 entries.append(entry)
         return entries

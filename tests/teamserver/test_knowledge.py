@@ -96,22 +96,19 @@ def test_exploration_info_restricts_a_teams_machines_to_its_zones() -> None:
     seen(kb, "M-RS2", 10, 1)  # ... but M-RS2 can, so C-RS2 is in Z22
     assert kb.conflict_free()["C-RS2"].zone == 22
     assert kb.swapped_zones() == [22, 24]
-    belief = kb.belief("C-RS2")
-    assert set(belief) == set(cyan) and max(belief, key=belief.__getitem__) == 22
 
 
-def test_belief_follows_the_sensor_model_and_certainty_wins() -> None:
+def test_the_share_is_the_part_of_the_merged_count_and_certainty_wins() -> None:
     kb = KnowledgeBase(Team.CYAN)
     for _ in range(3):
         kb.add(MachineSighting(1, 3, "C-RS1", confidence=0.9))
     kb.add(MachineSighting(1, 7, "C-RS1", confidence=0.9))
-    belief = kb.belief("C-RS1")
-    assert math.isclose(sum(belief.values()), 1.0)
-    assert belief[3] > 0.9 > belief[7] > belief[1]
-    kb.add(EmptyZoneSighting(2, 3))
-    assert kb.belief("C-RS1")[3] < belief[3]
+    assert (kb.share("C-RS1", 3), kb.share("C-RS1", 7), kb.share("C-RS1", 1)) == (0.75, 0.25, 0.0)
+    kb.add(EmptyZoneSighting(2, 3))  # k = 0.5: 1.5 left in Z3, 1 in Z7
+    assert math.isclose(kb.share("C-RS1", 3), 0.6)
     kb.set_certain("C-RS1", 8)
-    assert kb.belief("C-RS1") == {8: 1.0} and kb.belief("M-RS1") == {20: 1.0}
+    assert kb.share("C-RS1", 8) == 1.0 and kb.share("M-RS1", 20) == 1.0
+    assert kb.share("C-RS1", 3) == 0.0
     assert kb.conflict_free()["C-RS1"].zone == 8 and kb.conflict_free()["C-RS1"].certain
 
 

@@ -119,7 +119,7 @@ def test_a_delivery_station_left_prepared_does_not_block_the_next_delivery() -> 
     assert not s.ready(product, base, 100.0)
 
 
-# --- play strength: what to build, failures, stray workpieces (issue 11 point 7) -------------
+# --- play strength: what to build, failures, workpieces of no product (issue 11 point 7) ------
 
 ORDER2 = Order(2, 0, RED_BASE, (), CAP_BLACK, 1, 0, 300.0, 400.0, 1)
 ORDER7 = Order(7, 3, RED_BASE, (BLUE, GREEN, YELLOW), CAP_GREY, 1, 0, 650.0, 800.0, 3)
@@ -206,24 +206,24 @@ def test_a_holder_still_holding_after_a_failure_tries_again_else_the_product_is_
     d = s.next_task(holder, 0.0)
     assert d is not None and d.key == f"p{n}-o1-capping"  # retried by the holder
     _finish(s, d, False, holding=False)  # the workpiece is in the cap station now
-    assert s.products == [] and s.orphans == {"C-CS1"}
+    assert s.products == [] and s.ownerless_in_stations == {"C-CS1"}
 
 
 def test_a_station_an_abandoned_product_left_a_workpiece_in_is_cleared_onto_a_slide() -> None:
     view = f16_view(ORDER1)
     s = ProductionScheduler(view, max_products=1)
-    s.orphans.add("C-CS1")
+    s.ownerless_in_stations.add("C-CS1")
     s.slide_loads["C-RS1"] = 1
     view.machines["C-CS1"].state = MachineState.PROCESSING
     d = s.next_task(3, 0.0)
-    assert d is not None and not d.key.startswith("chore")  # nothing at the output yet
+    assert d is not None and not d.key.startswith("dispose-")  # nothing at the output yet
     view.machines["C-CS1"].state = MachineState.READY_AT_OUTPUT
     d = s.next_task(2, 0.0)
-    assert d is not None and d.key.startswith("chore")
+    assert d is not None and d.key.startswith("dispose-")
     assert d.spec.kind is TaskKind.DISPOSE and d.spec.machine == "C-CS1"
     assert d.spec.source == "C-RS2"  # the emptier slide
     _finish(s, d, True)
-    assert s.orphans == set() and s.slide_loads == {"C-RS1": 1, "C-RS2": 1}
+    assert s.ownerless_in_stations == set() and s.slide_loads == {"C-RS1": 1, "C-RS2": 1}
 
 
 def test_a_robot_left_holding_a_workpiece_of_no_product_puts_it_on_a_slide_first() -> None:
@@ -232,10 +232,10 @@ def test_a_robot_left_holding_a_workpiece_of_no_product_puts_it_on_a_slide_first
     assert d is not None and d.spec.kind is TaskKind.PREPARE_CAP
     _finish(s, d, False, holding=True)  # the carrier from the shelf is still in the gripper
     d = s.next_task(1, 0.0)
-    assert d is not None and d.key.startswith("chore-r1")
+    assert d is not None and d.key.startswith("dispose-r1")
     assert d.spec.kind is TaskKind.DISPOSE and d.spec.machine == d.spec.source == "C-RS1"
     _finish(s, d, True)
-    assert s.strays == {}
+    assert s.ownerless_held == {}
     d = s.next_task(1, 0.0)
     assert d is not None and d.spec.kind is TaskKind.PREPARE_CAP  # the cap is retried
 
@@ -277,7 +277,7 @@ def test_a_base_dispensed_for_an_abandoned_product_is_put_on_a_slide() -> None:
     _finish(s, base, False, holding=True)  # the robot holds something else: product dropped
     assert s.products == []
     d = s.next_task(3, 0.0)
-    assert d is not None and d.key.startswith("chore-C-BS")
+    assert d is not None and d.key.startswith("dispose-C-BS")
     assert d.spec.kind is TaskKind.FEED_SLIDE and d.spec.color == BLACK_BASE and not d.prepares
 
 
@@ -290,7 +290,7 @@ def test_a_dispense_taken_by_its_step_is_not_cleared_even_if_the_view_lags() -> 
     _finish(s, base, True)
     s.products.clear()  # whatever becomes of the product, the base was taken
     d = s.next_task(3, 0.0)
-    assert d is None or not d.key.startswith("chore")
+    assert d is None or not d.key.startswith("dispose-")
 
 
 def test_a_base_taken_for_a_product_abandoned_meanwhile_goes_on_a_slide() -> None:
@@ -300,7 +300,7 @@ def test_a_base_taken_for_a_product_abandoned_meanwhile_goes_on_a_slide() -> Non
     s._abandon(s.products[0])
     _finish(s, base, True, holding=True)
     d = s.next_task(base.robot or 0, 0.0)
-    assert d is not None and d.key.startswith(f"chore-r{base.robot}")
+    assert d is not None and d.key.startswith(f"dispose-r{base.robot}")
 
 
 def test_arriving_in_front_of_another_machine_twice_counts_as_unreachable_too() -> None:
@@ -320,17 +320,17 @@ def test_arriving_in_front_of_another_machine_twice_counts_as_unreachable_too() 
     assert s2.reachable("C-CS1")  # other alignment failures say nothing about reach
 
 
-def test_a_stray_goes_to_a_reachable_slide_then_the_delivery_station_then_the_robot_rests() -> None:
+def test_a_held_workpiece_goes_to_a_reachable_slide_then_the_delivery_station_then_rests() -> None:
     from teamserver.tasks import FailureReason
 
     s = ProductionScheduler(f16_view(ORDER1), max_products=1)
-    s.strays[1] = 0
+    s.ownerless_held[1] = 0
     targets = []
     for _ in range(6):
         d = s.next_task(1, 0.0)
         if d is None:
             break
-        assert d.key.startswith("chore-r1")
+        assert d.key.startswith("dispose-r1")
         targets.append(d.spec.machine)
         text = f"could not reach {d.spec.machine}-input in 10 tries"
         _finish(s, d, False, reason=FailureReason.NAVIGATION_FAILED, text=text, holding=True)
@@ -350,11 +350,11 @@ def test_the_base_and_delivery_stations_are_never_given_up_and_bs_clearing_is_bo
     left = Prepare("C-BS", bs_side=2, bs_color=RED_BASE)
     s.prepared["C-BS"] = left
     view.machines["C-BS"].state = MachineState.READY_AT_OUTPUT
-    chores = []
+    disposals = []
     for robot in (1, 2, 3, 1, 2):
         d = s.next_task(robot, 0.0)
-        if d is not None and d.key.startswith("chore-C-BS"):
-            chores.append(d.key)
+        if d is not None and d.key.startswith("dispose-C-BS"):
+            disposals.append(d.key)
             text = "the machine in front is not C-BS"
             _finish(s, d, False, reason=FailureReason.ALIGNMENT_FAILED, text=text)
-    assert len(chores) == 3  # then left alone: no chore every few seconds all game
+    assert len(disposals) == 3  # then left alone: no disposal every few seconds all game
