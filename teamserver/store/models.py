@@ -2,7 +2,8 @@
 
 One store holds many matches; every row belongs to one (``match_id``). Column names follow the
 thesis's tables in snake case. Times: ``*_game`` columns are game seconds (float), ``*_ns``
-integer nanoseconds, ``recorded_at`` the teamserver's wall clock (Unix seconds). Changing a table
+integer nanoseconds, ``recorded_at`` the teamserver's wall clock (Unix seconds),
+``observation_time_absolut`` the robot's wall clock when it made an observation. Changing a table
 here needs a new Alembic migration (``teamserver/store/migrations``); a test checks that the
 migrations produce exactly these tables.
 """
@@ -12,7 +13,7 @@ from __future__ import annotations
 from typing import Any
 
 from sqlalchemy import JSON, BigInteger, Boolean, Float, ForeignKey, Index, Integer, String
-from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
+from sqlalchemy.orm import DeclarativeBase, Mapped, declared_attr, mapped_column
 
 Json = dict[str, Any]
 
@@ -140,52 +141,47 @@ class ProductOrder(Base):
     delivery_gate: Mapped[int] = mapped_column(Integer)
 
 
-class RobotObservation(Base):
-    """Table 6.10, plus the robot's own observation id (for acks and duplicates) and pose."""
+class _Observation:
+    """The columns every observation table has: whose observation, the robot's id for it (acks
+    and duplicates: unique per match and robot), the teamserver's intake order, and when it was
+    made, in game time and on the robot's wall clock (Unix seconds; None if it did not say)."""
 
-    __tablename__ = "robot_observations"
-    __table_args__ = (
-        Index(
-            "ix_robot_observations_unique",
-            "match_id",
-            "robot_id",
-            "robot_observation_id",
-            unique=True,
-        ),
-    )
     observation_id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
     match_id: Mapped[int] = mapped_column(ForeignKey("matches.id", ondelete="CASCADE"))
     robot_id: Mapped[int] = mapped_column(Integer)
     robot_observation_id: Mapped[int] = mapped_column(BigInteger)
     arrival: Mapped[int] = mapped_column(BigInteger)  # the teamserver's intake order
-    machine_name: Mapped[str] = mapped_column(String(20))
-    machine_zone: Mapped[int] = mapped_column(Integer)
-    machine_zone_confidence: Mapped[float] = mapped_column(Float)
     observation_time_absolut: Mapped[float | None] = mapped_column(Float)
     observation_time_game: Mapped[float] = mapped_column(Float)
+
+    @declared_attr.directive
+    def __table_args__(cls) -> tuple[Index]:
+        name = cls.__tablename__  # type: ignore[attr-defined]
+        columns = ("match_id", "robot_id", "robot_observation_id")
+        return (Index(f"ix_{name}_unique", *columns, unique=True),)
+
+
+class _MeasuredPose:
+    """The machine pose a robot measured (field frame), if it did."""
+
     pose_x: Mapped[float | None] = mapped_column(Float)
     pose_y: Mapped[float | None] = mapped_column(Float)
     pose_theta: Mapped[float | None] = mapped_column(Float)
 
 
-class LightObservation(Base):
+class RobotObservation(_Observation, _MeasuredPose, Base):
+    """Table 6.10, plus the robot's own observation id (for acks and duplicates) and pose."""
+
+    __tablename__ = "robot_observations"
+    machine_name: Mapped[str] = mapped_column(String(20))
+    machine_zone: Mapped[int] = mapped_column(Integer)
+    machine_zone_confidence: Mapped[float] = mapped_column(Float)
+
+
+class LightObservation(_Observation, _MeasuredPose, Base):
     """Table 6.11, plus robot id, the robot's observation id, the three lamps and the pose."""
 
     __tablename__ = "light_observations"
-    __table_args__ = (
-        Index(
-            "ix_light_observations_unique",
-            "match_id",
-            "robot_id",
-            "robot_observation_id",
-            unique=True,
-        ),
-    )
-    observation_id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
-    match_id: Mapped[int] = mapped_column(ForeignKey("matches.id", ondelete="CASCADE"))
-    robot_id: Mapped[int] = mapped_column(Integer)
-    robot_observation_id: Mapped[int] = mapped_column(BigInteger)
-    arrival: Mapped[int] = mapped_column(BigInteger)  # the teamserver's intake order
     intern_id: Mapped[int | None] = mapped_column(BigInteger)
     machine_name: Mapped[str] = mapped_column(String(20))
     machine_type: Mapped[str | None] = mapped_column(String(10))
@@ -195,35 +191,14 @@ class LightObservation(Base):
     yellow: Mapped[int] = mapped_column(Integer)
     green: Mapped[int] = mapped_column(Integer)
     confidence: Mapped[float] = mapped_column(Float)
-    observation_time_absolut: Mapped[float | None] = mapped_column(Float)
-    observation_time_game: Mapped[float] = mapped_column(Float)
-    pose_x: Mapped[float | None] = mapped_column(Float)
-    pose_y: Mapped[float | None] = mapped_column(Float)
-    pose_theta: Mapped[float | None] = mapped_column(Float)
 
 
-class ZoneObservation(Base):
+class ZoneObservation(_Observation, Base):
     """A zone a robot searched and found empty (what Algorithm 4's decay needs)."""
 
     __tablename__ = "zone_observations"
-    __table_args__ = (
-        Index(
-            "ix_zone_observations_unique",
-            "match_id",
-            "robot_id",
-            "robot_observation_id",
-            unique=True,
-        ),
-    )
-    observation_id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
-    match_id: Mapped[int] = mapped_column(ForeignKey("matches.id", ondelete="CASCADE"))
-    robot_id: Mapped[int] = mapped_column(Integer)
-    robot_observation_id: Mapped[int] = mapped_column(BigInteger)
-    arrival: Mapped[int] = mapped_column(BigInteger)  # the teamserver's intake order
     zone: Mapped[int] = mapped_column(Integer)
     empty: Mapped[bool] = mapped_column(Boolean)
-    observation_time_absolut: Mapped[float | None] = mapped_column(Float)
-    observation_time_game: Mapped[float] = mapped_column(Float)
 
 
 class Task(Base):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import pytest
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
@@ -165,31 +167,11 @@ async def test_a_refused_row_is_dropped_without_its_ack_and_blocks_nothing(store
             "match_id": store.match_id, "robot_id": 1, "machine_name": "C-BS", "machine_zone": 9,
             "machine_zone_confidence": 1.0, "observation_time_game": 0.0, "arrival": 1,
         }  # fmt: skip
-        store.writer.put(
-            Write(
-                table,
-                {**good, "robot_observation_id": 1},
-                WriteKind.INSERT_NEW,
-                on_commit=lambda: acked.append("a"),
-            )
-        )  # type: ignore[arg-type]
         bad = {k: v for k, v in good.items() if k != "machine_name"}
-        store.writer.put(
-            Write(
-                table,
-                {**bad, "robot_observation_id": 2},
-                WriteKind.INSERT_NEW,
-                on_commit=lambda: acked.append("bad"),
-            )
-        )  # type: ignore[arg-type]
-        store.writer.put(
-            Write(
-                table,
-                {**good, "robot_observation_id": 3},
-                WriteKind.INSERT_NEW,
-                on_commit=lambda: acked.append("c"),
-            )
-        )  # type: ignore[arg-type]
+        for oid, values, name in ((1, good, "a"), (2, bad, "bad"), (3, good, "c")):
+            row = {**values, "robot_observation_id": oid}
+            ack = functools.partial(acked.append, name)
+            store.writer.put(Write(table, row, WriteKind.INSERT_NEW, on_commit=ack))  # type: ignore[arg-type]
         await store.flush()
         assert acked == ["a", "c"]
         store.record(ev.ObservationAccepted(4, 4, MachineSighting(1, 9, "C-BS")))
