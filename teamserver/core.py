@@ -514,7 +514,7 @@ class TeamCore:
         )
         self.dispatcher.reserve_ids(snapshot.max_task_id)
         for stored in snapshot.tasks:
-            if stored.status != TaskStatus.RUNNING.value:
+            if stored.status is not TaskStatus.RUNNING:
                 continue
             spec = stored.spec
             decision = Decision(spec, stored.reason, stored.key, robot=stored.pinned_robot)

@@ -10,6 +10,7 @@ from sqlalchemy import Row, func, select
 from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine
 
 from teamserver.clock import RESETTING_PHASES
+from teamserver.dispatch import TaskStatus
 from teamserver.knowledge import EmptyZoneSighting, LightSighting, MachineSighting, Sighting
 from teamserver.lights import LampPattern
 from teamserver.store import models as m
@@ -28,7 +29,7 @@ class StoredTask:
     pinned_robot: int | None
     prepares: list[dict[str, Any]]
     sent_at: float
-    status: str
+    status: TaskStatus
 
 
 @dataclass
@@ -90,7 +91,7 @@ async def load_snapshot(engine: AsyncEngine, match_id: int) -> Snapshot:
                     r.pinned_robot,
                     list(r.prepares.get("prepares", [])),
                     r.sent_at_game,
-                    r.status,
+                    TaskStatus(r.status),
                 )
             )
         snap.max_task_id = max((task.task_id for task in snap.tasks), default=0)

@@ -7,6 +7,7 @@ from typing import Any
 from field_model import Team
 from teamserver.clock import MatchClock
 from teamserver.core import CoreSettings, TeamCore
+from teamserver.dispatch import TaskStatus
 from teamserver.events import ReportListed, ReportSent
 from teamserver.store.memory import MemoryRecord
 from teamserver.store.resume import Snapshot, StoredTask
@@ -221,7 +222,7 @@ def test_restore_replays_observations_and_never_reports_twice() -> None:
                 None,
                 [],
                 3.0,
-                "running",
+                TaskStatus.RUNNING,
             )
         ],
         max_task_id=7,
