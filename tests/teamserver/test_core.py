@@ -8,7 +8,14 @@ from field_model import Team
 from teamserver.clock import MatchClock
 from teamserver.core import CoreSettings, TeamCore
 from teamserver.dispatch import TaskStatus
-from teamserver.events import ReportListed, ReportSent
+from teamserver.events import (
+    DecisionMade,
+    ObservationAccepted,
+    ReportListed,
+    ReportSent,
+    TaskAssigned,
+)
+from teamserver.knowledge import MachineSighting
 from teamserver.store.memory import MemoryRecord
 from teamserver.store.resume import Snapshot, StoredTask
 from teamserver.tasks import TaskKind, TaskSpec
@@ -204,8 +211,6 @@ def test_production_cancels_exploration_work_and_prepares_until_the_machine_show
 
 
 def test_restore_replays_observations_and_never_reports_twice() -> None:
-    from teamserver.knowledge import MachineSighting
-
     snap = Snapshot(
         sightings=[(1, i, MachineSighting(1, 9, "C-BS")) for i in range(1, 5)],
         max_arrival=4,
@@ -342,3 +347,28 @@ def test_production_decides_on_production_time_after_an_exploration_phase() -> N
     assert task.HasField("prepareCapTask")
     [product] = c.production.products
     assert product.order.id == 2
+
+
+def test_the_core_tells_its_record_what_happened_in_domain_terms() -> None:
+    """A task assigned with the decision and its reason, an observation with the pose and the
+    robot's wall clock it came with: events, not rows."""
+    record = MemoryRecord()
+    c = core(record)
+    c.robot_connected(1, 0.0)
+    c.on_robot(1, beacon(1), 0.0)
+    [task] = tasks(c.tick(0.0)).values()
+    [assigned] = record.of(TaskAssigned)
+    assert (assigned.task_id, assigned.robot, assigned.scheduler) == (task.taskId, 1, "exploration")
+    [decided] = [d for d in record.of(DecisionMade) if d.kind == "task"]
+    assert decided.reason == assigned.decision.reason and decided.task_id == task.taskId
+    seen = obs.MachineObservation(
+        teamColor=0, observationId=3, robotId=1, machineName="C-BS", machineZone=9,  # type: ignore[arg-type]
+        machineZoneConfidence=0.9,
+    )  # fmt: skip
+    seen.pose.x, seen.pose.y, seen.pose.ori = 1.0, 2.0, 0.5
+    seen.observationTimeAbsolut.sec, seen.observationTimeAbsolut.nsec = 1_700_000_000, 500_000_000
+    c.on_robot(1, seen, 0.5)
+    [accepted] = record.of(ObservationAccepted)
+    assert accepted.sighting == MachineSighting(1, 9, "C-BS", 0.9, 0.0, (1.0, 2.0, 0.5))
+    assert (accepted.arrival, accepted.observation_id, accepted.pose) == (1, 3, (1.0, 2.0, 0.5))
+    assert accepted.robot_wall_time == 1_700_000_000.5

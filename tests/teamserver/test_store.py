@@ -9,11 +9,13 @@ from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
 from sqlalchemy import func, select
 
+from field_model import MachineState
 from teamserver import events as ev
 from teamserver.dispatch import TaskStatus
 from teamserver.knowledge import EmptyZoneSighting, LightSighting, MachineSighting
 from teamserver.lights import LampPattern, LampState
-from teamserver.referee_view import Order
+from teamserver.machines import Prepare
+from teamserver.referee_view import MachineView, Order
 from teamserver.schedulers.base import Decision, ReportEntry
 from teamserver.store import models as m
 from teamserver.store.store import Store
@@ -177,5 +179,49 @@ async def test_a_refused_row_is_dropped_without_its_ack_and_blocks_nothing(store
         store.record(ev.ObservationAccepted(4, 4, MachineSighting(1, 9, "C-BS")))
         await store.flush()
         assert acked == ["a", "c"] and [s.refused for s in store.settled()] == [None]
+    finally:
+        await store.close()
+
+
+async def test_every_kind_of_event_is_kept_in_its_table(store_url: str) -> None:
+    """One event of each kind the core emits: each gives rows its table takes (no column the
+    table lacks, none refused), and only the acknowledged kinds come back from settled()."""
+    store = await opened(store_url)
+    try:
+        await store.begin_match("kinds", 0, "A", "exploration", {})
+        prepare = Prepare("C-CS1", cs_operation=1)
+        decision = Decision(TaskSpec(TaskKind.EXPLORE, zone=3), "why", key="Z3")
+        light = LightSighting(1, 3, "C-RS1", LampPattern(ON, OFF, ON), 0.9, 2.0)
+        events: list[ev.MatchEvent] = [
+            ev.GameStateHeard(("A", "B"), (0, 0), 1.0, 20, 1),
+            ev.PhaseEntered(20, finished=False),
+            ev.SignalsLearned({"R1type01": LampPattern(ON, OFF, ON)}),
+            ev.MachinesChanged((MachineView("C-CS1", "CS", MachineState.IDLE, 24, ()),), 0),
+            ev.RingCostsChanged({1: 2}),
+            ev.OrdersChanged((Order(1, 0, 2, (1,), 2, 1, 0, 0.0, 900.0, 2),), 0),
+            ev.RefboxBeaconHeard(1, 5, "RefBox", "LLSF"),
+            ev.RobotBeaconHeard(1, 1, 5, 0, "R-1", "A", (1.0, 2.0, 0.5)),
+            ev.RobotBeaconHeard(2, 1, 5, None, "R-2", "A", None),
+            ev.ObservationAccepted(1, 1, MachineSighting(1, 3, "C-RS1"), (1.0, 2.0, 0.5)),
+            ev.ObservationAccepted(2, 2, light, (1.0, 2.0, 0.5), "RS", 7, 1_700_000_000.0),
+            ev.ObservationAccepted(3, 3, EmptyZoneSighting(1, 4, 2.5)),
+            ev.TaskAssigned(1, 1, "exploration", decision, 1.0, TaskStatus.RUNNING),
+            ev.TaskStatusChanged(1, TaskStatus.REQUEUED, None, 2.0),
+            ev.ResultAccepted(1, 1, TaskStatus.SUCCEEDED, TaskResult(1, 1, True), 3.0),
+            ev.ReportSent(ReportEntry("C-RS1", 3, None, "count"), 3.0),
+            ev.ReportListed("C-RS1", 4.0),
+            ev.PrepareSent(prepare, 1, 3.0),
+            ev.PrepareSettled(prepare, 3.0, 2, "PREPARED", 5.0),
+            ev.DecisionMade(3.0, "exploration", "task", "why", 1, 1, {"task": "explore Z3"}),
+        ]
+        for event in events:
+            store.record(event)
+        await store.flush()
+        assert store.writer.stats.refused == 0 and store.writer.broken is None
+        settled = store.settled()
+        assert [type(s.event).__name__ for s in settled] == [
+            *["ObservationAccepted"] * 3, "ResultAccepted",
+        ]  # fmt: skip
+        assert all(s.refused is None for s in settled)
     finally:
         await store.close()
