@@ -7,8 +7,7 @@ resumed match.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from teamserver import events as ev
 from teamserver.knowledge import LightSighting, MachineSighting
@@ -20,9 +19,9 @@ from teamserver.tasks import MachinePoint, TaskKind, TaskResult, TaskSpec
 TEXT = 500  # the length of the reason and text columns
 
 
-@dataclass(frozen=True, slots=True)
-class Row:
-    """One row to write into ``model``'s table (the store adds ``match_id``)."""
+class Row(NamedTuple):
+    """One row to write into ``model``'s table (a tuple: one is made per observation, and a
+    frozen dataclass costs several times as much to make)."""
 
     model: type[m.Base]
     values: dict[str, Any]

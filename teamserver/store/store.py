@@ -29,6 +29,7 @@ from teamserver.store.writer import StoreWriter, Write
 
 Clock = Callable[[], float]
 log = structlog.get_logger("teamserver.store")
+_ACKNOWLEDGED = (ev.ObservationAccepted, ev.ResultAccepted)
 BUSY_WAIT = 0.25  # wall seconds one SQLite statement waits for a file another program holds
 
 
@@ -53,6 +54,7 @@ class Store:
         self.wall_clock = wall_clock
         self.match_id = 0
         self._settled: list[ev.Settled] = []
+        self.writer.on_settled = self._settle
 
     async def open(self) -> None:
         """Migrate the schema to the latest version and start the writer."""
@@ -131,21 +133,14 @@ class Store:
     def record(self, event: ev.MatchEvent) -> None:
         """Queue the rows of ``event``; an :data:`~teamserver.events.Acknowledged` event is
         reported by :meth:`settled` once its row is committed or refused."""
-        on_commit: Callable[[], None] | None = None
-        on_refuse: Callable[[str], None] | None = None
-        if isinstance(event, ev.ObservationAccepted | ev.ResultAccepted):
-            acknowledged = event  # one row: committed, or refused, once
-
-            def on_commit() -> None:
-                self._settled.append(ev.Settled(acknowledged))
-
-            def on_refuse(why: str) -> None:
-                self._settled.append(ev.Settled(acknowledged, why))
-
+        settles = event if isinstance(event, _ACKNOWLEDGED) else None  # one row each
         for row in rows_of(event, self.match_id, self.wall_clock()):
             table = row.model.__table__
-            write = Write(table, row.values, row.kind, row.keys, on_commit, on_refuse)  # type: ignore[arg-type]
-            self.writer.put(write)
+            self.writer.put(Write(table, row.values, row.kind, row.keys, settles=settles))  # type: ignore[arg-type]
+
+    def _settle(self, event: object, refused: str | None) -> None:
+        assert isinstance(event, _ACKNOWLEDGED)
+        self._settled.append(ev.Settled(event, refused))
 
     def settled(self) -> list[ev.Settled]:
         settled, self._settled = self._settled, []

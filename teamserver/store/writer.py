@@ -4,15 +4,16 @@
 arrives (0.1 s: a few transactions a second, not one per row or two; a transaction costs
 milliseconds of CPU), then takes everything queued so far (up to ``max_batch`` rows), writes it in
 one transaction (consecutive rows of one table and kind as one executemany), commits, and only then
-runs each row's ``on_commit`` callback: that is where an observation becomes acknowledged. A row
-that violates a uniqueness constraint is skipped (``INSERT_NEW``, for observations a robot
-re-sent) or updated (``UPSERT``).
+runs each row's ``on_commit`` callback, and ``on_settled`` for a row that ``settles`` something:
+that is where an observation becomes durable, then acknowledged. A row that violates a
+uniqueness constraint is skipped (``INSERT_NEW``, for observations a robot re-sent) or updated
+(``UPSERT``).
 
 Errors: a commit that fails because the database is unreachable or busy is retried with backoff
 and nothing is dropped, for up to ``give_up`` wall seconds. A batch that fails for any other
 reason (a constraint, a value the column cannot hold) is written row by row: the rows that fail
-then are refused, logged, and their ``on_refuse`` callback gets the error (the teamserver tells
-the robot), and the others are committed. The writer is broken, and says so through
+then are refused, logged, and their ``on_refuse`` callback (or ``on_settled``) gets the error (the
+teamserver tells the robot), and the others are committed. The writer is broken, and says so through
 ``on_broken`` and :attr:`StoreWriter.broken`, when the database stays unavailable for ``give_up``
 seconds, when ``max_refused`` rows in a row are refused with none committed between them (the
 database refuses everything: a corrupt or read-only file), or when the writer task itself fails;
@@ -53,6 +54,7 @@ class Write:
     keys: tuple[str, ...] = ()  # conflict target (UPSERT) or match columns (UPDATE)
     on_commit: Callable[[], None] | None = None
     on_refuse: Callable[[str], None] | None = None  # the row was refused: why
+    settles: object | None = None  # given to the writer's on_settled once committed or refused
 
 
 @dataclass
@@ -102,6 +104,9 @@ class StoreWriter:
         self.stats = WriterStats()
         self.broken: str | None = None
         self.on_broken: Callable[[str], None] | None = None
+        # (what a row settles, None or why it was refused); one callable for every row, not
+        # two closures per row (an observation is a row: the ingest rate counts)
+        self.on_settled: Callable[[object, str | None], None] | None = None
         self._refused_in_a_row = 0
         self.unavailable = False  # the latest write found the store unavailable (retrying)
         self._markers: list[_Flush] = []
@@ -219,12 +224,17 @@ class StoreWriter:
         self.stats.rows += len(committed)
         self.stats.batches += 1
         self.stats.largest_batch = max(self.stats.largest_batch, len(batch))
+        settled = self.on_settled
         for write in committed:
             _call(write.on_commit)
+            if write.settles is not None and settled is not None:
+                _call(settled, write.settles, None)
         for write, why in refused:
             self.stats.refused += 1
             log.error("store row refused", table=write.table.name, error=why)
             _call(write.on_refuse, why)
+            if write.settles is not None and settled is not None:
+                _call(settled, write.settles, why)
         self._refused_in_a_row = 0 if committed else self._refused_in_a_row + len(refused)
         if self._refused_in_a_row >= self.max_refused:
             last = refused[-1][1] if refused else ""
