@@ -10,9 +10,12 @@ from sqlalchemy import Row, func, select
 from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine
 
 from teamserver.clock import RESETTING_PHASES
+from teamserver.dispatch import TaskStatus
 from teamserver.knowledge import EmptyZoneSighting, LightSighting, MachineSighting, Sighting
 from teamserver.lights import LampPattern
 from teamserver.store import models as m
+from teamserver.store.rows import spec_of
+from teamserver.tasks import TaskSpec
 
 
 @dataclass(frozen=True, slots=True)
@@ -20,13 +23,13 @@ class StoredTask:
     task_id: int
     robot: int
     scheduler: str
-    spec: dict[str, Any]
+    spec: TaskSpec
     key: str
     reason: str
     pinned_robot: int | None
     prepares: list[dict[str, Any]]
     sent_at: float
-    status: str
+    status: TaskStatus
 
 
 @dataclass
@@ -82,13 +85,13 @@ async def load_snapshot(engine: AsyncEngine, match_id: int) -> Snapshot:
                     r.task_id,
                     r.robot_id,
                     r.scheduler,
-                    dict(r.spec),
+                    spec_of(r.spec),
                     r.decision_key,
                     r.reason,
                     r.pinned_robot,
                     list(r.prepares.get("prepares", [])),
                     r.sent_at_game,
-                    r.status,
+                    TaskStatus(r.status),
                 )
             )
         snap.max_task_id = max((task.task_id for task in snap.tasks), default=0)

@@ -2,13 +2,23 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 from field_model import Team
 from teamserver.clock import MatchClock
 from teamserver.core import CoreSettings, TeamCore
+from teamserver.dispatch import TaskStatus
+from teamserver.events import (
+    DecisionMade,
+    ObservationAccepted,
+    ReportListed,
+    ReportSent,
+    TaskAssigned,
+)
+from teamserver.knowledge import MachineSighting
+from teamserver.store.memory import MemoryRecord
 from teamserver.store.resume import Snapshot, StoredTask
+from teamserver.tasks import TaskKind, TaskSpec
 from wireformat.msgs.llsf_msgs import (
     BeaconSignal_pb2,
     ExplorationInfo_pb2,
@@ -24,30 +34,6 @@ from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
 
 GS = GameState_pb2.GameState
 CYAN_ZONES = [1, 2, 3, 4, 5, 6, 7, 8, 9, 22, 11, 24]
-
-
-class FakeStore:
-    """Records every call; ``commit()`` runs the pending on_commit callbacks."""
-
-    def __init__(self) -> None:
-        self.calls: list[tuple[str, tuple[Any, ...], dict[str, Any]]] = []
-        self.pending: list[Callable[[], None]] = []
-
-    def __getattr__(self, name: str) -> Callable[..., None]:
-        def record(*args: Any, **kwargs: Any) -> None:
-            self.calls.append((name, args, kwargs))
-            if kwargs.get("on_commit") is not None:
-                self.pending.append(kwargs["on_commit"])
-
-        return record
-
-    def commit(self) -> None:
-        pending, self.pending = self.pending, []
-        for callback in pending:
-            callback()
-
-    def names(self) -> list[str]:
-        return [c[0] for c in self.calls]
 
 
 def game_state(phase: int, t: float, state: int = GS.RUNNING) -> GameState_pb2.GameState:
@@ -78,9 +64,9 @@ def beacon(number: int) -> BeaconSignal_pb2.BeaconSignal:
     return b
 
 
-def core(store: FakeStore | None = None, **kw: Any) -> TeamCore:
+def core(store: MemoryRecord | None = None, **kw: Any) -> TeamCore:
     settings = CoreSettings(Team.CYAN, "Carologistics", o_min=3, **kw)
-    c = TeamCore(settings, store)  # type: ignore[arg-type]
+    c = TeamCore(settings, store)
     c.on_refbox(game_state(GS.EXPLORATION, 0.0), 0.0)
     c.on_refbox(exploration_info(), 0.0)
     return c
@@ -125,7 +111,7 @@ def test_no_task_outside_a_running_phase() -> None:
 
 
 def test_observations_are_acknowledged_only_after_the_commit_and_reports_repeat() -> None:
-    store = FakeStore()
+    store = MemoryRecord()
     c = core(store)
     c.robot_connected(1, 0.0)
     c.on_robot(1, beacon(1), 0.0)
@@ -158,7 +144,7 @@ def test_observations_are_acknowledged_only_after_the_commit_and_reports_repeat(
         machineZoneConfidence=0.9,
     ), 4.0)  # fmt: skip
     assert c.kb.zones[9].counts["C-BS"] == 3
-    assert store.names().count("record_report") == 1 and "record_report_ack" in store.names()
+    assert len(store.of(ReportSent)) == 1 and store.of(ReportListed) == [ReportListed("C-BS", 1.6)]
 
 
 def production_messages(c: TeamCore, t: float, game_time: float | None = None) -> None:
@@ -225,8 +211,6 @@ def test_production_cancels_exploration_work_and_prepares_until_the_machine_show
 
 
 def test_restore_replays_observations_and_never_reports_twice() -> None:
-    from teamserver.knowledge import MachineSighting
-
     snap = Snapshot(
         sightings=[(1, i, MachineSighting(1, 9, "C-BS")) for i in range(1, 5)],
         max_arrival=4,
@@ -237,13 +221,13 @@ def test_restore_replays_observations_and_never_reports_twice() -> None:
                 7,
                 2,
                 "exploration",
-                {"kind": "explore", "zone": 22},
+                TaskSpec(TaskKind.EXPLORE, zone=22),
                 "Z22",
                 "swapped",
                 None,
                 [],
                 3.0,
-                "running",
+                TaskStatus.RUNNING,
             )
         ],
         max_task_id=7,
@@ -283,7 +267,7 @@ def test_match_clock_is_continuous_across_phases_and_extrapolates_boundedly() ->
 
 
 def test_a_resend_before_the_commit_is_acknowledged_only_with_the_commit() -> None:
-    store = FakeStore()
+    store = MemoryRecord()
     c = core(store)
     c.robot_connected(1, 0.0)
     c.on_robot(1, beacon(1), 0.0)
@@ -363,3 +347,28 @@ def test_production_decides_on_production_time_after_an_exploration_phase() -> N
     assert task.HasField("prepareCapTask")
     [product] = c.production.products
     assert product.order.id == 2
+
+
+def test_the_core_tells_its_record_what_happened_in_domain_terms() -> None:
+    """A task assigned with the decision and its reason, an observation with the pose and the
+    robot's wall clock it came with: events, not rows."""
+    record = MemoryRecord()
+    c = core(record)
+    c.robot_connected(1, 0.0)
+    c.on_robot(1, beacon(1), 0.0)
+    [task] = tasks(c.tick(0.0)).values()
+    [assigned] = record.of(TaskAssigned)
+    assert (assigned.task_id, assigned.robot, assigned.scheduler) == (task.taskId, 1, "exploration")
+    [decided] = [d for d in record.of(DecisionMade) if d.kind == "task"]
+    assert decided.reason == assigned.decision.reason and decided.task_id == task.taskId
+    seen = obs.MachineObservation(
+        teamColor=0, observationId=3, robotId=1, machineName="C-BS", machineZone=9,  # type: ignore[arg-type]
+        machineZoneConfidence=0.9,
+    )  # fmt: skip
+    seen.pose.x, seen.pose.y, seen.pose.ori = 1.0, 2.0, 0.5
+    seen.observationTimeAbsolut.sec, seen.observationTimeAbsolut.nsec = 1_700_000_000, 500_000_000
+    c.on_robot(1, seen, 0.5)
+    [accepted] = record.of(ObservationAccepted)
+    assert accepted.sighting == MachineSighting(1, 9, "C-BS", 0.9, 0.0, (1.0, 2.0, 0.5))
+    assert (accepted.arrival, accepted.observation_id, accepted.pose) == (1, 3, (1.0, 2.0, 0.5))
+    assert accepted.robot_wall_time == 1_700_000_000.5
