@@ -28,7 +28,8 @@
 # Networking: host networking. Every container shares the host's loopback, so the referee box's
 # UDP broadcasts to the loopback broadcast address 127.255.255.255 reach every program of a team
 # (its teamserver and its three agents listen on the same ports; a unicast datagram would reach
-# only one of them), exactly as `rcll match` runs on one host (match_settings.LOOPBACK_BROADCAST),
+# only one of them), exactly as `rcll match` runs on one host (LOOPBACK_BROADCAST in
+# match_runner/processes/ports.py),
 # and TCP endpoints stay 127.0.0.1:<port>. A bridge network would do as well with its broadcast
 # address, but needs a fixed subnet here and service names in every TCP endpoint, so that the
 # command lines would differ from `rcll match`'s; tests/test_docker_compose.py checks that they

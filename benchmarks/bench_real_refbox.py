@@ -9,7 +9,7 @@ Carologistics and GRIPS). Not part of CI: CI has no copy of the refbox's sources
 
 For every mode and seed it starts that refbox (its ``match`` config, a fresh process per match),
 plays ``rcll match --refbox 127.0.0.1:4444`` with two teams of three robots, stops the refbox
-and reads its console (:mod:`match_runner.refbox_stdout`). Printed per match and as a table:
+and reads its console (:mod:`match_runner.referee.refbox_stdout`). Printed per match and as a table:
 points per team (exploration + production) and deliveries as the refbox scored them; machines
 broken (all, and those right after a repeated message), deliveries "too many" and machine
 messages handled twice in one rule cycle (the re-fire of issue 22); robots the teamserver lost
@@ -37,7 +37,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from match_runner.refbox_stdout import TeamTally, tally
+from match_runner.referee.refbox_stdout import TeamTally, tally
 
 ROOT = Path(__file__).resolve().parent.parent
 TEAMS = {"cyan": "CYAN", "magenta": "MAGENTA"}

@@ -297,7 +297,8 @@ async def run_demo(
     """Start the simulation environment (emulator + simulator processes), play the example game
     with one robot, and return the emulator's game report and what the robot saw and did.
     ``sim_link_extensions=False``: the emulator's simulator link behaves as a real refbox's."""
-    from match_runner.sim_env import Ports, SimEnvironment, SimEnvSettings
+    from match_runner.match.sim_env import SimEnvironment, SimEnvSettings
+    from match_runner.processes.ports import Ports
 
     ports = Ports.offset(port_base)
     settings = SimEnvSettings(
@@ -368,7 +369,7 @@ def main() -> None:
     parser.add_argument("--run-dir", type=Path, help="default runs/demo-<date>-<time>")
     args = parser.parse_args()
     run_dir = args.run_dir or Path("runs") / f"demo-{datetime.datetime.now():%Y%m%d-%H%M%S}"
-    from match_runner.sim_env import EnvironmentError_
+    from match_runner.processes.child import EnvironmentError_
 
     try:
         report, _ = asyncio.run(run_demo(run_dir, args.speed, args.lockstep, args.port_base))

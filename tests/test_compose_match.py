@@ -14,7 +14,7 @@ from typing import Any
 
 import pytest
 
-from match_runner.ports import PortInUse, check_free
+from match_runner.processes.ports import PortInUse, check_free
 from tests.docker_cli import ROOT, compose_command, docker, engine_version
 
 pytestmark = [pytest.mark.e2e, pytest.mark.timeout(900)]

@@ -19,9 +19,9 @@ import click
 import pytest
 import yaml
 
-from match_runner.commands import agent_args, teamserver_args
-from match_runner.match import Match
-from match_runner.match_settings import MatchSettings
+from match_runner.match.commands import agent_args, teamserver_args
+from match_runner.match.match import Match
+from match_runner.match.settings import MatchSettings
 from rcll_cli import cli
 from tests.docker_cli import compose_command, docker
 

@@ -22,11 +22,11 @@ from pathlib import Path
 
 import pytest
 
-from match_runner.commands import agent_args, store_path, teamserver_args
-from match_runner.match_settings import MatchSettings, TeamEntry
-from match_runner.processes import python_module
-from match_runner.referee import Referee
-from match_runner.sim_env import LOOPBACK_BROADCAST, Ports
+from match_runner.match.commands import agent_args, store_path, teamserver_args
+from match_runner.match.settings import MatchSettings, TeamEntry
+from match_runner.processes.child import python_module
+from match_runner.processes.ports import LOOPBACK_BROADCAST, Ports
+from match_runner.referee.client import Referee
 from rcll_cli.shutdown import StopSignals
 from tests.conftest import UNIT
 from tests.e2e.test_sim_environment import free_port_base

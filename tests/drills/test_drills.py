@@ -15,12 +15,12 @@ from typing import Any
 
 import pytest
 
-from match_runner.drill_rows import table
-from match_runner.drill_specs import DRILLS
-from match_runner.drills import run_drill
-from match_runner.match import Match
-from match_runner.match_settings import MatchSettings, Phase, TeamEntry
-from match_runner.sim_env import Ports
+from match_runner.drills.rows import table
+from match_runner.drills.run import run_drill
+from match_runner.drills.specs import DRILLS
+from match_runner.match.match import Match
+from match_runner.match.settings import MatchSettings, Phase, TeamEntry
+from match_runner.processes.ports import Ports
 from tests.conftest import UNIT
 from tests.e2e.test_sim_environment import free_port_base
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from match_runner.sim_env import Ports
+from match_runner.processes.ports import Ports
 from tests.conftest import UNIT
 from tests.e2e.test_sim_environment import free_port_base
 from wireformat.msgs.llsf_msgs import GameState_pb2

@@ -49,7 +49,7 @@ pytestmark = [pytest.mark.e2e]
 
 
 #: the ports above a base that a run uses: the environment's (``Ports.offset``: base+1 .. base+21)
-#: and the drills' UDP relays and TCP proxies (``match_runner.faults``: base+30 .. base+37)
+#: and the drills' UDP relays and TCP proxies (``match_runner.drills.faults``: base+30 .. base+37)
 USED_PORTS = (*range(0, 22), *range(30, 38))
 
 

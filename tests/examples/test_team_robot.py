@@ -11,10 +11,10 @@ from pathlib import Path
 
 import pytest
 
-from match_runner.match import Match
-from match_runner.match_settings import MatchSettings, TeamEntry
-from match_runner.match_summary import summary_table
-from match_runner.sim_env import Ports
+from match_runner.match.match import Match
+from match_runner.match.settings import MatchSettings, TeamEntry
+from match_runner.match.summary import summary_table
+from match_runner.processes.ports import Ports
 from tests.conftest import UNIT
 from tests.e2e.test_sim_environment import free_port_base
 

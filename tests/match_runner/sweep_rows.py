@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from match_runner.sweep_plan import RunSpec, SweepPlan
-from match_runner.sweep_result import RunResult
+from match_runner.sweep.plan import RunSpec, SweepPlan
+from match_runner.sweep.result import RunResult
 
 
 def criteria(zr: int, zw: int, lr: int, lw: int) -> dict[str, Any]:

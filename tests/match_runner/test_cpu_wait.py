@@ -6,8 +6,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from match_runner.cpu_wait import CpuWait, process_wait
-from match_runner.drill_rows import cpu_waited, within_bound
+from match_runner.drills.cpu_wait import CpuWait, process_wait
+from match_runner.drills.rows import cpu_waited, within_bound
 
 
 def _thread(proc: Path, pid: int, tid: int, wait_ns: int) -> None:

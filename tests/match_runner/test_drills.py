@@ -11,16 +11,16 @@ from typing import Any
 
 import pytest
 
-from match_runner.drill_rows import (
+from match_runner.drills.faults import CrashHook
+from match_runner.drills.relay import RelayStats
+from match_runner.drills.rows import (
     lossy_row,
     robot_crash_row,
     table,
     teamserver_crash_row,
 )
-from match_runner.drill_specs import DRILLS
-from match_runner.faults import CrashHook
-from match_runner.referee import RefereeView
-from match_runner.relay import RelayStats
+from match_runner.drills.specs import DRILLS
+from match_runner.referee.view import RefereeView
 
 
 class _Match:
@@ -215,7 +215,7 @@ def test_a_lossy_channel_row_judges_the_prepares_that_had_time_to_take(tmp_path:
 
 
 def _refbox_hook(**times: float | None) -> Any:
-    from match_runner.faults import RefboxCrashHook
+    from match_runner.drills.faults import RefboxCrashHook
 
     hook = RefboxCrashHook(DRILLS["refbox-restart"].fault, robots=3)  # type: ignore[arg-type]
     hook.crashed_at, hook.restarted_at, hook.points_at_crash = 40.0, 40.0, 27
@@ -226,7 +226,7 @@ def _refbox_hook(**times: float | None) -> Any:
 
 
 def test_a_refbox_restart_row_times_each_link_from_the_new_referee_box_listening() -> None:
-    from match_runner.drill_link_rows import refbox_restart_row
+    from match_runner.drills.link_rows import refbox_restart_row
 
     spec = DRILLS["refbox-restart"]
     refbox_log = [_at(10.0, event="refbox started"), _at(101.5, event="refbox started")]
@@ -273,7 +273,7 @@ def _stask(robot: int, sent: float, finished: float | None, status: str) -> dict
 
 
 def test_a_slow_link_row_counts_the_robots_work_and_the_designed_timeouts() -> None:
-    from match_runner.drill_link_rows import slow_link_row
+    from match_runner.drills.link_rows import slow_link_row
 
     spec = DRILLS["slow-robot-link"]
     base = [
@@ -315,10 +315,10 @@ def test_a_slow_link_row_counts_the_robots_work_and_the_designed_timeouts() -> N
 
 @pytest.mark.asyncio
 async def test_the_slow_link_points_the_robots_agent_at_the_delay_proxy(tmp_path: Path) -> None:
-    from match_runner.faults import PROXY_OFFSET, SlowLinks
-    from match_runner.match import Match
-    from match_runner.match_settings import MatchSettings, TeamEntry
-    from match_runner.sim_env import Ports
+    from match_runner.drills.faults import PROXY_OFFSET, SlowLinks
+    from match_runner.match.match import Match
+    from match_runner.match.settings import MatchSettings, TeamEntry
+    from match_runner.processes.ports import Ports
 
     ports = Ports.offset(30000)
     settings = MatchSettings(
@@ -335,9 +335,9 @@ async def test_the_slow_link_points_the_robots_agent_at_the_delay_proxy(tmp_path
 
 
 def test_a_link_cut_row_times_the_simulators_reconnect_from_the_link_being_possible() -> None:
-    from match_runner.drill_link_rows import link_cut_row
-    from match_runner.faults import LinkCutHook, refbox_link_proxy
-    from match_runner.sim_env import Ports
+    from match_runner.drills.faults import LinkCutHook, refbox_link_proxy
+    from match_runner.drills.link_rows import link_cut_row
+    from match_runner.processes.ports import Ports
 
     spec = DRILLS["refbox-link-loss"]
     hook = LinkCutHook(spec.fault, refbox_link_proxy(Ports.offset(30000)))  # type: ignore[arg-type]
@@ -367,7 +367,7 @@ def test_a_link_cut_row_times_the_simulators_reconnect_from_the_link_being_possi
 
 @pytest.mark.asyncio
 async def test_the_refbox_hook_notes_the_old_games_points_and_the_robots_seen_again() -> None:
-    from match_runner.faults import RefboxCrashHook
+    from match_runner.drills.faults import RefboxCrashHook
 
     hook = RefboxCrashHook(DRILLS["refbox-restart"].fault, robots=2)  # type: ignore[arg-type]
     match = _Match()

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from match_runner.flood_cli import table
-from match_runner.flood_run import FloodSettings, run_flood
-from match_runner.flood_services import SOCKETS
-from match_runner.flood_verdict import judge, rss_ok
+from match_runner.flood.cli import table
+from match_runner.flood.run import FloodSettings, run_flood
+from match_runner.flood.services import SOCKETS
+from match_runner.flood.verdict import judge, rss_ok
 from tests.conftest import UNIT
 
 # one event loop: the services are processes, the flood's own loop does not matter

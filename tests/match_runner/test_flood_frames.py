@@ -7,11 +7,17 @@ import random
 from collections import Counter
 from pathlib import Path
 
-from match_runner.flood import STREAM_ENDING, FrameMaker, Kind, predict_datagram, predict_stream
-from match_runner.flood_probe import transport_stats, udp_state
-from match_runner.flood_send import STALL_KINDS, expected_stall_drops, stream_plans
-from match_runner.flood_services import UNEXPECTED
-from match_runner.flood_verdict import EITHER, compare
+from match_runner.flood.frames import (
+    STREAM_ENDING,
+    FrameMaker,
+    Kind,
+    predict_datagram,
+    predict_stream,
+)
+from match_runner.flood.probe import transport_stats, udp_state
+from match_runner.flood.send import STALL_KINDS, expected_stall_drops, stream_plans
+from match_runner.flood.services import UNEXPECTED
+from match_runner.flood.verdict import EITHER, compare
 from wireformat.codec import CryptoSettings, MessageCodec
 from wireformat.crypto import Cipher
 from wireformat.frame import MAX_DATAGRAM

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from match_runner.hearing import deafness
-from match_runner.match_settings import MatchSettings
-from match_runner.referee import RefereeView
-from match_runner.team_logs import TeamActivity
+from match_runner.match.hearing import deafness
+from match_runner.match.settings import MatchSettings
+from match_runner.match.team_logs import TeamActivity
+from match_runner.referee.view import RefereeView
 from wireformat.msgs.llsf_msgs import GameState_pb2, MachineInfo_pb2, Team_pb2
 
 GS = GameState_pb2.GameState

@@ -9,10 +9,10 @@ from typing import Any
 
 import pytest
 
-from match_runner.criteria import exploration_criteria
-from match_runner.match_settings import MatchSettings, TeamEntry
-from match_runner.match_summary import build_summary, summary_table
-from match_runner.orders import order_outcomes
+from match_runner.match.criteria import exploration_criteria
+from match_runner.match.orders import order_outcomes
+from match_runner.match.settings import MatchSettings, TeamEntry
+from match_runner.match.summary import build_summary, summary_table
 
 MACHINES = ["C-BS", "C-DS", "C-RS1", "C-RS2", "C-CS1", "C-CS2"]
 

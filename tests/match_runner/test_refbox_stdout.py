@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from match_runner.refbox_stdout import tally
+from match_runner.referee.refbox_stdout import tally
 
 CONSOLE = """\
 RefBox: using config dir cfg-match

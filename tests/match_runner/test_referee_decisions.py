@@ -8,9 +8,9 @@ from pathlib import Path
 import click
 import pytest
 
-from match_runner.match import Match
-from match_runner.match_cli import per_team
-from match_runner.match_settings import MatchSettings, TeamEntry
+from match_runner.match.cli import per_team
+from match_runner.match.match import Match
+from match_runner.match.settings import MatchSettings, TeamEntry
 
 
 def _referee(tmp_path: Path, **changes: object) -> tuple[Match, list[str]]:
@@ -81,7 +81,7 @@ def _state(phase: int, state: int, cyan: str = "", magenta: str = "") -> object:
 
 
 def test_a_restarted_referee_box_is_asked_again_for_names_state_and_phase() -> None:
-    from match_runner.referee import GS, Wanted, restore
+    from match_runner.referee.client import GS, Wanted, restore
 
     wanted = Wanted(names={"cyan": "Carologistics"}, running=True, phase="exploration")
     fresh = restore(wanted, _state(GS.PRE_GAME, GS.INIT))  # type: ignore[arg-type]
@@ -97,7 +97,7 @@ def test_a_restarted_referee_box_is_asked_again_for_names_state_and_phase() -> N
 
 
 def test_the_referee_asks_for_what_it_wanted_when_the_link_is_back(tmp_path: Path) -> None:
-    from match_runner.referee import GS, Referee
+    from match_runner.referee.client import GS, Referee
     from wireformat.transport import Received
 
     referee = Referee("127.0.0.1", 1)
@@ -120,7 +120,7 @@ def test_the_referee_asks_for_what_it_wanted_when_the_link_is_back(tmp_path: Pat
 
 
 def test_requests_without_a_link_wait_for_the_restore() -> None:
-    from match_runner.referee import Referee
+    from match_runner.referee.client import Referee
 
     referee = Referee("127.0.0.1", 1)  # never started: not connected
     referee.set_phase("post_game")  # no NotConnected: kept in wanted

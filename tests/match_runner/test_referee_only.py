@@ -11,11 +11,11 @@ from pathlib import Path
 
 import pytest
 
-from match_runner.match import Match, MatchError
-from match_runner.match_settings import MatchSettings, TeamEntry
-from match_runner.observed_summary import observed_summary
-from match_runner.processes import Child
-from match_runner.sim_env import Ports, start_child
+from match_runner.match.match import Match, MatchError
+from match_runner.match.observed_summary import observed_summary
+from match_runner.match.settings import MatchSettings, TeamEntry
+from match_runner.processes.child import Child, start_child
+from match_runner.processes.ports import Ports
 from tests.conftest import UNIT
 from tests.e2e.test_sim_environment import free_port_base
 

@@ -12,7 +12,7 @@ import time
 
 import pytest
 
-from match_runner.relay import LossPolicy, TcpDelayProxy, UdpRelay
+from match_runner.drills.relay import LossPolicy, TcpDelayProxy, UdpRelay
 from tests.conftest import UNIT
 
 ASYNC = pytest.mark.asyncio(loop_factories=["asyncio"])

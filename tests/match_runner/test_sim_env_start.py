@@ -11,7 +11,9 @@ from pathlib import Path
 import pytest
 from google.protobuf.message import Message
 
-from match_runner.sim_env import EnvironmentError_, Ports, SimEnvironment, SimEnvSettings
+from match_runner.match.sim_env import SimEnvironment, SimEnvSettings
+from match_runner.processes.child import EnvironmentError_
+from match_runner.processes.ports import Ports
 from tests.conftest import UNIT
 from wireformat.transport import Received, StreamConnection, StreamServer
 

@@ -7,9 +7,9 @@ from pathlib import Path
 
 from click.testing import CliRunner
 
-from match_runner.sweep_cli import sweep
-from match_runner.sweep_folder import SweepFolder
-from match_runner.sweep_plan import SweepPlan
+from match_runner.sweep.cli import sweep
+from match_runner.sweep.folder import SweepFolder
+from match_runner.sweep.plan import SweepPlan
 from tests.match_runner.sweep_rows import results
 from tests.match_runner.test_sweep_findings import thesis_like
 

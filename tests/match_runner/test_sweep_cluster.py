@@ -18,12 +18,12 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from match_runner.sweep_cli import sweep
-from match_runner.sweep_executor import execute, local_cluster
-from match_runner.sweep_folder import SweepFolder
-from match_runner.sweep_plan import SweepPlan
-from match_runner.sweep_plots import BOX_FIGURES
-from match_runner.sweep_run import PORT_SPAN, RunOptions
+from match_runner.sweep.cli import sweep
+from match_runner.sweep.executor import execute, local_cluster
+from match_runner.sweep.folder import SweepFolder
+from match_runner.sweep.plan import SweepPlan
+from match_runner.sweep.plots import BOX_FIGURES
+from match_runner.sweep.run import PORT_SPAN, RunOptions
 from tests.conftest import UNIT
 from tests.e2e.test_sim_environment import free_port_base
 

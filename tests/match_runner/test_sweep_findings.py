@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from match_runner.sweep_findings import FINDINGS, findings_table
-from match_runner.sweep_plan import RunSpec, SweepPlan
-from match_runner.sweep_table import ResultTable
+from match_runner.sweep.findings import FINDINGS, findings_table
+from match_runner.sweep.plan import RunSpec, SweepPlan
+from match_runner.sweep.table import ResultTable
 from tests.match_runner.sweep_rows import results
 
 PLAN = SweepPlan(runs_per_cell=4, baseline_runs=4)

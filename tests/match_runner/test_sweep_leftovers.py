@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from match_runner.sweep_leftovers import kill_leftovers, leftover_pids
+from match_runner.sweep.leftovers import kill_leftovers, leftover_pids
 from tests.conftest import UNIT
 
 

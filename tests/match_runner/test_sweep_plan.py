@@ -6,10 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from match_runner.sweep_folder import PlanChanged, SweepFolder
-from match_runner.sweep_plan import SweepPlan
-from match_runner.sweep_result import RunResult
-from match_runner.sweep_run import PORT_SPAN, RunOptions, match_settings
+from match_runner.sweep.folder import PlanChanged, SweepFolder
+from match_runner.sweep.plan import SweepPlan
+from match_runner.sweep.result import RunResult
+from match_runner.sweep.run import PORT_SPAN, RunOptions, match_settings
 
 
 def test_the_default_plan_is_the_thesis_experiment() -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from match_runner.sweep_stats import box_stats, is_outlier
+from match_runner.sweep.stats import box_stats, is_outlier
 
 
 def test_outliers_are_measured_from_the_median_not_from_the_quartiles() -> None:

@@ -5,9 +5,9 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-from match_runner.sweep_plan import SweepPlan
-from match_runner.sweep_result import RunResult
-from match_runner.sweep_table import COLUMNS, ResultTable, write_csv
+from match_runner.sweep.plan import SweepPlan
+from match_runner.sweep.result import RunResult
+from match_runner.sweep.table import COLUMNS, ResultTable, write_csv
 from tests.match_runner.sweep_rows import criteria
 
 

@@ -8,12 +8,12 @@ from pathlib import Path
 import click
 import pytest
 
-from match_runner.match_cli import match_ports
-from match_runner.match_settings import MatchSettings, TeamEntry
-from match_runner.match_summary import summary_table
-from match_runner.observed_summary import observed_summary
-from match_runner.referee import RefereeView
-from match_runner.tcp_record import TcpRecord
+from match_runner.match.cli import match_ports
+from match_runner.match.observed_summary import observed_summary
+from match_runner.match.settings import MatchSettings, TeamEntry
+from match_runner.match.summary import summary_table
+from match_runner.referee.tcp_record import TcpRecord
+from match_runner.referee.view import RefereeView
 from wireformat.msgs.llsf_msgs import GameState_pb2, MachineInfo_pb2, OrderInfo_pb2, Team_pb2
 
 GS = GameState_pb2.GameState

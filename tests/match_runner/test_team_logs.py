@@ -6,8 +6,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from match_runner.referee import RefereeView
-from match_runner.team_logs import TeamLog
+from match_runner.match.team_logs import TeamLog
+from match_runner.referee.view import RefereeView
 from wireformat.msgs.llsf_msgs import GameState_pb2, MachineInfo_pb2, Team_pb2
 
 
