@@ -33,8 +33,8 @@ from field_model import Team
 from physics_sim import ClockMode, HubConfig, SimulationHub
 from physics_sim.service import SimService, SimServiceSettings
 from robot_agent.task_sender import TaskOptions, TaskSender, build_task
-from tests.robot_agent.shell_harness import ZONE, hall
-from tests.wireformat.netutil import free_tcp_port, free_udp_port
+from tests.support.netutil import free_tcp_port, free_udp_port
+from tests.support.shell_harness import ZONE, hall
 
 TICKS = os.sysconf("SC_CLK_TCK")
 

@@ -15,7 +15,7 @@ from typing import Any
 import pytest
 
 from match_runner.processes.ports import PortInUse, check_free
-from tests.docker_cli import ROOT, compose_command, docker, engine_version
+from tests.support.docker_cli import ROOT, compose_command, docker, engine_version
 
 pytestmark = [pytest.mark.e2e, pytest.mark.timeout(900)]
 PROJECT = "rcll-test-match"  # not the file's own name: a developer's match is left alone

@@ -23,7 +23,7 @@ from match_runner.match.commands import agent_args, teamserver_args
 from match_runner.match.match import Match
 from match_runner.match.settings import MatchSettings
 from rcll_cli import cli
-from tests.docker_cli import compose_command, docker
+from tests.support.docker_cli import compose_command, docker
 
 ROOT = Path(__file__).resolve().parent.parent
 COMPOSE = yaml.safe_load((ROOT / "docker-compose.yml").read_text())

@@ -29,7 +29,7 @@ from match_runner.processes.ports import LOOPBACK_BROADCAST, Ports
 from match_runner.referee.client import Referee
 from rcll_cli.shutdown import StopSignals
 from tests.conftest import UNIT
-from tests.e2e.test_sim_environment import free_port_base
+from tests.support.free_ports import free_port_base
 
 #: CPU seconds a program may spend from SIGTERM to exit. The requirement is 2 s of wall time on
 #: an idle machine; a shutdown's wall time is its CPU time plus its waits, and no close path

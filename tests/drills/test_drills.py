@@ -22,7 +22,7 @@ from match_runner.match.match import Match
 from match_runner.match.settings import MatchSettings, Phase, TeamEntry
 from match_runner.processes.ports import Ports
 from tests.conftest import UNIT
-from tests.e2e.test_sim_environment import free_port_base
+from tests.support.free_ports import free_port_base
 
 pytestmark = [pytest.mark.e2e, pytest.mark.timeout(1200 * UNIT)]
 ROOT = Path(__file__).resolve().parents[2]

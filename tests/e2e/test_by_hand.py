@@ -21,7 +21,7 @@ import pytest
 
 from match_runner.processes.ports import Ports
 from tests.conftest import UNIT
-from tests.e2e.test_sim_environment import free_port_base
+from tests.support.free_ports import free_port_base
 from wireformat.msgs.llsf_msgs import GameState_pb2
 from wireformat.transport import Received, StreamClient
 

@@ -7,7 +7,7 @@ product (base from the BS, grey cap mounted at CS1 after feeding its shelf base 
 the decapped base away) delivered in its window scores as spec section 5.8 says.
 The same game at 10x, in lockstep and in real time gives the same points and the same machine
 state history; two lockstep games are identical to the last game time, and a paced game's
-times differ from lockstep's only as its clock mode allows (tests/e2e/timing.py: robot-caused
+times differ from lockstep's only as its clock mode allows (tests/support/timing.py: robot-caused
 transitions by the simulator's lead over the robot, every other one by the same duration after
 its cause), however loaded the machine. And the simulator does not need the
 emulator's extensions of its link: with them off (as against a real 2016 refbox) the 10x game
@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import asyncio
 import json
-import random
-import socket
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +25,8 @@ import pytest
 
 from examples.c0_scenario import ROBOT_LEAD_STEPS, Outcome, run_demo
 from tests.conftest import UNIT
-from tests.e2e.timing import allowed_earliness, allowed_lateness, compare_times, transitions
+from tests.support.free_ports import free_port_base
+from tests.support.timing import allowed_earliness, allowed_lateness, compare_times, transitions
 
 #: Liveness bounds (wall seconds), never verdicts: one game of the module's fixture, and the
 #: first test's wait for all five games. A loaded or slow machine raises RCLL_TEST_UNIT.
@@ -46,37 +45,6 @@ F16_LAMPS = {
 C0_IN_WINDOW = 30  # cap 10 + delivery 20 (spec 5.8)
 SPEEDS = {"fast": 10.0, "plain-link": 10.0, "realtime": 1.0}
 pytestmark = [pytest.mark.e2e]
-
-
-#: the ports above a base that a run uses: the environment's (``Ports.offset``: base+1 .. base+21)
-#: and the drills' UDP relays and TCP proxies (``match_runner.drills.faults``: base+30 .. base+37)
-USED_PORTS = (*range(0, 22), *range(30, 38))
-
-
-def _ephemeral_low() -> int:
-    """The lowest port the kernel hands out to clients (Linux; 32768 elsewhere)."""
-    try:
-        return int(Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split()[0])
-    except (OSError, ValueError, IndexError):
-        return 32768
-
-
-def free_port_base() -> int:
-    """A base whose used ports (``USED_PORTS`` above it) are free for TCP and UDP right now.
-    Bases are drawn at random below the ephemeral range: on a busy host thousands of ephemeral
-    ports are taken or in TIME_WAIT, and a run's ports there could be any client's next one."""
-    low = min(_ephemeral_low(), 65536) - max(USED_PORTS) - 1
-    for _ in range(500):
-        base = random.randrange(20000, max(20001, low)) // 20 * 20
-        try:
-            for port in (base + d for d in USED_PORTS):
-                for kind in (socket.SOCK_STREAM, socket.SOCK_DGRAM):
-                    with socket.socket(socket.AF_INET, kind) as s:
-                        s.bind(("127.0.0.1", port))
-        except OSError:
-            continue
-        return base
-    raise RuntimeError("no free port range")
 
 
 async def run_game(mode: str, run_dir: Path) -> tuple[dict[str, Any], Outcome]:
@@ -129,7 +97,7 @@ def assert_times_allowed(
     lockstep: dict[str, Any], paced: tuple[dict[str, Any], Outcome], speed: float
 ) -> None:
     """Robot-caused transitions within what the robot lead bound allows; every other one
-    after the same duration as in lockstep (tests/e2e/timing.py)."""
+    after the same duration as in lockstep (tests/support/timing.py)."""
     report, _outcome = paced
     a, b = transitions(lockstep), transitions(report)
     worst = max((abs(x[3] - y[3]) for x, y in zip(a, b, strict=True)), default=0.0)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from tests.e2e.timing import STEP, TICK, allowed_earliness, allowed_lateness, compare_times
+from tests.support.timing import STEP, TICK, allowed_earliness, allowed_lateness, compare_times
 
 LOCK = [
     ("C-BS", "IDLE", "PREPARED", 171.0, "prepared"),

@@ -16,7 +16,7 @@ from match_runner.match.settings import MatchSettings, TeamEntry
 from match_runner.match.summary import summary_table
 from match_runner.processes.ports import Ports
 from tests.conftest import UNIT
-from tests.e2e.test_sim_environment import free_port_base
+from tests.support.free_ports import free_port_base
 
 pytestmark = [
     pytest.mark.e2e,

@@ -1,5 +1,5 @@
 """``rcll match`` through real processes on loopback: the referee-box emulator, the simulator,
-the teamservers, and robots played by the scripted stand-in (tests/match_runner/scripted_agent.py:
+the teamservers, and robots played by the scripted stand-in (tests/support/scripted_agent.py:
 the agent's command line, perfect sensors read from fixture F16, a robot of the simulator).
 What is checked is the runner's job: start order, referee, progress, summary and folder, and
 that every process it started is gone afterwards, also when one dies or the runner is stopped.
@@ -22,11 +22,11 @@ from match_runner.match.progress import MatchProgress
 from match_runner.match.settings import MatchSettings, TeamEntry
 from match_runner.processes.ports import Ports
 from tests.conftest import UNIT
-from tests.e2e.test_sim_environment import free_port_base
+from tests.support.free_ports import free_port_base
 
 ROOT = Path(__file__).resolve().parents[2]
 FIXTURE = ROOT / "refbox_emulator" / "fixtures" / "f16.yaml"
-STAND_IN = "tests.match_runner.scripted_agent"
+STAND_IN = "tests.support.scripted_agent"
 pytestmark = [pytest.mark.network, pytest.mark.timeout(300 * UNIT)]
 ON_ASYNCIO = pytest.mark.asyncio(loop_factories=["asyncio"])  # one loop: these start processes
 
@@ -154,7 +154,7 @@ def test_ctrl_c_stops_every_process_and_exits_non_zero(tmp_path: Path) -> None:
 @ON_ASYNCIO
 async def test_robots_not_attached_in_time_fail_the_start(tmp_path: Path) -> None:
     settings = _settings(
-        tmp_path / "run", agent_module="tests.match_runner.silent_agent",
+        tmp_path / "run", agent_module="tests.support.silent_agent",
         teams=settings_one(), lockstep=False, attach_timeout=3.0,
     )  # fmt: skip
     game = Match(settings)

@@ -10,8 +10,7 @@ from click.testing import CliRunner
 from match_runner.sweep.cli import sweep
 from match_runner.sweep.folder import SweepFolder
 from match_runner.sweep.plan import SweepPlan
-from tests.match_runner.sweep_rows import results
-from tests.match_runner.test_sweep_findings import thesis_like
+from tests.support.sweep_rows import results, thesis_like
 
 
 def _run(*args: str) -> tuple[int, str]:

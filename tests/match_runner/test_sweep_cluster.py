@@ -25,7 +25,7 @@ from match_runner.sweep.plan import SweepPlan
 from match_runner.sweep.plots import BOX_FIGURES
 from match_runner.sweep.run import PORT_SPAN, RunOptions
 from tests.conftest import UNIT
-from tests.e2e.test_sim_environment import free_port_base
+from tests.support.free_ports import free_port_base
 
 ROOT = Path(__file__).resolve().parents[2]
 # a liveness bound only: at load average 50 (2 cores) the test took 9 min

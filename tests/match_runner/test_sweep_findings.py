@@ -5,27 +5,9 @@ from __future__ import annotations
 from match_runner.sweep.findings import FINDINGS, findings_table
 from match_runner.sweep.plan import RunSpec, SweepPlan
 from match_runner.sweep.table import ResultTable
-from tests.match_runner.sweep_rows import results
+from tests.support.sweep_rows import results, thesis_like
 
 PLAN = SweepPlan(runs_per_cell=4, baseline_runs=4)
-BASELINE = [(2, 2, 2, 1), (5, 1, 5, 0), (3, 3, 3, 1), (1, 1, 1, 0)]  # P 8, 38, 14, 6
-
-
-def thesis_like(spec: RunSpec) -> tuple[int, int, int, int]:
-    """Zr, Zw, Lr, Lw of a world where the thesis's findings hold: a higher O_min reports fewer
-    zones, more of them right; a higher k a little more accurate and a little fewer reports."""
-    if spec.is_baseline:
-        return BASELINE[spec.run - 1]
-    k, o, last = spec.k, spec.o_min, spec.run == 4
-    if o == 0:
-        zr, zw = (5, 1) if k == 1 else (4, 2)
-    elif o == 25:
-        reported = 5 if k == 1 or last else 6
-        zr, zw = (reported - 1, 1) if k == 0 else (reported, 0)
-    else:
-        zr, zw = (6, 0) if k == 0 and last else (5, 0)  # six zones once: an outlier
-    lw = 1 if k == 0 and last else 0  # k = 0 keeps a wrong light now and then
-    return zr, zw, zr - lw, lw
 
 
 def verdicts(plan: SweepPlan, counts: object) -> dict[str, str]:

@@ -8,7 +8,7 @@ from pathlib import Path
 from match_runner.sweep.plan import SweepPlan
 from match_runner.sweep.result import RunResult
 from match_runner.sweep.table import COLUMNS, ResultTable, write_csv
-from tests.match_runner.sweep_rows import criteria
+from tests.support.sweep_rows import criteria
 
 
 def test_the_csv_has_every_criterion_and_a_row_per_run(tmp_path: Path) -> None:

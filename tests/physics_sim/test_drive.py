@@ -7,7 +7,7 @@ import math
 from field_model import Pose2D, Team
 from physics_sim import Drive, SimConfig, World
 from physics_sim.geometry import MACHINE_DEPTH
-from tests.physics_sim.sim_harness import make_world
+from tests.support.sim_harness import make_world
 
 
 def _empty_world() -> World:

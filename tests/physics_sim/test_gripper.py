@@ -19,7 +19,7 @@ from physics_sim import (
 )
 from physics_sim.geometry import MACHINE_DEPTH, MACHINE_WIDTH, to_local, to_world
 from physics_sim.world import World
-from tests.physics_sim.sim_harness import f16_poses, make_world, pose_in_front
+from tests.support.sim_harness import f16_poses, make_world, pose_in_front
 
 INPUT = StationPoint.CONVEYOR_INPUT
 _SEQ = itertools.count(7)  # every command its own seq, so an echo of the wrong one fails

@@ -15,10 +15,10 @@ from hypothesis import strategies as st
 from physics_sim import ClockMode, HubConfig, SimConfig, SimulationHub, World
 from physics_sim.service import SimService, SimServiceSettings
 from tests.conftest import UNIT
-from tests.hostile import hostile_frames
-from tests.physics_sim.sim_harness import FAST_STATIONS, f16_poses
-from tests.refbox_emulator.netgame import LoopThread
-from tests.wireformat.netutil import eventually
+from tests.support.hostile import hostile_frames
+from tests.support.netgame import LoopThread
+from tests.support.netutil import eventually
+from tests.support.sim_harness import FAST_STATIONS, f16_poses
 from wireformat.codec import MessageCodec
 from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as L
 from wireformat.msgs.rcll_sim import SimSensorData_pb2 as S

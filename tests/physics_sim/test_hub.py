@@ -6,7 +6,7 @@ import math
 
 from physics_sim import ClockMode, HubConfig, SimConfig, SimulationHub
 from physics_sim.config import CameraConfig
-from tests.physics_sim.sim_harness import FAST_STATIONS, info, machine_msg, make_world
+from tests.support.sim_harness import FAST_STATIONS, info, machine_msg, make_world
 from wireformat.msgs.llsf_msgs import MachineCommands_pb2, SimTimeSync_pb2
 from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as L
 

@@ -12,7 +12,7 @@ from physics_sim import SimConfig, World
 from physics_sim.config import LidarConfig
 from physics_sim.frames import SensorFrame
 from physics_sim.geometry import MACHINE_DEPTH
-from tests.physics_sim.sim_harness import make_world
+from tests.support.sim_harness import make_world
 
 NOISELESS = LidarConfig(noise_sigma=0.0, range_max=12.0)
 

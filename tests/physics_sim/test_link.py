@@ -13,7 +13,7 @@ from physics_sim import LinkProtocolError, RobotSession
 from physics_sim.frames import GripperState, SensorFrame
 from physics_sim.link import decode_ranges, output_message, sensor_frame_message
 from physics_sim.robot import OdometryReading, RobotId
-from tests.physics_sim.sim_harness import make_world
+from tests.support.sim_harness import make_world
 from wireformat.codec import MessageCodec
 from wireformat.frame import StreamDecoder
 from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as L

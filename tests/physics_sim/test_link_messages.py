@@ -34,7 +34,7 @@ from physics_sim.link import (
 from physics_sim.machines import Lamp, LampState
 from physics_sim.robot import OdometryReading, RobotId
 from physics_sim.workpieces import BaseColor, CapColor, RingColor, Workpiece
-from tests.physics_sim.sim_harness import make_world
+from tests.support.sim_harness import make_world
 from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as L
 from wireformat.msgs.rcll_sim import SimSensorData_pb2 as D
 

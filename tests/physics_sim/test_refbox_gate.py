@@ -7,8 +7,8 @@ import math
 
 from physics_sim import ClockMode, HubConfig, SimConfig, SimulationHub
 from physics_sim.refbox_gate import GateConfig, GateState
-from tests.physics_sim.refbox_standin import RealRefboxTime, game_state
-from tests.physics_sim.sim_harness import make_world
+from tests.support.refbox_standin import RealRefboxTime, game_state
+from tests.support.sim_harness import make_world
 from wireformat.msgs.llsf_msgs import GameState_pb2, SimTimeSync_pb2
 
 GS = GameState_pb2.GameState

@@ -1,5 +1,5 @@
 """The simulator process shell against a stand-in for a real 2016 referee box's time handling
-(tests/physics_sim/refbox_standin.py) on loopback: the message rate stays at the wall limit at
+(tests/support/refbox_standin.py) on loopback: the message rate stays at the wall limit at
 any speed, and a restarted simulator never sets a running game's clock back."""
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ import pytest
 from physics_sim import ClockMode, HubConfig, SimConfig, SimulationHub, World
 from physics_sim.service import SimService, SimServiceSettings
 from tests.conftest import UNIT
-from tests.physics_sim.refbox_standin import GS, RealRefboxTime, RefboxStandIn
-from tests.physics_sim.sim_harness import FAST_STATIONS, f16_poses
-from tests.wireformat.netutil import eventually
+from tests.support.netutil import eventually
+from tests.support.refbox_standin import GS, RealRefboxTime, RefboxStandIn
+from tests.support.sim_harness import FAST_STATIONS, f16_poses
 
 pytestmark = [pytest.mark.timeout(60), pytest.mark.asyncio(loop_factories=["asyncio"])]
 

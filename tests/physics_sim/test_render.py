@@ -17,7 +17,7 @@ from field_model import Pose2D, Team
 from physics_sim import Lamp, LampState
 from physics_sim.geometry import tower_position
 from physics_sim.render import Canvas, render_top_down, top_down_png
-from tests.physics_sim.sim_harness import make_world
+from tests.support.sim_harness import make_world
 
 # Hue bands in degrees (colour names as a person would use them).
 HUES = {

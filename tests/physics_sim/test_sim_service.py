@@ -14,9 +14,9 @@ from physics_sim import ClockMode, HubConfig, SimConfig, SimulationHub, World
 from physics_sim.geometry import StationPoint
 from physics_sim.service import SimService, SimServiceSettings
 from tests.conftest import UNIT
-from tests.physics_sim.refbox_standin import GS, game_state
-from tests.physics_sim.sim_harness import FAST_STATIONS, f16_poses, info, machine_msg, pose_in_front
-from tests.wireformat.netutil import eventually
+from tests.support.netutil import eventually
+from tests.support.refbox_standin import GS, game_state
+from tests.support.sim_harness import FAST_STATIONS, f16_poses, info, machine_msg, pose_in_front
 from wireformat.msgs.llsf_msgs import MachineCommands_pb2, SimTimeSync_pb2
 from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as L
 from wireformat.msgs.rcll_sim import SimSensorData_pb2 as S

@@ -16,7 +16,7 @@ from physics_sim import (
     to_refbox_message,
 )
 from physics_sim.world import World
-from tests.physics_sim.sim_harness import info, machine_msg, make_world, pose_in_front
+from tests.support.sim_harness import info, machine_msg, make_world, pose_in_front
 from wireformat.msgs.llsf_msgs import MachineCommands_pb2, MachineInfo_pb2, OrderInfo_pb2
 
 IN, OUT = StationPoint.CONVEYOR_INPUT, StationPoint.CONVEYOR_OUTPUT

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from physics_sim import ClockMode, HubConfig, SimConfig, SimulationHub
 from physics_sim.time_sync import TimeSyncPolicy, TimeSyncSchedule
-from tests.physics_sim.sim_harness import make_world
+from tests.support.sim_harness import make_world
 from wireformat.msgs.llsf_msgs import GameState_pb2, SimTimeSync_pb2
 from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as L
 

@@ -8,8 +8,8 @@ from collections.abc import Iterator
 
 import pytest
 
-from tests.refbox_emulator.netgame import NetworkGames
-from tests.refbox_emulator.refbox_harness import DirectGames, Games
+from tests.support.netgame import NetworkGames
+from tests.support.refbox_harness import DirectGames, Games
 
 
 @pytest.fixture(params=["direct", pytest.param("network", marks=pytest.mark.network)])

@@ -11,7 +11,7 @@ from pydantic import ValidationError
 from refbox_emulator import EmulatorConfig, MachineDriver, RefereeBox, load_config, load_fixture
 from refbox_emulator.parameters import DownPeriod
 from refbox_emulator.products import CapColor, RingColor
-from tests.refbox_emulator.refbox_harness import F16_PATH, f16_fixture
+from tests.support.refbox_harness import F16_PATH, f16_fixture
 
 
 def test_f16_fixture_parameters() -> None:

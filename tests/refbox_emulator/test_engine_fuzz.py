@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 from field_model import MACHINE_NAMES
 from refbox_emulator import Channel, FromUdp, Outgoing, TcpClient
-from tests.refbox_emulator.refbox_harness import exploration_game, production_game
+from tests.support.refbox_harness import exploration_game, production_game
 from wireformat.msgs.llsf_msgs import (
     BeaconSignal_pb2,
     GameState_pb2,

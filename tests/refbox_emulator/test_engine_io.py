@@ -22,7 +22,7 @@ from refbox_emulator import (
     TcpClient,
 )
 from refbox_emulator.products import BaseColor
-from tests.refbox_emulator.refbox_harness import (
+from tests.support.refbox_harness import (
     SHELL,
     TICK,
     Game,

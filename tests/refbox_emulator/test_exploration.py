@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from field_model import Team, machine_team, zone_team
 from refbox_emulator.exploration import ExplorationBook, ReportEntry, exploration_zones
 from refbox_emulator.placement import place_machines
-from tests.refbox_emulator.refbox_harness import exploration_game
+from tests.support.refbox_harness import exploration_game
 
 CYAN, MAGENTA = Team.CYAN, Team.MAGENTA
 

@@ -13,7 +13,7 @@ from google.protobuf.message import Message
 
 from refbox_emulator import Channel
 from refbox_emulator.engine import MAX_TEAM_NAME, team_name_problem
-from tests.refbox_emulator.netgame import NetGame, sim_time_sync, start_net_game, wait_for
+from tests.support.netgame import NetGame, sim_time_sync, start_net_game, wait_for
 from wireformat.frame import encode_frame
 from wireformat.msgs.llsf_msgs import (
     GameInfo_pb2,

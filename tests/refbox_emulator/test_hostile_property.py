@@ -14,9 +14,9 @@ from hypothesis import strategies as st
 
 from refbox_emulator import Channel
 from tests.conftest import UNIT
-from tests.hostile import hostile_frames
-from tests.refbox_emulator.netgame import LoopThread, NetGame, sim_time_sync, start_net_game
-from tests.wireformat.netutil import eventually
+from tests.support.hostile import hostile_frames
+from tests.support.netgame import LoopThread, NetGame, sim_time_sync, start_net_game
+from tests.support.netutil import eventually
 from wireformat.msgs.llsf_msgs import GameInfo_pb2, Team_pb2
 from wireformat.transport import StreamClient, TransportStats
 

@@ -9,7 +9,7 @@ from field_model import Side, Team
 from refbox_emulator import MachineDriver, MachineModelError, MachineState, Phase, Workpiece
 from refbox_emulator.machines import CsOperation
 from refbox_emulator.products import BaseColor, CapColor, RingColor
-from tests.refbox_emulator.refbox_harness import Game, f16_config
+from tests.support.refbox_harness import Game, f16_config
 from wireformat.msgs.llsf_msgs import MachineCommands_pb2
 
 CYAN = Team.CYAN

@@ -8,7 +8,7 @@ import threading
 import pytest
 
 from refbox_emulator import Channel
-from tests.refbox_emulator.netgame import NetworkGames
+from tests.support.netgame import NetworkGames
 from wireformat.msgs.llsf_msgs import MachineReport_pb2
 
 pytestmark = [pytest.mark.timeout(60), pytest.mark.network]

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from tests.conftest import UNIT
-from tests.wireformat.netutil import free_tcp_port, free_udp_port
+from tests.support.netutil import free_tcp_port, free_udp_port
 
 pytestmark = pytest.mark.timeout(120)
 

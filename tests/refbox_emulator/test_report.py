@@ -7,7 +7,7 @@ import json
 from field_model import Team
 from refbox_emulator import Phase
 from refbox_emulator.products import BaseColor, CapColor, RingColor
-from tests.refbox_emulator.refbox_harness import exploration_game
+from tests.support.refbox_harness import exploration_game
 
 
 def test_report_of_a_played_game() -> None:

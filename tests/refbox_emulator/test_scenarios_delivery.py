@@ -8,7 +8,7 @@ import pytest
 from field_model import Team
 from refbox_emulator import Phase
 from refbox_emulator.products import BaseColor, CapColor, RingColor
-from tests.refbox_emulator.refbox_harness import GameBase, Games, f16_config, f16_fixture
+from tests.support.refbox_harness import GameBase, Games, f16_config, f16_fixture
 
 pytestmark = pytest.mark.timeout(60)
 CYAN, MAGENTA = Team.CYAN, Team.MAGENTA

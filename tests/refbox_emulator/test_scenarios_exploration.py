@@ -14,7 +14,7 @@ from refbox_emulator.lights import (
     Lights,
     light_code_lights,
 )
-from tests.refbox_emulator.refbox_harness import GameBase, Games
+from tests.support.refbox_harness import GameBase, Games
 from wireformat.msgs.llsf_msgs import ExplorationInfo_pb2, GameState_pb2, MachineReport_pb2
 
 pytestmark = pytest.mark.timeout(60)

@@ -9,7 +9,7 @@ from field_model import Team
 from refbox_emulator import GameState, MachineState, Phase
 from refbox_emulator.lights import RED_BLINK
 from refbox_emulator.products import BaseColor, CapColor
-from tests.refbox_emulator.refbox_harness import TICK, Games
+from tests.support.refbox_harness import TICK, Games
 from wireformat.msgs.llsf_msgs import MachineCommands_pb2
 
 pytestmark = pytest.mark.timeout(60)

@@ -17,7 +17,7 @@ from refbox_emulator.lights import (
 )
 from refbox_emulator.machines import CsOperation
 from refbox_emulator.products import BaseColor, RingColor
-from tests.refbox_emulator.refbox_harness import TICK, Games
+from tests.support.refbox_harness import TICK, Games
 from wireformat.msgs.llsf_msgs import AttentionMessage_pb2, MachineCommands_pb2
 
 pytestmark = pytest.mark.timeout(60)

@@ -8,7 +8,7 @@ import pytest
 from field_model import Team
 from refbox_emulator import ALL_TCP, Channel
 from refbox_emulator.robots import RobotState
-from tests.refbox_emulator.refbox_harness import GameBase, Games
+from tests.support.refbox_harness import GameBase, Games
 from wireformat.msgs.llsf_msgs import RobotInfo_pb2
 
 pytestmark = pytest.mark.timeout(60)

@@ -11,8 +11,8 @@ from google.protobuf.message import Message
 
 from refbox_emulator import Channel, EmulatorConfig
 from refbox_emulator.config import Behaviour
-from tests.refbox_emulator.netgame import NetGame, sim_time_sync, start_net_game, wait_for
-from tests.wireformat.netutil import eventually
+from tests.support.netgame import NetGame, sim_time_sync, start_net_game, wait_for
+from tests.support.netutil import eventually
 from wireformat.msgs.llsf_msgs import (
     BeaconSignal_pb2,
     GameInfo_pb2,

@@ -6,7 +6,7 @@ from field_model import RulesProfile, Team
 from refbox_emulator import Channel, FromUdp, MachineState, Phase, StrictModes
 from refbox_emulator.machines import CsOperation
 from refbox_emulator.products import BaseColor
-from tests.refbox_emulator.refbox_harness import Game, f16_config, f16_fixture
+from tests.support.refbox_harness import Game, f16_config, f16_fixture
 
 CYAN, MAGENTA = Team.CYAN, Team.MAGENTA
 

@@ -17,8 +17,8 @@ from physics_sim import ClockMode, HubConfig, SimulationHub
 from physics_sim.service import SimService, SimServiceSettings
 from robot_agent.task_sender import TaskOptions, TaskSender, build_task
 from tests.conftest import UNIT
-from tests.robot_agent.shell_harness import MACHINE, ZONE, hall
-from tests.wireformat.netutil import free_tcp_port, free_udp_port
+from tests.support.netutil import free_tcp_port, free_udp_port
+from tests.support.shell_harness import MACHINE, ZONE, hall
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
 

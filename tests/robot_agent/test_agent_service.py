@@ -13,14 +13,14 @@ from google.protobuf.message import Message
 
 from field_model import zone_center
 from tests.conftest import UNIT
-from tests.robot_agent.shell_harness import (
+from tests.support.netutil import eventually
+from tests.support.shell_harness import (
     MACHINE,
     ZONE,
     agent_world,
     explore_task,
     move_task,
 )
-from tests.wireformat.netutil import eventually
 from wireformat.codec import CryptoSettings
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2, GameState_pb2
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs

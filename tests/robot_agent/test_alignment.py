@@ -21,7 +21,7 @@ from robot_agent.skills.alignment import (
 )
 from robot_agent.skills.scan import LaserScan
 from robot_agent.vocabulary import AlignStage
-from tests.robot_agent.synthetic import machine_segments, scan_at
+from tests.support.synthetic_scans import machine_segments, scan_at
 
 G = AlignmentGains()
 

@@ -31,7 +31,7 @@ from robot_agent.executive import (
     test,
     wait,
 )
-from tests.robot_agent.fakes import FakeSkills, fails, fails_then_succeeds, succeeds
+from tests.support.fake_skills import FakeSkills, fails, fails_then_succeeds, succeeds
 
 RUNNING, SUCCESS, FAILURE = Status.RUNNING, Status.SUCCESS, Status.FAILURE
 X, Y, THETA = Var[float]("X"), Var[float]("Y"), Var[float]("THETA")

@@ -24,7 +24,7 @@ from robot_agent.vocabulary import (
     AlignStage,
     GripAction,
 )
-from tests.robot_agent.test_machine_map import MACHINE, facing, sighting
+from tests.support.machine_sightings import MACHINE, facing, sighting
 
 PICK = GripCommand(7, GripAction.PICK, StationPoint.CONVEYOR_OUTPUT, "C-BS")
 

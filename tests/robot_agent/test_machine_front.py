@@ -18,7 +18,7 @@ from robot_agent.skills.machine_front import (
     detect_machine_front,
 )
 from robot_agent.skills.scan import LaserScan
-from tests.robot_agent.synthetic import in_robot_frame, machine_segments, scan_at
+from tests.support.synthetic_scans import in_robot_frame, machine_segments, scan_at
 
 MACHINE = Pose2D(1.0, 3.75, 0.0)  # input face at x = 1.175, facing +x
 FACE_X = 1.175

@@ -24,7 +24,7 @@ from robot_agent.skills.navigation.navigator import NavigationParams, WaypointNa
 from robot_agent.skills.navigation.planner import NoPath, plan_path
 from robot_agent.skills.scan import LaserScan
 from robot_agent.skills.waypoints import NavigationGoal
-from tests.robot_agent.synthetic import scan_at
+from tests.support.synthetic_scans import scan_at
 
 F16 = {
     "C-BS": 9, "C-DS": 4, "C-RS1": 3, "C-RS2": 22, "C-CS1": 24, "C-CS2": 2,

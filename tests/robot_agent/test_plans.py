@@ -11,7 +11,7 @@ from robot_agent.executive import PLAN_FAILED, SKILL_FAILED, Intention, SkillSta
 from robot_agent.plans import RobotTask, TaskError, TaskKind, plan_library
 from robot_agent.plans.timing import READY_TIMEOUT, WAYPOINT_RETRIES
 from robot_agent.vocabulary import HOLDING, MACHINE_STATE, RUNNING, AlignStage, GripAction
-from tests.robot_agent.fake_robot import READY, FakeRobot
+from tests.support.fake_robot import READY, FakeRobot
 
 MACHINES = {"C-CS1": 10, "M-RS2": 10, "C-BS": 9, "C-RS1": 3, "C-DS": 4}  # machine -> zone
 

@@ -13,8 +13,8 @@ from field_model import Side
 from field_model.products import BaseColor, RingColor
 from robot_agent.executive import SkillState, Status
 from robot_agent.plans import RobotTask, TaskKind
-from tests.robot_agent.fake_robot import FakeRobot
-from tests.robot_agent.fakes import Behaviour
+from tests.support.fake_robot import FakeRobot
+from tests.support.fake_skills import Behaviour
 
 MACHINES = {"C-CS1": 10, "M-RS2": 10, "C-BS": 9, "C-RS1": 3, "C-DS": 4}
 

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from field_model import Team
 from teamserver.core import CoreSettings, TeamCore
 from teamserver.team_link import TeamLinkError
-from tests.wireformat.strategies import _message
+from tests.support.wire_strategies import _message
 from wireformat.msgs.llsf_msgs import (
     BeaconSignal_pb2,
     ExplorationInfo_pb2,

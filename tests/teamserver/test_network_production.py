@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from tests.conftest import UNIT
-from tests.teamserver.netmatch import (
+from tests.support.netmatch import (
     MachineHall,
     Ports,
     ProductionRobot,

@@ -13,7 +13,7 @@ import pytest
 from teamserver.service import TeamserverService
 from teamserver.settings import load_settings
 from tests.conftest import UNIT
-from tests.wireformat.netutil import eventually, free_tcp_port, free_udp_port
+from tests.support.netutil import eventually, free_tcp_port, free_udp_port
 from wireformat.codec import MessageCodec
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2, Team_pb2
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs

@@ -6,7 +6,7 @@ Each example starts a real :class:`~teamserver.service.TeamserverService` (robot
 loopback, SQLite store) and three robots over TCP: robots 1 and 2 send arbitrary team-link
 messages (NaN and infinite numbers, ids beyond 2^63, unknown and endless names, the other
 team's colour, other robots' numbers, results for tasks that do not exist, any registered
-message type; tests/teamserver/team_link_strategies.py), robot 3 sends well-formed observations
+message type; tests/support/team_link_strategies.py), robot 3 sends well-formed observations
 in between, the game runs (exploration). Each hostile robot ends with a well-formed observation,
 so that once it is acknowledged everything before it on that link was handled. Bounded: 12
 examples of at most 40 messages, each wait at most 10 s (about 1.5 s an example).
@@ -27,14 +27,14 @@ from hypothesis import strategies as st
 from teamserver.service import TeamserverService
 from teamserver.settings import load_settings
 from tests.conftest import UNIT
-from tests.teamserver.team_link_strategies import (
+from tests.support.netutil import eventually, free_tcp_port, free_udp_port
+from tests.support.team_link_strategies import (
     FOCUS_MACHINE,
     FOCUS_ZONE,
     hostile,
     is_finite_belief,
 )
 from tests.teamserver.test_core import GS, exploration_info, game_state
-from tests.wireformat.netutil import eventually, free_tcp_port, free_udp_port
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
 from wireformat.transport import Received, StreamClient

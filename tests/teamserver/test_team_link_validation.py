@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from field_model import Team
 from teamserver.team_link import TeamLinkError
 from teamserver.team_link_validation import MAX_ID, Refused, check_message
-from tests.teamserver.team_link_strategies import (
+from tests.support.team_link_strategies import (
     FOCUS_MACHINE,
     FOCUS_ZONE,
     hostile,

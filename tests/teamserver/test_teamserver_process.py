@@ -21,7 +21,7 @@ import pytest
 from google.protobuf.message import Message
 
 from tests.conftest import UNIT
-from tests.wireformat.netutil import eventually, free_tcp_port, free_udp_port
+from tests.support.netutil import eventually, free_tcp_port, free_udp_port
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
 from wireformat.transport import Received, StreamClient

@@ -6,25 +6,18 @@ import socket
 
 import pytest
 
-from tests.wireformat.netutil import eventually, free_udp_port
+from tests.support.netutil import eventually, free_udp_port
+from tests.support.wire_samples import game_state
 from wireformat.codec import CryptoSettings, MessageCodec
 from wireformat.crypto import Cipher
 from wireformat.errors import CryptoModeMismatch, FrameTooLarge, ProtocolError
-from wireformat.msgs.llsf_msgs import AttentionMessage_pb2, GameState_pb2
+from wireformat.msgs.llsf_msgs import AttentionMessage_pb2
 from wireformat.transport import BroadcastPeer, Received, local_ipv4_addresses
 from wireformat.transport.common import Address
 
 pytestmark = pytest.mark.timeout(30)
 KEY = "randomkey"
 BROADCAST = "127.255.255.255"
-
-
-def game_state(sec: int) -> GameState_pb2.GameState:
-    msg = GameState_pb2.GameState(
-        state=GameState_pb2.GameState.RUNNING, phase=GameState_pb2.GameState.EXPLORATION
-    )
-    msg.game_time.sec, msg.game_time.nsec = sec, 0
-    return msg
 
 
 class Inbox:

@@ -13,9 +13,8 @@ from click.testing import CliRunner
 from google.protobuf import json_format
 
 from tests.conftest import UNIT
-from tests.wireformat.netutil import eventually, free_udp_port
-from tests.wireformat.test_broadcast import game_state
-from tests.wireformat.test_vectors import FRAMES, message_of
+from tests.support.netutil import eventually, free_udp_port
+from tests.support.wire_samples import FRAMES, game_state, message_of
 from wireformat.cli import wire
 from wireformat.codec import CryptoSettings
 from wireformat.transport import BroadcastPeer, StreamServer

@@ -12,7 +12,7 @@ from google.protobuf.message import Message
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tests.wireformat.strategies import any_message
+from tests.support.wire_strategies import any_message
 from wireformat.codec import CryptoSettings, MessageCodec
 from wireformat.crypto import Cipher, Decryptor
 from wireformat.errors import LengthMismatch, ProtocolError

@@ -8,7 +8,7 @@ import socket
 import pytest
 
 from tests.conftest import UNIT
-from tests.wireformat.netutil import eventually
+from tests.support.netutil import eventually
 from wireformat.codec import MessageCodec
 from wireformat.errors import ProtocolError, TruncatedFrame, UnknownMessageType
 from wireformat.frame import encode_frame

@@ -10,7 +10,7 @@ import socket
 import pytest
 
 from tests.conftest import UNIT
-from tests.wireformat.netutil import eventually
+from tests.support.netutil import eventually
 from wireformat.frame import encode_frame
 from wireformat.transport import BroadcastPeer, StreamServer, report
 from wireformat.transport.common import TransportStats

@@ -7,14 +7,11 @@ the spec says not to copy are not copied: see the EXPECTED table).
 
 from __future__ import annotations
 
-import json
 from typing import Any
 
 import pytest
-from google.protobuf import json_format
-from google.protobuf.message import Message
 
-from tests.conftest import SPEC
+from tests.support.wire_samples import FRAMES, REGISTRY, VECTORS, message_of
 from wireformat.codec import CryptoSettings, MessageCodec
 from wireformat.crypto import Cipher, Encryptor, derive_key, iv_from_counter
 from wireformat.errors import (
@@ -37,17 +34,9 @@ from wireformat.frame import (
     encode_frame_v1,
 )
 from wireformat.msgs.llsf_msgs import AttentionMessage_pb2
-from wireformat.registry import MessageRegistry, default_registry
+from wireformat.registry import MessageRegistry
 
-VECTORS = json.loads((SPEC / "wire-vectors.json").read_text())
-FRAMES = VECTORS["vectors"]
-REGISTRY = default_registry()
 KEY = "randomkey"
-
-
-def message_of(vector: dict[str, Any]) -> Message:
-    cls = REGISTRY.by_name(vector["message_type"])
-    return json_format.ParseDict(vector["fields"], cls())
 
 
 @pytest.mark.parametrize("case", VECTORS["key_derivation"], ids=lambda c: c["cipher"])

@@ -40,7 +40,8 @@ from refbox_emulator.game_state import TIMED_PHASES
 from refbox_emulator.service import RefboxService
 from refbox_emulator.settings import PeerSettings, RefboxSettings
 from tests.conftest import UNIT
-from tests.refbox_emulator.refbox_harness import (
+from tests.support.netutil import eventually, free_udp_port
+from tests.support.refbox_harness import (
     MAX_CLOCK,
     SHELL,
     TICK,
@@ -51,7 +52,6 @@ from tests.refbox_emulator.refbox_harness import (
     production_game,
     ticks_for,
 )
-from tests.wireformat.netutil import eventually, free_udp_port
 from wireformat.codec import CryptoSettings
 from wireformat.msgs.llsf_msgs import GameInfo_pb2, GameState_pb2, SimTimeSync_pb2
 from wireformat.transport import BroadcastPeer, Received, StreamClient, TransportStats

@@ -23,7 +23,7 @@ from robot_agent.vocabulary import (
     parse_machine_waypoint,
     parse_zone_waypoint,
 )
-from tests.robot_agent.fakes import FakeSkills
+from tests.support.fake_skills import FakeSkills
 
 Result = tuple[int, SkillState]
 _ANY = Var[Hashable]("ANY")

@@ -15,7 +15,7 @@ from physics_sim import ClockMode, HubConfig, Lamp, LampState, SimConfig, Simula
 from physics_sim.service import SimService, SimServiceSettings
 from robot_agent.shell.service import AgentService
 from robot_agent.shell.settings import AgentSettings
-from tests.wireformat.netutil import free_tcp_port, free_udp_port
+from tests.support.netutil import free_tcp_port, free_udp_port
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs

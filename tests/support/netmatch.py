@@ -22,7 +22,7 @@ import yaml
 from google.protobuf.message import Message
 
 from tests.conftest import UNIT
-from tests.wireformat.netutil import free_tcp_port, free_udp_port
+from tests.support.netutil import free_tcp_port, free_udp_port
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2 as beacon_pb2
 from wireformat.msgs.llsf_msgs import (
     GameInfo_pb2,

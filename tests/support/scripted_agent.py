@@ -1,12 +1,12 @@
 """A test stand-in for the robot agent with the agent's command line: perfect sensors that read
-the fixture named by ``RCLL_SCRIPTED_FIXTURE`` (as tests/teamserver/netmatch.py's scripted robots
+the fixture named by ``RCLL_SCRIPTED_FIXTURE`` (as tests/support/netmatch.py's scripted robots
 do), so that the match runner's supervision, referee, progress and summary are tested through a
 real match before the real agents exist. It is a robot of the simulator (hello, and every
 lockstep tick acknowledged), so the world's clock waits for it as for a real agent; it takes
 ``WORK`` simulated seconds per exploration task and answers production tasks with FAIL.
 It is never used outside tests.
 
-    python -m tests.match_runner.scripted_agent --team-name T --color cyan --number 1 ...
+    python -m tests.support.scripted_agent --team-name T --color cyan --number 1 ...
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from pathlib import Path
 
 from google.protobuf.message import Message
 
-from tests.teamserver.netmatch import FieldTruth
+from tests.support.netmatch import FieldTruth
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2, Team_pb2
 from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as link
 from wireformat.msgs.rcll_sim import SimSensorData_pb2 as sensors
