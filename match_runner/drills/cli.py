@@ -16,6 +16,7 @@ from match_runner.drills.rows import table
 from match_runner.drills.run import run_drill
 from match_runner.drills.specs import DRILLS, DrillSpec
 from match_runner.match.match import MatchError
+from match_runner.match.options import PORT_BASE
 from match_runner.match.progress import MatchProgress
 from match_runner.match.settings import MatchSettings, Phase, TeamEntry
 from match_runner.processes.ports import Ports
@@ -48,8 +49,7 @@ NAMES = sorted(DRILLS)
               help="Game seconds of production, for drills in production.")  # fmt: skip
 @click.option("--run-dir", type=click.Path(file_okay=False, path_type=Path),
               help="Folder of the drill [runs/drill-<name>-<date>-<time>].")  # fmt: skip
-@click.option("--port-base", type=int, default=4440, show_default=True,
-              help="Shift every port (4440: the refbox's defaults).")  # fmt: skip
+@PORT_BASE
 def drill(
     name: str, seed: int, fixture: Path | None, lockstep: bool, speed: float, robots: int,
     exploration_time: float | None, production_time: float, run_dir: Path | None,

@@ -29,24 +29,29 @@ def log_entries(path: Path) -> list[dict[str, Any]]:
     return entries
 
 
+def _select(store: Path, query: str, keys: tuple[str, ...]) -> list[dict[str, Any]]:
+    """The rows of ``query`` on the teamserver's store, each as ``{key: column}``."""
+    with sqlite3.connect(store) as db:
+        rows = db.execute(query).fetchall()
+    return [dict(zip(keys, row, strict=True)) for row in rows]
+
+
 def decisions(store: Path) -> list[dict[str, Any]]:
     """The teamserver's decisions (kind, robot, task, game time), in order."""
-    with sqlite3.connect(store) as db:
-        rows = db.execute(
-            "SELECT game_time, kind, robot_id, task_id, reason FROM decisions ORDER BY id"
-        ).fetchall()
-    keys = ("game_time", "kind", "robot", "task", "reason")
-    return [dict(zip(keys, row, strict=True)) for row in rows]
+    return _select(
+        store,
+        "SELECT game_time, kind, robot_id, task_id, reason FROM decisions ORDER BY id",
+        ("game_time", "kind", "robot", "task", "reason"),
+    )
 
 
 def tasks(store: Path) -> list[dict[str, Any]]:
     """The tasks the teamserver sent: robot, when sent, status, when finished."""
-    with sqlite3.connect(store) as db:
-        rows = db.execute(
-            "SELECT task_id, robot_id, sent_at_game, status, finished_at_game FROM tasks"
-        ).fetchall()
-    keys = ("task", "robot", "sent_at", "status", "finished_at")
-    return [dict(zip(keys, row, strict=True)) for row in rows]
+    return _select(
+        store,
+        "SELECT task_id, robot_id, sent_at_game, status, finished_at_game FROM tasks",
+        ("task", "robot", "sent_at", "status", "finished_at"),
+    )
 
 
 def after(entries: Iterable[Mapping[str, Any]], wall: float | None) -> list[Mapping[str, Any]]:

@@ -12,6 +12,13 @@ from typing import Any
 import click
 
 from match_runner.match.match import Match, MatchError
+from match_runner.match.options import (
+    AGENT_MODULE,
+    LOG_LEVEL,
+    PORT_BASE,
+    PROCESSING_TIME_SCALE,
+    REFBOX_BEHAVIOUR,
+)
 from match_runner.match.progress import MatchProgress
 from match_runner.match.settings import (
     PHASES,
@@ -127,18 +134,11 @@ def _teams(
               help="End the game once this many products were delivered.")  # fmt: skip
 @click.option("--run-dir", type=click.Path(file_okay=False, path_type=Path),
               help="Match folder [runs/match-<date>-<time>].")  # fmt: skip
-@click.option("--port-base", type=int, default=4440, show_default=True,
-              help="Shift every port (4440: refbox 4444, 4441-4447; simulator 4450; "
-              "teamservers 4460/4461).")  # fmt: skip
+@PORT_BASE
 @click.option("--refbox", type=ENDPOINT,
               help="Play against this running referee box (a real 2016-1 refbox) instead of "
               "starting the emulator (its team names and keys: --name, --key).")  # fmt: skip
-@click.option("--refbox-behaviour", type=click.Choice(["emulator", "real-2016-1"]),
-              default="emulator", show_default=True,
-              help="How the emulator behaves: its own timing, or as the real refbox of tag "
-              "2016-1 where a team can tell (rule cycles of 40 ms wall time with the message "
-              "re-fire, GameState once per wall second, exploration verdicts only during "
-              "EXPLORATION, no simulator-link extensions; docs/match.md).")  # fmt: skip
+@REFBOX_BEHAVIOUR
 @click.option("--refbox-udp-host", "udp_host", default=LOOPBACK_BROADCAST, show_default=True,
               help="Where the team programs send the referee box's UDP channels (and the "
               "emulator sends them): a broadcast address, so that every program of a team "
@@ -157,14 +157,11 @@ def _teams(
               help="With --refbox: our emulator's JSON game report (its --report), read at "
               "the end for the summary; without it the summary is what the runner saw over "
               "TCP.")  # fmt: skip
-@click.option("--agent-module", default="robot_agent", show_default=True,
-              help="Robot program, run as python -m MODULE with the agent's options.")  # fmt: skip
-@click.option("--processing-time-scale", type=float, default=1.0, show_default=True,
-              help="Scale the stations' processing times.")  # fmt: skip
+@AGENT_MODULE
+@PROCESSING_TIME_SCALE
 @click.option("--startup-timeout", type=float, default=60.0, show_default=True,
               help="Wall seconds each start step may take.")  # fmt: skip
-@click.option("--log-level", type=click.Choice(["debug", "info", "warning", "error"]),
-              default="info", show_default=True, help="Log level of every process.")  # fmt: skip
+@LOG_LEVEL
 def match(team_count: int, names: tuple[str, ...], keys: tuple[str, ...], robots: tuple[str, ...],
           scheduler: tuple[str, ...], k_values: tuple[str, ...], o_min_values: tuple[str, ...],
           phases: str, run_dir: Path | None, port_base: int, refbox: tuple[str, int] | None,

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import click
 
+from match_runner.match.options import PORT_BASE, PROCESSING_TIME_SCALE, REFBOX_BEHAVIOUR
 from match_runner.match.sim_env import GameView, SimEnvironment, SimEnvSettings
 from match_runner.processes.child import EnvironmentError_
 from match_runner.processes.ports import LOOPBACK_BROADCAST, Ports
@@ -62,20 +63,8 @@ from wireformat.cli_params import TEAM_KEY
 @click.option(
     "--team-key", "team_keys", type=TEAM_KEY, multiple=True, help="Team channel key (repeat)."
 )
-@click.option(
-    "--port-base",
-    type=int,
-    default=4440,
-    show_default=True,
-    help="Shift every port: 4440 gives the refbox's defaults (4444, 4441-4447; robots 4450).",
-)
-@click.option(
-    "--processing-time-scale",
-    type=float,
-    default=1.0,
-    show_default=True,
-    help="Scale the stations' processing times.",
-)
+@PORT_BASE
+@PROCESSING_TIME_SCALE
 @click.option(
     "--sim-link-extensions/--no-sim-link-extensions",
     default=True,
@@ -83,15 +72,7 @@ from wireformat.cli_params import TEAM_KEY
     help="Let the emulator echo SimTimeSync and push MachineInfo changes to the simulator "
     "(same game at every speed); --no-... makes that link behave as a real 2016 refbox's.",
 )
-@click.option(
-    "--refbox-behaviour",
-    type=click.Choice(["emulator", "real-2016-1"]),
-    default="emulator",
-    show_default=True,
-    help="How the emulator behaves: its own timing, or as the real refbox of tag 2016-1 where "
-    "a team can tell (40 ms rule cycles with the message re-fire, GameState once per wall "
-    "second, exploration verdicts only in EXPLORATION, no simulator-link extensions).",
-)
+@REFBOX_BEHAVIOUR
 @click.option(
     "--udp-host",
     default=LOOPBACK_BROADCAST,

@@ -10,6 +10,7 @@ from pathlib import Path
 import click
 from tqdm import tqdm
 
+from match_runner.match.options import AGENT_MODULE, LOG_LEVEL
 from match_runner.sweep.folder import PlanChanged, SweepFolder
 from match_runner.sweep.leftovers import kill_leftovers
 from match_runner.sweep.plan import SweepPlan
@@ -125,12 +126,7 @@ def _cluster(workers: int, address: str | None) -> Iterator[str]:
     show_default=True,
     help="With --paced: game seconds per wall second (0: as fast as possible).",
 )
-@click.option(
-    "--agent-module",
-    default="robot_agent",
-    show_default=True,
-    help="Robot program, run as python -m MODULE with the agent's options.",
-)
+@AGENT_MODULE
 @click.option(
     "--workers",
     type=click.IntRange(min=1),
@@ -158,13 +154,7 @@ def _cluster(workers: int, address: str | None) -> Iterator[str]:
     show_default=True,
     help="Wall seconds each start step of a match may take.",
 )
-@click.option(
-    "--log-level",
-    type=click.Choice(["debug", "info", "warning", "error"]),
-    default="info",
-    show_default=True,
-    help="Log level of the match processes.",
-)
+@LOG_LEVEL
 @click.option(
     "--report-only",
     is_flag=True,
