@@ -167,3 +167,29 @@ def test_helper_modules_of_the_tests_live_in_tests_support() -> None:
         and not path.name.startswith("test_")
     ]
     assert not strays, strays
+
+
+#: the subpackages of match_runner each may import: the shared plumbing (processes, referee) none,
+#: the match only the plumbing, the sweep and the drills the match too; the flood needs no match
+MATCH_RUNNER_LAYERS = {
+    "processes": set(),
+    "referee": set(),
+    "match": {"processes", "referee"},
+    "flood": {"processes", "referee"},
+    "drills": {"match", "processes", "referee"},
+    "sweep": {"match", "processes", "referee"},
+}
+
+
+def test_match_runner_subpackages_import_only_the_layers_below() -> None:
+    wrong = []
+    for name, targets in sorted(_import_graph().items()):
+        parts = name.split(".")
+        if parts[0] != "match_runner" or len(parts) < 3:
+            continue
+        allowed = {parts[1], *MATCH_RUNNER_LAYERS.get(parts[1], set())}
+        for target in sorted(targets):
+            other = target.split(".")
+            if other[0] == "match_runner" and other[1] not in allowed:
+                wrong.append(f"{name} imports {target}")
+    assert not wrong, wrong
