@@ -16,7 +16,7 @@ from teamserver.events import ObservationAccepted
 from teamserver.store.memory import MemoryRecord
 from teamserver.team_link import TeamLinkError
 from teamserver.team_link_validation import MAX_ID, Refused, check_message
-from tests.teamserver.team_link_strategies import (
+from tests.support.team_link_strategies import (
     FOCUS_MACHINE,
     FOCUS_ZONE,
     hostile,
