@@ -46,7 +46,7 @@ TOLERATED_CIRCLES: set[frozenset[str]] = {
     frozenset({"refbox_emulator.broadcasts", "refbox_emulator.engine"}),
 }
 #: test modules still imported by others, moved to tests/support by another branch of the change
-TOLERATED_TEST_IMPORTS: set[str] = {"tests.teamserver.test_core"}
+TOLERATED_TEST_IMPORTS: set[str] = set()
 
 
 def _module_name(path: Path) -> str:

@@ -10,7 +10,7 @@ import math
 import structlog
 
 from teamserver.links.robot_server import RobotServer
-from tests.teamserver.test_core import beacon, core
+from tests.support.team_core import beacon, core
 from wireformat.msgs.llsf_msgs import GameState_pb2
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
 from wireformat.transport import Received

@@ -15,7 +15,7 @@ from teamserver.store.memory import MemoryRecord
 from teamserver.task_life import BACKOFF_MAX, DEADLINES, Backoff
 from teamserver.tasks import FailureReason, TaskKind, TaskResult, TaskSpec
 from teamserver.team_link import capabilities_message
-from tests.teamserver.test_core import beacon, core, tasks
+from tests.support.team_core import beacon, core, tasks
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 
 

@@ -28,13 +28,13 @@ from teamserver.service import TeamserverService
 from teamserver.settings import load_settings
 from tests.conftest import UNIT
 from tests.support.netutil import eventually, free_tcp_port, free_udp_port
+from tests.support.team_core import GS, exploration_info, game_state
 from tests.support.team_link_strategies import (
     FOCUS_MACHINE,
     FOCUS_ZONE,
     hostile,
     is_finite_belief,
 )
-from tests.teamserver.test_core import GS, exploration_info, game_state
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
 from wireformat.transport import Received, StreamClient

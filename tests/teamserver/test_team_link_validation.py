@@ -16,13 +16,13 @@ from teamserver.events import ObservationAccepted
 from teamserver.store.memory import MemoryRecord
 from teamserver.team_link import TeamLinkError
 from teamserver.team_link_validation import MAX_ID, Refused, check_message
+from tests.support.team_core import beacon, core
 from tests.support.team_link_strategies import (
     FOCUS_MACHINE,
     FOCUS_ZONE,
     hostile,
     is_finite_belief,
 )
-from tests.teamserver.test_core import beacon, core
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
 
