@@ -52,6 +52,7 @@ from physics_sim.time_sync import TimeSyncPolicy, TimeSyncSchedule
 from physics_sim.world import World
 from wireformat.msgs.llsf_msgs import GameState_pb2, MachineInfo_pb2
 from wireformat.msgs.rcll_sim import SimRobotLink_pb2
+from wireformat.timestamps import set_time_ns
 
 
 class ClockMode(enum.Enum):
@@ -355,7 +356,7 @@ class SimulationHub:
         self.tick += 1
         tick_msg = SimRobotLink_pb2.SimTick(tick=self.tick)
         t = self.world.time_ns
-        tick_msg.sim_time.sec, tick_msg.sim_time.nsec = t // NS_PER_S, t % NS_PER_S
+        set_time_ns(tick_msg.sim_time, t)
         for sid, s in sorted(self._sessions.items()):
             if s.state is SessionState.ACTIVE:
                 self._out.append((sid, tick_msg))
@@ -400,7 +401,7 @@ class SimulationHub:
     def _tick_message(self) -> SimRobotLink_pb2.SimTick:
         tick_msg = SimRobotLink_pb2.SimTick(tick=self.tick)
         t = self.world.time_ns
-        tick_msg.sim_time.sec, tick_msg.sim_time.nsec = t // NS_PER_S, t % NS_PER_S
+        set_time_ns(tick_msg.sim_time, t)
         return tick_msg
 
     def _apply_inputs(self) -> None:

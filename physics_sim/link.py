@@ -31,8 +31,7 @@ from physics_sim.robot import RobotId
 from physics_sim.workpieces import Workpiece
 from physics_sim.world import World, WorldError, WorldSnapshot
 from wireformat.msgs.rcll_sim import SimCommon_pb2, SimRobotLink_pb2, SimSensorData_pb2
-
-NS_PER_S = 1_000_000_000
+from wireformat.timestamps import set_time_ns
 
 
 class LinkProtocolError(Exception):
@@ -43,11 +42,6 @@ class SessionState(enum.Enum):
     AWAIT_HELLO = "await-hello"
     ACTIVE = "active"
     CLOSED = "closed"
-
-
-def _time(msg: object, time_ns: int) -> None:
-    msg.sec = time_ns // NS_PER_S  # type: ignore[attr-defined]
-    msg.nsec = time_ns % NS_PER_S  # type: ignore[attr-defined]
 
 
 def _pose(msg: SimCommon_pb2.SimPose, pose: Pose2D) -> None:
@@ -95,7 +89,7 @@ def command_from_message(msg: Message) -> RobotCommand | None:
 
 def sensor_frame_message(frame: SensorFrame) -> SimSensorData_pb2.SimSensorFrame:
     msg = SimSensorData_pb2.SimSensorFrame()
-    _time(msg.sim_time, frame.time_ns)
+    set_time_ns(msg.sim_time, frame.time_ns)
     msg.seq = frame.seq
     odo = frame.odometry
     _pose(msg.odometry, odo.pose)
@@ -121,7 +115,7 @@ def camera_image_message(frame: CameraFrame) -> SimSensorData_pb2.SimCameraImage
     from physics_sim.camera import encode_image  # OpenCV only where images are made
 
     msg = SimSensorData_pb2.SimCameraImage()
-    _time(msg.sim_time, frame.time_ns)
+    set_time_ns(msg.sim_time, frame.time_ns)
     h, w = frame.image.shape[:2]
     msg.width, msg.height = w, h
     enc = SimRobotLink_pb2.SimCameraConfig
@@ -158,7 +152,7 @@ def snapshot_message(
     snap: WorldSnapshot, png: bytes | None = None
 ) -> SimSensorData_pb2.SimWorldSnapshot:
     msg = SimSensorData_pb2.SimWorldSnapshot()
-    _time(msg.sim_time, snap.time_ns)
+    set_time_ns(msg.sim_time, snap.time_ns)
     for r in snap.robots:
         rs = msg.robots.add(team_color=int(r.id.team), robot_number=r.id.number)
         _pose(rs.pose, r.pose)

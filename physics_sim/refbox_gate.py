@@ -32,6 +32,7 @@ import enum
 from dataclasses import dataclass
 
 from wireformat.msgs.llsf_msgs import GameState_pb2
+from wireformat.timestamps import time_ns
 
 _GS = GameState_pb2.GameState
 _TIMED_PHASES = (_GS.SETUP, _GS.EXPLORATION, _GS.PRODUCTION)
@@ -109,7 +110,7 @@ class RefboxClockGate:
     def on_game_state(self, msg: GameState_pb2.GameState, world_time_ns: int, now: float) -> None:
         if self.state is not GateState.AWAIT_GAME_STATE:
             return
-        game_ns = msg.game_time.sec * 1_000_000_000 + msg.game_time.nsec
+        game_ns = time_ns(msg.game_time)
         running = msg.state == GameState_pb2.GameState.RUNNING and msg.phase in _TIMED_PHASES
         if not running:
             self._to_first_sync("game clock not running")

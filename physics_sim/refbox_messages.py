@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from google.protobuf.message import Message
 
-from physics_sim.clock import NS_PER_S
 from physics_sim.stations import DeliveryReport, MachineStateReport, RefboxReport, SlideBaseReport
 from wireformat.msgs.llsf_msgs import MachineCommands_pb2, OrderInfo_pb2, SimTimeSync_pb2
+from wireformat.timestamps import set_time_ns
 
 
 def to_refbox_message(report: RefboxReport) -> Message:
@@ -36,6 +36,5 @@ def to_refbox_message(report: RefboxReport) -> Message:
 def sim_time_sync(time_ns: int, real_time_factor: float, paused: bool) -> Message:
     """SimTimeSync (2000:327): the simulator's clock for the referee box."""
     msg = SimTimeSync_pb2.SimTimeSync(real_time_factor=float(real_time_factor), paused=paused)
-    msg.sim_time.sec = time_ns // NS_PER_S
-    msg.sim_time.nsec = time_ns % NS_PER_S
+    set_time_ns(msg.sim_time, time_ns)
     return msg

@@ -24,6 +24,7 @@ from physics_sim.render import top_down_png
 from wireformat.errors import ProtocolError, UsageError
 from wireformat.msgs.llsf_msgs import GameState_pb2, MachineInfo_pb2, SimTimeSync_pb2
 from wireformat.msgs.rcll_sim import SimRobotLink_pb2
+from wireformat.timestamps import time_ns
 from wireformat.transport import (
     Backoff,
     Received,
@@ -240,7 +241,7 @@ class SimService:
             self.hub.on_machine_info(msg)
             self._wake.set()
         elif isinstance(msg, SimTimeSync_pb2.SimTimeSync):  # the emulator's acknowledgement
-            self.hub.on_refbox_time(msg.sim_time.sec * 1_000_000_000 + msg.sim_time.nsec)
+            self.hub.on_refbox_time(time_ns(msg.sim_time))
             self._wake.set()
 
     def _on_refbox_lost(self, reason: str) -> None:

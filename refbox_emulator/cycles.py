@@ -32,6 +32,7 @@ from typing import Generic, TypeVar
 from google.protobuf.message import Message
 
 from wireformat.msgs.llsf_msgs import MachineCommands_pb2, OrderInfo_pb2, SimTimeSync_pb2
+from wireformat.timestamps import seconds
 
 REFIRING: tuple[type[Message], ...] = (
     MachineCommands_pb2.SetMachineState,
@@ -47,7 +48,7 @@ Origin = TypeVar("Origin")  # where a message came from (the shell's origin type
 
 
 def sync_time(sync: SimTimeSync_pb2.SimTimeSync) -> float:
-    return sync.sim_time.sec + sync.sim_time.nsec * 1e-9
+    return seconds(sync.sim_time)
 
 
 @dataclass(slots=True)

@@ -46,6 +46,7 @@ from wireformat.msgs.llsf_msgs import (
     VersionInfo_pb2,
     Zone_pb2,
 )
+from wireformat.timestamps import seconds
 
 REFBOX_TEAM_NAME = "LLSF"
 REFBOX_PEER_NAME = "RefBox"
@@ -56,11 +57,6 @@ def time_msg(seconds: float) -> Time_pb2.Time:
     seconds = max(0.0, seconds)
     sec = math.floor(seconds)
     return Time_pb2.Time(sec=sec, nsec=min(999_999_999, int((seconds - sec) * 1e9)))
-
-
-def seconds_of(t: Time_pb2.Time) -> float:
-    """Seconds of a Time."""
-    return t.sec + t.nsec * 1e-9
 
 
 def _team(team: Team) -> Team_pb2.Team.ValueType:
@@ -346,7 +342,7 @@ def beacon_of(msg: BeaconSignal_pb2.BeaconSignal, host: str) -> Beacon:
         team_name=msg.team_name,
         peer_name=msg.peer_name,
         team=Team(msg.team_color) if msg.HasField("team_color") else None,
-        time=seconds_of(msg.time),
+        time=seconds(msg.time),
         pose=pose,
         host=host,
     )

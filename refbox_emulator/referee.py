@@ -21,6 +21,7 @@ from wireformat.msgs.llsf_msgs import (
     RobotCommands_pb2,
     Team_pb2,
 )
+from wireformat.timestamps import seconds
 from wireformat.transport import Received, StreamClient
 
 STATES = [s for s in GameState_pb2.GameState.State.keys()]  # noqa: SIM118
@@ -30,7 +31,7 @@ TEAMS = {"cyan": Team_pb2.CYAN, "magenta": Team_pb2.MAGENTA}
 
 def describe(state: GameState_pb2.GameState) -> str:
     """One line: phase, state, game time, team names and points."""
-    t = state.game_time.sec + state.game_time.nsec * 1e-9
+    t = seconds(state.game_time)
     cyan = state.team_cyan or "-"
     magenta = state.team_magenta or "-"
     return (

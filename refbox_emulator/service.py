@@ -43,7 +43,8 @@ from refbox_emulator.settings import PeerSettings, RefboxSettings
 from wireformat.codec import CryptoSettings
 from wireformat.crypto import Cipher
 from wireformat.errors import ProtocolError, UsageError
-from wireformat.msgs.llsf_msgs import SimTimeSync_pb2, Time_pb2
+from wireformat.msgs.llsf_msgs import SimTimeSync_pb2
+from wireformat.timestamps import exact_seconds
 from wireformat.transport import (
     BroadcastPeer,
     Received,
@@ -254,7 +255,8 @@ class RefboxService:
             for peer in self.peers.values():
                 peer.drain()
             first = self._last_tick == float("-inf")
-            moved = self.clock.follow_simulator(_seconds(message.sim_time))
+            # exact: the engine's clock must be the simulator's to the bit
+            moved = self.clock.follow_simulator(exact_seconds(message.sim_time))
             self._feed(message, TcpClient(client))
             if moved or first:
                 self._tick(self.clock.now())
@@ -334,13 +336,6 @@ _LEVELS = {"debug": 10, "info": 20, "warning": 30, "error": 40}
 def _without_peer(fields: dict[str, Any]) -> dict[str, Any]:
     """An engine warning's fields (the rate limiter adds the kind as ``peer``)."""
     return {k: v for k, v in fields.items() if k != "peer"}
-
-
-def _seconds(t: Time_pb2.Time) -> float:
-    """The double nearest to a Time's exact value: integer nanoseconds, divided once (``sec +
-    nsec * 1e-9`` is off by an ulp for many times, e.g. 0.12 s, so the engine's clock would not
-    be exactly the simulator's)."""
-    return (t.sec * 1_000_000_000 + t.nsec) / 1e9
 
 
 def _ports(peer: PeerSettings) -> str:

@@ -21,6 +21,7 @@ from wireformat.msgs.llsf_msgs import (
     RingInfo_pb2,
     RobotInfo_pb2,
 )
+from wireformat.timestamps import seconds
 
 Phase = GameState_pb2.GameState.Phase
 State = GameState_pb2.GameState.State
@@ -79,9 +80,7 @@ class RefereeView:
         """Which of our robots the referee box sees (the 2016-1 RobotInfo has no maintenance
         state, so this is for the record and the log only)."""
         self.robots = {
-            r.number: r.last_seen.sec + r.last_seen.nsec * 1e-9
-            for r in msg.robots
-            if Team(r.team_color) is self.team
+            r.number: seconds(r.last_seen) for r in msg.robots if Team(r.team_color) is self.team
         }
 
     @property
@@ -95,7 +94,7 @@ class RefereeView:
 
     def on_game_state(self, msg: GameState_pb2.GameState) -> None:
         self.phase, self.state = msg.phase, msg.state
-        self.game_time = msg.game_time.sec + msg.game_time.nsec * 1e-9
+        self.game_time = seconds(msg.game_time)
         self.points = {Team.CYAN: msg.points_cyan, Team.MAGENTA: msg.points_magenta}
         self.names = {Team.CYAN: msg.team_cyan, Team.MAGENTA: msg.team_magenta}
 

@@ -22,6 +22,7 @@ from teamserver.settings import TeamserverSettings
 from teamserver.store.store import MatchInfo, Store
 from teamserver.team_link import server_beacon
 from wireformat.msgs.llsf_msgs import GameState_pb2
+from wireformat.timestamps import seconds
 
 log = structlog.get_logger("teamserver")
 
@@ -130,7 +131,7 @@ class TeamserverService:
     def _from_refbox(self, msg: Message) -> None:
         try:
             if isinstance(msg, GameState_pb2.GameState):
-                t = msg.game_time.sec + msg.game_time.nsec * 1e-9
+                t = seconds(msg.game_time)
                 self.clock.update(msg.phase, t, msg.state == GameState_pb2.GameState.RUNNING)
                 self.core.clock_set(*self.clock.last_update)
             self.core.on_refbox(msg, self.clock.now())

@@ -24,9 +24,8 @@ from pydantic_settings import (
 )
 
 from field_model import Team
+from wireformat.team_channel import TEAM_CHANNEL_PORTS as TEAM_PORTS
 
-#: (send to, listen on) of a team channel, per colour, local mode
-TEAM_PORTS = {"cyan": (4446, 4441), "magenta": (4447, 4442)}
 ROBOT_PORTS = {"cyan": 4460, "magenta": 4461}
 _FILE_VALUES: contextvars.ContextVar[dict[str, Any] | None] = contextvars.ContextVar(
     "file", default=None

@@ -19,24 +19,16 @@ from teamserver.knowledge import (
 )
 from teamserver.lights import LampPattern
 from teamserver.tasks import FailureReason, MachinePoint, TaskKind, TaskResult, TaskSpec
-from wireformat.msgs.llsf_msgs import BeaconSignal_pb2, Time_pb2
+from wireformat.msgs.llsf_msgs import BeaconSignal_pb2
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
+from wireformat.timestamps import seconds, set_time
 
 ZONES = range(1, 25)
 
 
 class TeamLinkError(ValueError):
     """A robot sent something the teamserver cannot use."""
-
-
-def game_seconds(t: Time_pb2.Time) -> float:
-    return t.sec + t.nsec * 1e-9
-
-
-def set_time(t: Time_pb2.Time, seconds: float) -> None:
-    whole = int(seconds // 1)
-    t.sec, t.nsec = whole, min(999_999_999, round((seconds - whole) * 1e9))
 
 
 def zone_name(zone: int) -> str:
@@ -206,14 +198,14 @@ def _check_zone(zone: int) -> int:
 def sighting_of(msg: Message) -> tuple[int, int, Sighting]:
     """(robot, observation id, sighting) of an observation message."""
     if isinstance(msg, obs.MachineObservation):
-        t = game_seconds(msg.observationTimeGame) if msg.HasField("observationTimeGame") else 0.0
+        t = seconds(msg.observationTimeGame) if msg.HasField("observationTimeGame") else 0.0
         pose = (msg.pose.x, msg.pose.y, msg.pose.ori) if msg.HasField("pose") else None
         s: Sighting = MachineSighting(
             msg.robotId, _check_zone(msg.machineZone), msg.machineName, msg.machineZoneConfidence,
             t, pose,
         )  # fmt: skip
     elif isinstance(msg, obs.LightObservation):
-        t = game_seconds(msg.observationTimeGame) if msg.HasField("observationTimeGame") else 0.0
+        t = seconds(msg.observationTimeGame) if msg.HasField("observationTimeGame") else 0.0
         pattern = LampPattern.of(msg.red, msg.yellow, msg.green)
         s = LightSighting(
             msg.robotId, _check_zone(msg.machineZone), msg.machineName, pattern, msg.confidence, t
@@ -221,7 +213,7 @@ def sighting_of(msg: Message) -> tuple[int, int, Sighting]:
     elif isinstance(msg, obs.ZoneObservation):
         if not msg.empty:
             raise TeamLinkError("a ZoneObservation with empty = false carries nothing to count")
-        t = game_seconds(msg.observationTimeGame) if msg.HasField("observationTimeGame") else 0.0
+        t = seconds(msg.observationTimeGame) if msg.HasField("observationTimeGame") else 0.0
         s = EmptyZoneSighting(msg.robotId, _check_zone(msg.zone), t)
     else:
         raise TeamLinkError(f"{msg.DESCRIPTOR.full_name} is no observation")

@@ -22,7 +22,7 @@ from field_model import MACHINE_NAMES, ZONES, Pose2D, Team, in_field, zone_bound
 from robot_agent.executive import Executive, Intention, SkillTable, Status, Var, achieve, fact
 from robot_agent.plans import RobotTask, TaskError, TaskKind, plan_library, task_goal
 from robot_agent.shell.link_skills import light_skill, prepare_skill, report_skill
-from robot_agent.shell.outbox import LightReading, TeamOutbox, set_time
+from robot_agent.shell.outbox import LightReading, TeamOutbox
 from robot_agent.shell.robot_link import (
     LidarGeometry,
     camera_message,
@@ -30,7 +30,6 @@ from robot_agent.shell.robot_link import (
     grip_message,
     grip_result_of,
     perception_of,
-    seconds,
 )
 from robot_agent.shell.tasks import (
     FailureReason,
@@ -54,6 +53,7 @@ from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as link
 from wireformat.msgs.rcll_sim import SimSensorData_pb2 as sensors
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
+from wireformat.timestamps import seconds, set_time
 
 if TYPE_CHECKING:
     from robot_agent.vision import LightClassifier, LightFrame, LightReader
@@ -211,11 +211,6 @@ class AgentCore:
             self._states[m.name] = m.state
             db.remove(fact(MACHINE_STATE, m.name, _ANY))
             db.add(fact(MACHINE_STATE, m.name, m.state))
-
-    def team_named(self, msg: GameState_pb2.GameState) -> bool:
-        """Whether the public GameState names our team (the team channel is encrypted then)."""
-        named = msg.team_cyan if self.identity.team is Team.CYAN else msg.team_magenta
-        return named == self.identity.team_name
 
     # -- team link in ------------------------------------------------------------------------
     def on_teamserver_connected(self) -> None:

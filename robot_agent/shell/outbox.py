@@ -12,17 +12,12 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 from field_model import Pose2D, Team, machine_type
-from wireformat.msgs.llsf_msgs import Time_pb2
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
+from wireformat.timestamps import set_time
 
 Observation = obs.MachineObservation | obs.LightObservation | obs.ZoneObservation
 Outgoing = Observation | prs.PrsTask
-
-
-def set_time(t: Time_pb2.Time, seconds: float) -> None:
-    whole = int(seconds // 1)
-    t.sec, t.nsec = whole, min(999_999_999, round((seconds - whole) * 1e9))
 
 
 @dataclass(frozen=True, slots=True)

@@ -11,14 +11,9 @@ from robot_agent.skills.machine_map import TagSighting
 from robot_agent.skills.motion import Velocity
 from robot_agent.skills.scan import LaserScan
 from robot_agent.vocabulary import GripAction
-from wireformat.msgs.llsf_msgs import Time_pb2
 from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as link
 from wireformat.msgs.rcll_sim import SimSensorData_pb2 as sensors
-
-
-def seconds(t: Time_pb2.Time) -> float:
-    """A ``llsf_msgs.Time`` in seconds."""
-    return t.sec + t.nsec * 1e-9
+from wireformat.timestamps import seconds
 
 
 @dataclass(frozen=True, slots=True)

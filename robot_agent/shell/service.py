@@ -29,13 +29,14 @@ from google.protobuf.message import Message
 
 from robot_agent.shell.core import AgentCore, Identity
 from robot_agent.shell.settings import AgentSettings
-from wireformat.codec import CryptoSettings
 from wireformat.msgs.llsf_msgs import GameState_pb2, MachineInfo_pb2
 from wireformat.msgs.rcll_sim import SimRobotLink_pb2 as link
 from wireformat.msgs.rcll_sim import SimSensorData_pb2 as sensors
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
 from wireformat.team_auth import TeamLinkSession
+from wireformat.team_channel import team_channel_switch
+from wireformat.timestamps import seconds
 from wireformat.transport import BroadcastPeer, NotConnected, Received, StreamClient
 from wireformat.transport.common import Address
 
@@ -197,8 +198,6 @@ class AgentService:
         self, before: asyncio.Task[None] | None, msg: sensors.SimCameraImage
     ) -> None:
         """Classify one image off the event loop and feed it after the ones before it."""
-        from robot_agent.shell.robot_link import seconds
-
         if before is not None:  # one at a time: in order, and the classifier is not shared
             with contextlib.suppress(Exception):
                 await before
@@ -239,11 +238,14 @@ class AgentService:
         if not isinstance(msg, GameState_pb2.GameState):
             return
         self.core.on_game_state(msg)
-        key = self.settings.key
-        want = bool(key) and self.core.team_named(msg)
-        if want != self.team_channel.crypto.enabled:
-            self.team_channel.set_crypto(CryptoSettings(key) if want else None)
-            self.log.info("team channel", encrypted=want)
+        me = self.core.identity
+        switch = team_channel_switch(
+            msg, team_color=int(me.team), team_name=me.team_name, key=self.settings.key,
+            encrypted=self.team_channel.crypto.enabled,
+        )  # fmt: skip
+        if switch is not None:
+            self.team_channel.set_crypto(switch)
+            self.log.info("team channel", encrypted=switch.enabled)
         self._log_notes()
 
     def _on_team_channel(self, received: Received) -> None:

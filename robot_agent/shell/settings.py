@@ -5,10 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from field_model import Team
+from wireformat.team_channel import TEAM_CHANNEL_PORTS
 from wireformat.transport import Backoff
 
-#: team channel (send to, listen on) by colour, local mode: the referee box's pair mirrored
-TEAM_PORTS = {"cyan": (4446, 4441), "magenta": (4447, 4442)}
 TEAMSERVER_PORTS = {"cyan": 4460, "magenta": 4461}
 RECONNECT = Backoff(initial=0.1, maximum=1.0)  # wall s between attempts: back soon after a restart
 
@@ -25,12 +24,12 @@ class AgentSettings:
     teamserver: tuple[str, int] | None = None  # default: 127.0.0.1 and the colour's port
     refbox_host: str = "127.0.0.1"
     public: tuple[int, int] = (4445, 4444)  # (send to, listen on)
-    team_channel: tuple[int, int] | None = None  # default by colour (TEAM_PORTS)
+    team_channel: tuple[int, int] | None = None  # default by colour (TEAM_CHANNEL_PORTS)
     reconnect: Backoff = RECONNECT
     welcome_timeout: float = 30.0  # wall seconds to wait for the simulator's welcome
 
     def __post_init__(self) -> None:
-        if self.color not in TEAM_PORTS:
+        if self.color not in TEAM_CHANNEL_PORTS:
             raise ValueError(f"colour must be cyan or magenta, not {self.color!r}")
         if self.number < 1:
             raise ValueError("the robot number must be at least 1")
@@ -45,7 +44,7 @@ class AgentSettings:
 
     @property
     def team_ports(self) -> tuple[int, int]:
-        return self.team_channel or TEAM_PORTS[self.color]
+        return self.team_channel or TEAM_CHANNEL_PORTS[self.color]
 
 
 def host_port(text: str, what: str) -> tuple[str, int]:

@@ -18,9 +18,9 @@ from collections.abc import Callable
 import structlog
 from google.protobuf.message import Message
 
-from wireformat.codec import CryptoSettings
 from wireformat.errors import ProtocolError
 from wireformat.msgs.llsf_msgs import GameState_pb2
+from wireformat.team_channel import team_channel_switch
 from wireformat.transport import Address, BroadcastPeer, Received
 
 log = structlog.get_logger("teamserver.refbox")
@@ -70,11 +70,13 @@ class RefboxLink:
         msg = received.message
         if isinstance(msg, GameState_pb2.GameState):
             self._first("public", received.source)
-            named = msg.team_cyan if self.team_color == 0 else msg.team_magenta
-            want = bool(self.key) and named == self.team_name
-            if want != self.team.crypto.enabled:
-                self.team.set_crypto(CryptoSettings(self.key) if want else None)
-                log.info("team channel", encrypted=want)
+            switch = team_channel_switch(
+                msg, team_color=self.team_color, team_name=self.team_name, key=self.key,
+                encrypted=self.team.crypto.enabled,
+            )  # fmt: skip
+            if switch is not None:
+                self.team.set_crypto(switch)
+                log.info("team channel", encrypted=switch.enabled)
         self._on_message(msg)
 
     def _on_team(self, received: Received) -> None:
