@@ -40,6 +40,12 @@ class CapColor(enum.IntEnum):
     GREY = 2
 
 
+#: The cap colour on each cap station's shelf, by the station's short name (the 2016
+#: simulation's convention: CS1 GREY, CS2 BLACK); the simulator fills the shelves so and the
+#: teamserver plans with it.
+SHELF_CAP_COLORS: dict[str, CapColor] = {"CS1": CapColor.GREY, "CS2": CapColor.BLACK}
+
+
 class Complexity(enum.IntEnum):
     """Product complexity: Ck has k rings."""
 

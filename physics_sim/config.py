@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from field_model.products import SHELF_CAP_COLORS
 from physics_sim.workpieces import CapColor
 
 
@@ -143,8 +144,8 @@ class StationConfig:
     """Station behaviour that the referee box does not model."""
 
     times: StationTimes = field(default_factory=StationTimes)
-    cs1_cap: CapColor = CapColor.GREY  # 2016 simulation convention
-    cs2_cap: CapColor = CapColor.BLACK
+    cs1_cap: CapColor = SHELF_CAP_COLORS["CS1"]
+    cs2_cap: CapColor = SHELF_CAP_COLORS["CS2"]
     shelf_slots: int = 3
     # A real MPS reports any workpiece at its input; the 2016 simulation only a prepared one.
     report_unprepared_input: bool = False

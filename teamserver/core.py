@@ -24,6 +24,7 @@ import structlog
 from google.protobuf.message import Message
 
 from field_model import Team
+from field_model.products import SHELF_CAP_COLORS
 from teamserver import team_link
 from teamserver.dispatch import Dispatcher, DispatchEvents, TaskRecord, TaskStatus, Verdict
 from teamserver.knowledge import KnowledgeBase
@@ -79,7 +80,7 @@ class CoreSettings:
     report_period: float = 1.0
     report_repeats: int = 3
     prepare_period: float = 1.0
-    cap_colors: dict[str, int] = field(default_factory=lambda: {"CS1": 2, "CS2": 1})
+    cap_colors: dict[str, int] = field(default_factory=lambda: dict(SHELF_CAP_COLORS))
 
 
 @dataclass

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 from itertools import count
 
 from field_model import MACHINE_NAMES, MachineState
+from field_model.products import SHELF_CAP_COLORS
 from teamserver.machines import Prepare
 from teamserver.referee_view import Order, RefereeView
 from teamserver.schedulers.base import Decision, ReportEntry
@@ -83,8 +84,8 @@ class ProductionScheduler:
     ) -> None:
         self.view = view
         self.prefix = view.team.prefix
-        # which cap colour each cap station's shelf holds (2016 simulation: CS1 GREY, CS2 BLACK)
-        self.cap_colors = cap_colors or {"CS1": 2, "CS2": 1}
+        # which cap colour each cap station's shelf holds
+        self.cap_colors = cap_colors or dict(SHELF_CAP_COLORS)
         self.step_duration = step_duration
         self.delivery_lead = delivery_lead
         self.max_products = max_products
