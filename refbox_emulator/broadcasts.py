@@ -15,23 +15,54 @@ import random
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 from google.protobuf.message import Message
 
-from field_model import Team
+from field_model import Pose2D, Team
 from refbox_emulator import messages as m
+from refbox_emulator.config import EmulatorConfig
+from refbox_emulator.exploration import ExplorationRecords
+from refbox_emulator.game_flow import GameFlow
 from refbox_emulator.game_state import Phase
+from refbox_emulator.machines import Machine
+from refbox_emulator.orders import GameOrders
 from refbox_emulator.outgoing import ALL_TCP, Channel, Destination, Effect, Outgoing, TcpClient
+from refbox_emulator.parameters import GameParameters
 from refbox_emulator.periods import Periodic
-
-if TYPE_CHECKING:
-    from refbox_emulator.engine import RefereeBox
+from refbox_emulator.robots import RobotRegistry
 
 VERSION_BURST_AT_BOOT = 9
 VERSION_BURST_NEW_ROBOT = 10
 ORDER_INFO_BURST = 10
 MACHINE_INFO_BURST = 30
+
+
+class BroadcastSource(Protocol):
+    """What the broadcasts read of the referee box (``RefereeBox``): its state, read-only."""
+
+    @property
+    def config(self) -> EmulatorConfig: ...
+    @property
+    def flow(self) -> GameFlow: ...
+    @property
+    def points(self) -> dict[Team, int]: ...
+    @property
+    def team_names(self) -> dict[Team, str]: ...
+    @property
+    def robots(self) -> RobotRegistry: ...
+    @property
+    def params(self) -> GameParameters: ...
+    @property
+    def exploration(self) -> ExplorationRecords: ...
+    @property
+    def orders(self) -> GameOrders: ...
+    @property
+    def machines(self) -> dict[str, Machine]: ...
+    @property
+    def poses(self) -> dict[str, Pose2D]: ...
+    @property
+    def simulator_clients(self) -> set[int]: ...
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,7 +81,7 @@ class Broadcasts:
     """The periodic messages of one referee box. Messages handed out are shared between
     destinations (and MachineInfo between sends): treat them as read-only."""
 
-    def __init__(self, box: RefereeBox) -> None:
+    def __init__(self, box: BroadcastSource) -> None:
         self._box = box
         self._shuffle_rng = random.Random(f"{box.config.seed}/shuffle")
         pub, cyan, magenta = Channel.PUBLIC, Channel.CYAN, Channel.MAGENTA

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 from field_model import Team
 from refbox_emulator import constants as c
-from refbox_emulator.orders import Order, OrderBook
+from refbox_emulator.orders import GameOrders, Order
 from refbox_emulator.products import Product, RingColor
 from refbox_emulator.scoring import Award
 
@@ -88,7 +88,7 @@ def _product_awards(team: Team, order: Order, ring_costs: dict[RingColor, int]) 
 
 
 def judge_by_colors(
-    report: DeliveryReport, orders: OrderBook, t: float, ring_costs: dict[RingColor, int]
+    report: DeliveryReport, orders: GameOrders, t: float, ring_costs: dict[RingColor, int]
 ) -> DeliveryVerdict:
     """Judge a delivery by colours at production time ``t`` (which is later than
     ``report.game_time`` when a pending report is judged again)."""
@@ -147,7 +147,7 @@ def judge_by_colors(
 
 
 def judge_by_id(
-    report: DeliveryReport, orders: OrderBook, t: float, ring_costs: dict[RingColor, int]
+    report: DeliveryReport, orders: GameOrders, t: float, ring_costs: dict[RingColor, int]
 ) -> DeliveryVerdict:
     """Judge the referee's delivery of a given order: scored only inside the window of an
     active order (no pre-cap bonus, ring points cost x 2); otherwise pending."""
@@ -180,7 +180,7 @@ def judge_by_id(
 class DeliveryDesk:
     """Judges delivery reports and keeps the pending ones for re-judging every tick."""
 
-    orders: OrderBook
+    orders: GameOrders
     ring_costs: dict[RingColor, int]
     pending: list[DeliveryReport] = field(default_factory=list)
 

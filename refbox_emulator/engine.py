@@ -29,13 +29,13 @@ from refbox_emulator import messages as m
 from refbox_emulator.broadcasts import Broadcasts
 from refbox_emulator.config import EmulatorConfig, MachineDriver
 from refbox_emulator.delivery import DeliveryDesk, DeliveryOutcome, DeliveryReport, DeliveryVerdict
-from refbox_emulator.exploration import ExplorationBook
+from refbox_emulator.exploration import ExplorationRecords
 from refbox_emulator.game_flow import GameFlow, PhaseChange
 from refbox_emulator.game_state import GameState, Phase
 from refbox_emulator.lights import ALL_OFF, ALL_ON, GREEN_BLINK, RED_BLINK, light_code_lights
 from refbox_emulator.machine_model import DurationRange, MachineModel, MachineModelError
 from refbox_emulator.machines import Machine, MachineEffects, MpsEvent
-from refbox_emulator.orders import OrderBook
+from refbox_emulator.orders import GameOrders
 from refbox_emulator.outgoing import (
     ALL_TCP,
     Effect,
@@ -166,9 +166,9 @@ class RefereeBox:
             machine.rerun_entry_after_down = not strict.down_resume_without_entry_actions
             machine.lights = ALL_ON
             self.machines[name] = machine
-        self.orders = OrderBook(p.orders)
+        self.orders = GameOrders(p.orders)
         self.desk = DeliveryDesk(self.orders, p.ring_costs)
-        self.exploration = ExplorationBook(p.zones, p.type_strings)
+        self.exploration = ExplorationRecords(p.zones, p.type_strings)
         self.driver = self.config.machine_driver
         self.model: MachineModel | None = None
         if self.driver in (MachineDriver.AUTO, MachineDriver.INTERNAL):

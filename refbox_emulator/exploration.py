@@ -57,7 +57,7 @@ class ReportOutcome:
     completed: dict[str, bool]
 
 
-class ExplorationBook:
+class ExplorationRecords:
     """All exploration records of a game."""
 
     def __init__(self, zones: dict[str, int], type_strings: dict[str, str]) -> None:

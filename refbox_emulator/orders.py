@@ -1,4 +1,4 @@
-"""Orders: their generation at game start (rules-2016.md section 5.1) and their run-time book
+"""Orders: their generation at game start (rules-2016.md section 5.1) and their run-time state
 (activation on time, quantities delivered per team)."""
 
 from __future__ import annotations
@@ -106,7 +106,7 @@ class Order:
         return self.spec.quantity - self.delivered[team]
 
 
-class OrderBook:
+class GameOrders:
     """All orders of a game; activates them on production time."""
 
     def __init__(self, specs: tuple[OrderSpec, ...]) -> None:

@@ -1,4 +1,4 @@
-"""Delivery judgement (rules-2016.md 5.8) on hand-made order books."""
+"""Delivery judgement (rules-2016.md 5.8) on hand-made orders."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from refbox_emulator.delivery import (
     judge_by_colors,
     lateness_points,
 )
-from refbox_emulator.orders import OrderBook, OrderSpec
+from refbox_emulator.orders import GameOrders, OrderSpec
 from refbox_emulator.products import BaseColor, CapColor, Product, RingColor
 from refbox_emulator.scoring import Award
 
@@ -22,14 +22,14 @@ COSTS = {RingColor.BLUE: 2, RingColor.GREEN: 1, RingColor.ORANGE: 0, RingColor.Y
 C0 = Product(BaseColor.RED, (), CapColor.BLACK)
 
 
-def book(*specs: tuple[int, int, int, int, int]) -> OrderBook:
+def game_orders(*specs: tuple[int, int, int, int, int]) -> GameOrders:
     """Orders of product C0: (id, quantity, start, end, gate), all active."""
-    orders = OrderBook(tuple(OrderSpec(i, C0, q, s, e, g, 0) for i, q, s, e, g in specs))
+    orders = GameOrders(tuple(OrderSpec(i, C0, q, s, e, g, 0) for i, q, s, e, g in specs))
     orders.activate_due(0)
     return orders
 
 
-def judge(orders: OrderBook, t: float, gate: int = 0, product: Product = C0):  # type: ignore[no-untyped-def]
+def judge(orders: GameOrders, t: float, gate: int = 0, product: Product = C0):  # type: ignore[no-untyped-def]
     return judge_by_colors(DeliveryReport(CYAN, t, gate, product=product), orders, t, COSTS)
 
 
@@ -43,9 +43,9 @@ def test_lateness_points(lateness: float, points: int) -> None:
 
 
 def test_in_window_prefers_most_remaining_then_earliest_end_then_highest_id() -> None:
-    assert judge(book((1, 1, 0, 900, 1), (2, 2, 0, 900, 1)), 10).order_id == 2
-    assert judge(book((1, 1, 0, 800, 1), (2, 1, 0, 900, 1)), 10).order_id == 1
-    assert judge(book((1, 1, 0, 900, 1), (2, 1, 0, 900, 1)), 10).order_id == 2
+    assert judge(game_orders((1, 1, 0, 900, 1), (2, 2, 0, 900, 1)), 10).order_id == 2
+    assert judge(game_orders((1, 1, 0, 800, 1), (2, 1, 0, 900, 1)), 10).order_id == 1
+    assert judge(game_orders((1, 1, 0, 900, 1), (2, 1, 0, 900, 1)), 10).order_id == 2
 
 
 @pytest.mark.parametrize(
@@ -66,7 +66,7 @@ def test_in_window_tie_breaks_separate_the_three_keys(
     specs: tuple[tuple[int, int, int, int, int], ...], delivered: dict[int, int], chosen: int
 ) -> None:
     """rules-2016.md 5.8 case 1: most remaining, then earliest end, then highest id."""
-    orders = book(*specs)
+    orders = game_orders(*specs)
     for oid, count in delivered.items():
         orders.orders[oid].delivered[CYAN] = count
     verdict = judge(orders, 10)
@@ -74,7 +74,7 @@ def test_in_window_tie_breaks_separate_the_three_keys(
 
 
 def test_precedence_in_window_over_late_over_wrong_gate_over_early_over_too_many() -> None:
-    orders = book((1, 1, 0, 100, 2), (2, 1, 200, 300, 2))
+    orders = game_orders((1, 1, 0, 100, 2), (2, 1, 200, 300, 2))
     assert judge(orders, 150, gate=2).outcome is DeliveryOutcome.LATE
     assert judge(orders, 50, gate=2).outcome is DeliveryOutcome.IN_WINDOW
     assert judge(orders, 50, gate=3).outcome is DeliveryOutcome.WRONG_GATE
@@ -86,7 +86,7 @@ def test_precedence_in_window_over_late_over_wrong_gate_over_early_over_too_many
 
 
 def test_wrong_gate_needs_no_matching_order_with_that_gate() -> None:
-    orders = OrderBook((OrderSpec(1, C0, 1, 0, 900, 1, 0), OrderSpec(2, C0, 1, 900, 1200, 3, 900)))
+    orders = GameOrders((OrderSpec(1, C0, 1, 0, 900, 1, 0), OrderSpec(2, C0, 1, 900, 1200, 3, 900)))
     orders.activate_due(0)
     assert judge(orders, 10, gate=3).outcome is DeliveryOutcome.PENDING
     assert judge(orders, 10, gate=2).outcome is DeliveryOutcome.WRONG_GATE
@@ -94,11 +94,11 @@ def test_wrong_gate_needs_no_matching_order_with_that_gate() -> None:
 
 def test_no_matching_order_is_invalid() -> None:
     other = Product(BaseColor.BLACK, (), CapColor.GREY)
-    assert judge(book((1, 1, 0, 900, 1)), 10, product=other).outcome is DeliveryOutcome.INVALID
+    assert judge(game_orders((1, 1, 0, 900, 1)), 10, product=other).outcome is DeliveryOutcome.INVALID
 
 
 def test_pending_report_is_decided_when_an_order_activates_with_the_original_time() -> None:
-    orders = OrderBook((OrderSpec(1, C0, 1, 100, 200, 1, 50),))
+    orders = GameOrders((OrderSpec(1, C0, 1, 100, 200, 1, 50),))
     desk = DeliveryDesk(orders, COSTS)
     assert (
         desk.submit(DeliveryReport(CYAN, 20.0, 1, product=C0), 20.0).outcome
@@ -114,7 +114,7 @@ def test_pending_report_is_decided_when_an_order_activates_with_the_original_tim
 
 def test_ring_points_collapse_only_through_identical_reasons() -> None:
     product = Product(BaseColor.SILVER, (RingColor.ORANGE, RingColor.YELLOW), CapColor.BLACK)
-    orders = OrderBook((OrderSpec(6, product, 1, 0, 900, 2, 0),))
+    orders = GameOrders((OrderSpec(6, product, 1, 0, 900, 2, 0),))
     orders.activate_due(0)
     verdict = judge(orders, 10, product=product)
     ring_awards = [a for a in verdict.awards if "ring for" in a.reason]
@@ -123,7 +123,7 @@ def test_ring_points_collapse_only_through_identical_reasons() -> None:
 
 def test_by_id_path_scores_in_window_only() -> None:
     product = Product(BaseColor.SILVER, (RingColor.BLUE, RingColor.YELLOW), CapColor.BLACK)
-    orders = OrderBook((OrderSpec(6, product, 1, 100, 200, 2, 0),))
+    orders = GameOrders((OrderSpec(6, product, 1, 100, 200, 2, 0),))
     orders.activate_due(0)
     desk = DeliveryDesk(orders, COSTS)
     early = desk.submit(DeliveryReport(CYAN, 50.0, order_id=6), 50.0)
@@ -143,7 +143,7 @@ def test_by_id_path_scores_in_window_only() -> None:
 def test_by_id_verdicts_in_full() -> None:
     """The referee's by-id path: every field of each verdict (window inclusive at both ends)."""
     product = Product(BaseColor.SILVER, (RingColor.BLUE, RingColor.YELLOW), CapColor.BLACK)
-    orders = OrderBook((OrderSpec(6, product, 1, 100, 200, 2, 0),))
+    orders = GameOrders((OrderSpec(6, product, 1, 100, 200, 2, 0),))
     orders.activate_due(0)
     desk = DeliveryDesk(orders, COSTS)
     unknown = DeliveryReport(CYAN, 150.0, order_id=99)
@@ -180,7 +180,7 @@ def test_by_id_verdicts_in_full() -> None:
 
 def test_the_window_includes_its_start_and_its_end() -> None:
     """rules-2016.md 5.8: in window is start <= t <= end; late is t > end; early t < start."""
-    orders = book((1, 1, 100, 200, 1))
+    orders = game_orders((1, 1, 100, 200, 1))
     for t, outcome in [
         (99.999, DeliveryOutcome.TOO_EARLY),
         (100.0, DeliveryOutcome.IN_WINDOW),
@@ -192,17 +192,17 @@ def test_the_window_includes_its_start_and_its_end() -> None:
 
 
 def test_late_and_early_deliveries_name_the_highest_order_id_with_the_refbox_texts() -> None:
-    late = judge(book((1, 1, 0, 100, 1), (3, 1, 0, 50, 1), (2, 1, 0, 80, 1)), 105.0)
+    late = judge(game_orders((1, 1, 0, 100, 1), (3, 1, 0, 50, 1), (2, 1, 0, 80, 1)), 105.0)
     assert (late.outcome, late.order_id) == (DeliveryOutcome.LATE, 3)
     assert late.awards[-1] == Award(CYAN, 5, "Delivered item for order 3 late (55.0 s)")
-    early = judge(book((1, 1, 300, 400, 1), (3, 1, 200, 400, 1), (2, 1, 500, 600, 1)), 105.0)
+    early = judge(game_orders((1, 1, 300, 400, 1), (3, 1, 200, 400, 1), (2, 1, 500, 600, 1)), 105.0)
     assert (early.outcome, early.order_id) == (DeliveryOutcome.TOO_EARLY, 3)
     assert early.awards == (Award(CYAN, 0, "Delivered item for order 3 too early"),)
 
 
 def test_a_late_product_with_rings_gets_its_ring_and_cap_points_for_its_order() -> None:
     c1 = Product(BaseColor.RED, (RingColor.GREEN,), CapColor.BLACK)
-    orders = OrderBook((OrderSpec(4, c1, 1, 0, 100, 1, 0),))
+    orders = GameOrders((OrderSpec(4, c1, 1, 0, 100, 1, 0),))
     orders.activate_due(0)
     verdict = judge(orders, 102.5, product=c1)
     assert (verdict.outcome, verdict.order_id) == (DeliveryOutcome.LATE, 4)
@@ -215,19 +215,19 @@ def test_a_late_product_with_rings_gets_its_ring_and_cap_points_for_its_order() 
 
 
 def test_a_wrong_gate_names_the_active_order_and_needs_one() -> None:
-    orders = book((1, 1, 0, 900, 1), (2, 1, 0, 900, 2))
+    orders = game_orders((1, 1, 0, 900, 1), (2, 1, 0, 900, 2))
     verdict = judge(orders, 10, gate=3)
     assert (verdict.outcome, verdict.order_id) == (DeliveryOutcome.WRONG_GATE, 2)
     assert verdict.awards == (Award(CYAN, 1, "Delivered item for order 2 to wrong gate 3"),)
     # the only matching order with another gate is not active yet: no wrong gate, pending
-    waiting = OrderBook((OrderSpec(1, C0, 1, 100, 900, 2, 50),))
+    waiting = GameOrders((OrderSpec(1, C0, 1, 100, 900, 2, 50),))
     assert judge(waiting, 10, gate=3).outcome is DeliveryOutcome.PENDING
 
 
 def test_a_full_order_at_its_window_start_is_too_many_not_too_early() -> None:
     """Too early needs t < start (rules-2016.md 5.8 case 4); at the start a full order is too
     many (+1, counted)."""
-    orders = book((5, 1, 100, 200, 1))
+    orders = game_orders((5, 1, 100, 200, 1))
     orders.orders[5].delivered[CYAN] = 1
     verdict = judge(orders, 100.0, gate=1)
     assert (verdict.outcome, verdict.order_id, verdict.counts) == (

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from field_model import Team, machine_team, zone_team
-from refbox_emulator.exploration import ExplorationBook, ReportEntry, exploration_zones
+from refbox_emulator.exploration import ExplorationRecords, ReportEntry, exploration_zones
 from refbox_emulator.placement import place_machines
 from tests.refbox_emulator.refbox_harness import exploration_game
 
@@ -16,11 +16,11 @@ CYAN, MAGENTA = Team.CYAN, Team.MAGENTA
 
 
 def test_unknown_name_creates_a_record_without_points() -> None:
-    book = ExplorationBook({"C-BS": 9}, {"BS": "BStype01"})
-    outcome = book.report(CYAN, [ReportEntry("FOO", "x", 3), ReportEntry("C-BS", None, 9)])
+    records = ExplorationRecords({"C-BS": 9}, {"BS": "BStype01"})
+    outcome = records.report(CYAN, [ReportEntry("FOO", "x", 3), ReportEntry("C-BS", None, 9)])
     assert [a.points for a in outcome.awards] == [3]
-    assert book.reported_by(CYAN) == ["FOO", "C-BS"]
-    assert book.reported_by(MAGENTA) == []
+    assert records.reported_by(CYAN) == ["FOO", "C-BS"]
+    assert records.reported_by(MAGENTA) == []
 
 
 def test_unknown_name_is_listed_in_machine_report_info() -> None:
@@ -61,14 +61,14 @@ def test_each_team_list_holds_its_six_machines_and_six_empty_zones(seed: int) ->
 def test_report_awards_and_completion_in_full() -> None:
     """rules-2016.md 4.3: the first type and the first zone each score once (+5/-4, +3/-2);
     a machine is complete when both are scored, and is announced complete only once."""
-    book = ExplorationBook({"C-BS": 9, "C-RS1": 3}, {"BS": "BStype01", "RS1": "RStype01"})
-    first = book.report(CYAN, [ReportEntry("C-BS", "RStype01"), ReportEntry("C-RS1", None, 4)])
+    records = ExplorationRecords({"C-BS": 9, "C-RS1": 3}, {"BS": "BStype01", "RS1": "RStype01"})
+    first = records.report(CYAN, [ReportEntry("C-BS", "RStype01"), ReportEntry("C-RS1", None, 4)])
     assert [(a.team, a.points, a.reason) for a in first.awards] == [
         (CYAN, -4, "Wrong type reported for C-BS"),
         (CYAN, -2, "Wrong zone reported for C-RS1"),
     ]
     assert first.completed == {}
-    second = book.report(
+    second = records.report(
         CYAN, [ReportEntry("C-BS", "BStype01", 9), ReportEntry("C-RS1", "RStype01", 3)]
     )
     assert [(a.points, a.reason) for a in second.awards] == [
@@ -76,10 +76,10 @@ def test_report_awards_and_completion_in_full() -> None:
         (5, "Correct type reported for C-RS1"),
     ]
     assert second.completed == {"C-BS": False, "C-RS1": False}
-    assert book.verdicts("C-BS") == (False, True) and book.verdicts("C-X") == (None, None)
-    third = book.report(CYAN, [ReportEntry("C-BS", "BStype01", 9)])
+    assert records.verdicts("C-BS") == (False, True) and records.verdicts("C-X") == (None, None)
+    third = records.report(CYAN, [ReportEntry("C-BS", "BStype01", 9)])
     assert third.awards == [] and third.completed == {}
-    ok = ExplorationBook({"C-BS": 9}, {"BS": "BStype01"})
+    ok = ExplorationRecords({"C-BS": 9}, {"BS": "BStype01"})
     done = ok.report(CYAN, [ReportEntry("C-BS", "BStype01", 9)])
     assert [(a.points, a.reason) for a in done.awards] == [
         (5, "Correct type reported for C-BS"),
