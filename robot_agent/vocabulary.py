@@ -18,14 +18,12 @@ Skills (``act(name, *args)``):
   ``("CS", "RETRIEVE_CAP")`` or ``("DS", gate)``.
 * ``classify_light(machine)`` -- the light signal in front; the result is the pattern.
 * ``report_observation(machine, zone, light)`` -- send an exploration observation upwards.
-* ``send_machine_report()`` -- send the MachineReport of what the robot was told to report.
 
 Facts and evaluable predicates/functions the plans read:
 
 * ``(running)`` -- the game runs (context of the alignment plan, figure 6.7).
 * ``(holding workpiece)`` -- the gripper holds a workpiece.
 * ``(machine_state machine state)`` -- a ``field_model.MachineState`` value per machine.
-* ``(machines_reported)`` -- the referee box acknowledged the machine report.
 * ``(shelf_empty machine point)`` -- the robot took the cap carrier of that shelf place, or
   found none there (the plans' own memory; the station refills its shelf once all are empty).
 * predicate ``(waypoint_exists waypoint)`` -- the way-point is known (section 6.3.7).
@@ -49,12 +47,10 @@ GRIPPER = "gripper"
 PREPARE_MACHINE = "prepare_machine"
 CLASSIFY_LIGHT = "classify_light"
 REPORT_OBSERVATION = "report_observation"
-SEND_MACHINE_REPORT = "send_machine_report"
 
 RUNNING = "running"
 HOLDING = "holding"
 MACHINE_STATE = "machine_state"
-MACHINES_REPORTED = "machines_reported"
 WAYPOINT_EXISTS = "waypoint_exists"
 FACING_MACHINE = "facing_machine"
 ZONE_OF_WAYPOINT = "zone_of_waypoint"

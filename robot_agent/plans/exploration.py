@@ -1,4 +1,4 @@
-"""Exploration: explore a machine (figure 6.9) and report all machines."""
+"""Exploration: explore a machine (figure 6.9)."""
 
 from __future__ import annotations
 
@@ -13,13 +13,11 @@ from robot_agent.executive import (
     plan,
     success,
     test,
-    wait,
 )
 from robot_agent.plans.task import TaskKind
 from robot_agent.plans.timing import (
     LIGHT_TIMEOUT,
     LOOK_AROUND_TIMEOUT,
-    REPORT_ATTEMPTS,
     REPORT_TIMEOUT,
 )
 from robot_agent.plans.variables import MACHINE, RETRIES, SEEN, SIDE, TASK, ZONE
@@ -27,9 +25,7 @@ from robot_agent.vocabulary import (
     CLASSIFY_LIGHT,
     LOOK_AROUND,
     MACHINE_IN_ZONE,
-    MACHINES_REPORTED,
     REPORT_OBSERVATION,
-    SEND_MACHINE_REPORT,
     WAYPOINT_EXISTS,
     ZONE_OF_WAYPOINT,
     machine_waypoint,
@@ -101,21 +97,4 @@ def inspect_machine(b: Bindings) -> Body:
     return success(result=(b[MACHINE], zone[ZONE], light.result))
 
 
-@plan(achieve("perform", TaskKind.REPORT_ALL_MACHINES, TASK))
-def report_all_machines(b: Bindings) -> Body:
-    """Send the machine report and wait for the referee box to acknowledge it; send again
-    if it does not, up to three times."""
-    reason = "not sent"
-    for _ in range(REPORT_ATTEMPTS):
-        sent = yield act(SEND_MACHINE_REPORT, timeout=REPORT_TIMEOUT)
-        if not sent:
-            reason = sent.reason
-            continue
-        acknowledged = yield wait(MACHINES_REPORTED, timeout=REPORT_TIMEOUT)
-        if acknowledged:
-            return success()
-        reason = acknowledged.reason
-    return failure(f"machine report not acknowledged: {reason}")
-
-
-EXPLORATION_PLANS = (explore_machine, inspect_machine, report_all_machines)
+EXPLORATION_PLANS = (explore_machine, inspect_machine)

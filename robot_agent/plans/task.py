@@ -23,7 +23,6 @@ class TaskKind(enum.StrEnum):
     """The sub-tasks a robot performs."""
 
     EXPLORE_MACHINE = "explore_machine"  # at a machine's way-point, or in a zone
-    REPORT_ALL_MACHINES = "report_all_machines"
     GET_WORKPIECE = "get_workpiece"
     PREPARE_CAP = "prepare_cap"
     MOUNT_RING = "mount_ring"

@@ -21,7 +21,6 @@ GRIP_ATTEMPTS = 2  # a grip out of tolerance is re-aligned and tried once more
 PREPARE_TIMEOUT = 5.0
 LIGHT_TIMEOUT = 10.0
 REPORT_TIMEOUT = 5.0
-REPORT_ATTEMPTS = 3
 
 #: How long a plan waits for a machine to put its product at the output.
 READY_TIMEOUT: dict[MachineType, float] = {

@@ -15,7 +15,6 @@ from robot_agent.vocabulary import (
     HOLDING,
     MACHINE_IN_ZONE,
     MACHINE_STATE,
-    MACHINES_REPORTED,
     RUNNING,
     WAYPOINT_EXISTS,
     ZONE_OF_WAYPOINT,
@@ -47,7 +46,6 @@ class FakeRobot:
     grip_failures: list[str] = field(default_factory=list)  # reasons of the first grips
     empty_shelf_points: set[Hashable] = field(default_factory=set)
     ready_after_prepare: bool = True
-    acknowledge_report: bool = True
     holding: bool = False
     light: Hashable = ("GREEN", "ON")
     skills: FakeSkills = field(default_factory=FakeSkills)
@@ -77,7 +75,6 @@ class FakeRobot:
             "prepare_machine": self._prepare,
             "classify_light": lambda args, attempt: (2, SkillState.success(self.light)),
             "report_observation": lambda args, attempt: (0, SkillState.success()),
-            "send_machine_report": self._send_report,
         }.items():
             self.skills.script(name, behaviour)
 
@@ -141,11 +138,6 @@ class FakeRobot:
         self.prepared.add(machine)
         if machine.endswith("BS") and self.ready_after_prepare:
             self.executive.database.add(fact(MACHINE_STATE, machine, READY))
-        return 1, SkillState.success()
-
-    def _send_report(self, args: tuple[Hashable, ...], attempt: int) -> Result:
-        if self.acknowledge_report:
-            self.executive.database.add(fact(MACHINES_REPORTED))
         return 1, SkillState.success()
 
     # running a task

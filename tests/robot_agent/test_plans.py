@@ -171,24 +171,6 @@ def test_alignment_needs_the_game_running() -> None:
     assert "its context does not hold" in reason(done)
 
 
-# --- report -----------------------------------------------------------------------------------
-
-
-def test_report_all_machines_succeeds_once_acknowledged() -> None:
-    robot = FakeRobot()
-    done = robot.run(RobotTask(1, TaskKind.REPORT_ALL_MACHINES))
-    assert done.status is Status.SUCCESS
-    assert robot.sequence() == ["send_machine_report"]
-
-
-def test_an_unacknowledged_report_is_sent_three_times_then_fails() -> None:
-    robot = FakeRobot(acknowledge_report=False)
-    done = robot.run(RobotTask(1, TaskKind.REPORT_ALL_MACHINES))
-    assert robot.sequence() == ["send_machine_report"] * 3
-    assert reason(done).startswith("machine report not acknowledged: timed out after 5 s")
-    assert done.finished_at is not None and 15.0 <= done.finished_at <= 20.0
-
-
 # --- production -------------------------------------------------------------------------------
 
 

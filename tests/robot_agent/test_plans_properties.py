@@ -21,7 +21,6 @@ MACHINES = {"C-CS1": 10, "M-RS2": 10, "C-BS": 9, "C-RS1": 3, "C-DS": 4}
 TASKS = [
     RobotTask(1, TaskKind.EXPLORE_MACHINE, machine="C-CS1", zone=10),
     RobotTask(2, TaskKind.EXPLORE_MACHINE, zone=3, side=Side.OUTPUT),
-    RobotTask(3, TaskKind.REPORT_ALL_MACHINES),
     RobotTask(4, TaskKind.GET_WORKPIECE, machine="C-BS", base_color=BaseColor.RED),
     RobotTask(5, TaskKind.PREPARE_CAP, machine="C-CS1"),
     RobotTask(6, TaskKind.MOUNT_RING, machine="C-RS1", ring_color=RingColor.GREEN),
@@ -54,7 +53,6 @@ def _chaos(rng: random.Random, fail_rate: float, slow_rate: float) -> Behaviour:
     seen=st.sets(st.sampled_from(sorted(MACHINES))),
     holding=st.booleans(),
     ready=st.booleans(),
-    acknowledge=st.booleans(),
 )
 def test_every_task_ends_with_an_outcome_and_no_skill_left_running(
     task: RobotTask,
@@ -64,7 +62,6 @@ def test_every_task_ends_with_an_outcome_and_no_skill_left_running(
     seen: set[str],
     holding: bool,
     ready: bool,
-    acknowledge: bool,
 ) -> None:
     robot = FakeRobot(
         machines=MACHINES,
@@ -72,7 +69,6 @@ def test_every_task_ends_with_an_outcome_and_no_skill_left_running(
         hidden=set(MACHINES) - seen,
         holding=holding,
         ready_after_prepare=ready,
-        acknowledge_report=acknowledge,
     )
     for skill in ("align", "gripper", "move_to_waypoint", "classify_light", "look_around"):
         if rng.random() < 0.5:
