@@ -22,7 +22,7 @@ from field_model import MACHINE_NAMES, ZONES, Pose2D, Team, in_field, zone_bound
 from robot_agent.executive import Executive, Intention, SkillTable, Status, Var, achieve, fact
 from robot_agent.plans import RobotTask, TaskError, TaskKind, plan_library, task_goal
 from robot_agent.shell.link_skills import light_skill, prepare_skill, report_skill
-from robot_agent.shell.outbox import LightReading, TeamOutbox
+from robot_agent.shell.pending_reports import LightReading, PendingReports
 from robot_agent.shell.robot_link import (
     LidarGeometry,
     camera_message,
@@ -116,7 +116,7 @@ class AgentCore:
         table.bind(PREPARE_MACHINE, prepare_skill(self))
         self.executive = Executive(plan_library(), table)
         self.low.define_knowledge(self.executive.database)
-        self.outbox = TeamOutbox(
+        self.reports = PendingReports(
             self.identity.team, self.identity.number, self.first_observation_id
         )
         self.to_robot: list[Message] = []
@@ -218,7 +218,7 @@ class AgentCore:
         again what is unacknowledged."""
         self.to_teamserver.append(self.beacon())
         self.to_teamserver.append(capabilities_message(self.identity.team, self.identity.number))
-        self.to_teamserver.extend(self.outbox.unacknowledged())
+        self.to_teamserver.extend(self.reports.unacknowledged())
 
     def on_field_belief(self, msg: obs.TeamFieldBelief) -> None:
         """The team's field: machines this robot has not seen get their believed pose, so that
@@ -237,7 +237,7 @@ class AgentCore:
                 self.low.machines.believe_zone(m.name, int(m.zone))
 
     def on_ack(self, msg: obs.TeamLinkAck) -> None:
-        for refusal in self.outbox.acknowledged(msg):
+        for refusal in self.reports.acknowledged(msg):
             self._note(
                 "refused by the teamserver", observation=refusal.observationId or None,
                 task=refusal.resultTaskId or None, reason=obs.RefusalReason.Name(refusal.reason),
@@ -359,8 +359,8 @@ class AgentCore:
         if estimate is not None:
             p = estimate.pose
             conf = zone_confidence(p.x, p.y, zone)
-            self.to_teamserver.append(self.outbox.machine_seen(machine, zone, conf, p, gt, wall))
-        self.to_teamserver.append(self.outbox.light_seen(machine, zone, light, gt, wall))
+            self.to_teamserver.append(self.reports.machine_seen(machine, zone, conf, p, gt, wall))
+        self.to_teamserver.append(self.reports.light_seen(machine, zone, light, gt, wall))
         self._note(
             "light observed", machine=machine, zone=zone, red=light.red, yellow=light.yellow,
             green=light.green, confidence=light.confidence,
@@ -421,7 +421,7 @@ class AgentCore:
             if zone is None:
                 continue
             conf = zone_confidence(p.x, p.y, zone)
-            self.to_teamserver.append(self.outbox.machine_seen(name, zone, conf, p, gt, wall))
+            self.to_teamserver.append(self.reports.machine_seen(name, zone, conf, p, gt, wall))
 
     def _log_events(self) -> None:
         for e in self.executive.drain_events():
@@ -447,7 +447,7 @@ class AgentCore:
         searched = task.kind is TaskKind.EXPLORE_MACHINE and task.zone is not None
         if not ok and reason is FailureReason.MACHINE_NOT_FOUND and searched:
             assert task.zone is not None
-            msg = self.outbox.zone_empty(task.zone, self._game_now(), self.wall_clock())
+            msg = self.reports.zone_empty(task.zone, self._game_now(), self.wall_clock())
             self.to_teamserver.append(msg)
         result = result_message(
             self.identity.team, task.task_id, self.identity.number, ok,
@@ -464,7 +464,7 @@ class AgentCore:
     def _send_result(self, result: prs.PrsTask) -> None:
         self.finished[result.taskId] = result
         self.results.append(result)
-        self.to_teamserver.append(self.outbox.result(result))
+        self.to_teamserver.append(self.reports.result(result))
 
     def _finish_rejected(self, msg: prs.PrsTask, why: str) -> None:
         result = result_message(

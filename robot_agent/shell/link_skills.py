@@ -1,6 +1,7 @@
 """The skills the low level leaves to the shell (``vocabulary``): reading the light signal,
 sending an observation, and the machine preparation the teamserver does. No I/O: each skill
-reads what ``AgentCore`` fed it and leaves what to send in the core's outboxes.
+reads what ``AgentCore`` fed it and leaves what to send in the core's send queues
+(``to_robot``, ``to_teamserver``, ``to_refbox``).
 
 * ``classify_light(machine)`` streams the camera at ``CAMERA_RATE_HZ`` (5 Hz: the 2 Hz default
   sees a 2 Hz blink at one phase only) while it reads, feeds every image to a
@@ -21,7 +22,7 @@ from typing import TYPE_CHECKING, Protocol
 
 from field_model import MachineState, MachineType, machine_type
 from robot_agent.executive import SkillState
-from robot_agent.shell.outbox import LightReading
+from robot_agent.shell.pending_reports import LightReading
 
 if TYPE_CHECKING:
     from robot_agent.vision import LightClassifier, LightReader, LightVerdict

@@ -212,8 +212,8 @@ class AgentService:
     # -- the teamserver ----------------------------------------------------------------------
     def _teamserver_up(self) -> None:
         self.log.info(
-            "teamserver link up", unacknowledged_results=self.core.outbox.pending_results,
-            unacknowledged_observations=self.core.outbox.pending_observations,
+            "teamserver link up", unacknowledged_results=self.core.reports.pending_results,
+            unacknowledged_observations=self.core.reports.pending_observations,
         )  # fmt: skip
         self.core.on_teamserver_connected()
         self._flush(robot=False)
@@ -276,7 +276,7 @@ class AgentService:
             self.sim.send_all(to_robot)
 
     def _to_teamserver(self, messages: list[Message]) -> None:
-        # what must arrive stays in the core's outbox and goes again after a reconnect
+        # what must arrive stays in the core's pending reports and goes again after a reconnect
         if not messages:
             return
         self._last_keepalive = asyncio.get_running_loop().time()

@@ -104,7 +104,7 @@ async def test_an_unacknowledged_result_is_sent_again_after_a_reconnect() -> Non
     async with agent_world(ack=False) as (agent, _sim, stub):
         stub.send(move_task(9, 2))
         await eventually(lambda: bool(stub.results), RESULT_WAIT)
-        assert agent.core.outbox.pending_results == [9]
+        assert agent.core.reports.pending_results == [9]
         for conn in list(stub.server.connections):
             conn.close()  # the teamserver's side of the link goes down
         await eventually(lambda: stub.connections >= 2, 10 * UNIT)
@@ -114,7 +114,7 @@ async def test_an_unacknowledged_result_is_sent_again_after_a_reconnect() -> Non
         # once acknowledged, nothing is sent again
         for conn in list(stub.server.connections):
             conn.send(obs.TeamLinkAck(robotId=1, resultTaskIds=[9]))
-        await eventually(lambda: agent.core.outbox.pending_results == [], 10 * UNIT)
+        await eventually(lambda: agent.core.reports.pending_results == [], 10 * UNIT)
 
 
 async def test_beacons_on_the_team_channel_are_encrypted_once_the_team_is_named() -> None:

@@ -1,4 +1,4 @@
-"""The agent's I/O-free shell core: PrsTask mapping, failure reasons, the outbox, and the task
+"""The agent's I/O-free shell core: PrsTask mapping, failure reasons, pending reports, the task
 lifecycle (busy, duplicate, cancel, rejected) without sockets."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from robot_agent.executive import SkillStatus
 from robot_agent.plans import RobotTask, TaskError, TaskKind
 from robot_agent.shell.core import AgentCore, Identity, zone_confidence
 from robot_agent.shell.link_skills import PreparedCheck
-from robot_agent.shell.outbox import LightReading, TeamOutbox
+from robot_agent.shell.pending_reports import LightReading, PendingReports
 from robot_agent.shell.tasks import FailureReason, failure_reason_of, robot_task_of
 from robot_agent.task_sender import TaskOptions, build_task
 from wireformat.msgs.llsf_msgs import MachineInfo_pb2
@@ -130,8 +130,8 @@ def test_failure_reasons(reason: str, skill: str | None, expected: FailureReason
     assert failure_reason_of(reason, skill) is expected
 
 
-def test_the_outbox_keeps_what_is_not_acknowledged() -> None:
-    box = TeamOutbox(CYAN, 2, first_id=100)
+def test_the_pending_reports_keep_what_is_not_acknowledged() -> None:
+    box = PendingReports(CYAN, 2, first_id=100)
     light = LightReading(1, 0, 2, 0.9)
     a = box.light_seen("C-CS1", 10, light, 5.0, 1e9)
     b = box.zone_empty(11, 6.0, 1e9)

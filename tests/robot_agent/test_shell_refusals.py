@@ -11,7 +11,7 @@ import pytest
 
 from field_model import Team
 from robot_agent.shell.core import AgentCore, Identity
-from robot_agent.shell.outbox import TeamOutbox
+from robot_agent.shell.pending_reports import PendingReports
 from robot_agent.shell.tasks import CAPABILITIES
 from robot_agent.task_sender import TaskOptions, build_task
 from teamserver.tasks import TaskKind as ServerKind
@@ -168,7 +168,7 @@ def test_the_agent_says_which_task_kinds_it_runs_after_its_beacon() -> None:
 
 def test_what_the_teamserver_refused_is_dropped_not_sent_again() -> None:
     core = _core()
-    box: TeamOutbox = core.outbox
+    box: PendingReports = core.reports
     sent = box.zone_empty(11, 6.0, 1e9)
     result = box.result(prs.PrsTask(teamColor=0, taskId=3, robotId=1))  # type: ignore[arg-type]
     keep = box.zone_empty(12, 7.0, 1e9)

@@ -2,7 +2,7 @@
 
 Every observation gets a new ``observationId`` (per robot, counting up from a start the caller
 chooses so that a restarted agent does not reuse ids). Observations and results stay here until
-a ``TeamLinkAck`` names them, and :meth:`TeamOutbox.unacknowledged` gives everything to send
+a ``TeamLinkAck`` names them, and :meth:`PendingReports.unacknowledged` gives everything to send
 again after a reconnect (the teamserver drops duplicates by (robotId, observationId) and taskId).
 """
 
@@ -30,7 +30,7 @@ class LightReading:
     confidence: float
 
 
-class TeamOutbox:
+class PendingReports:
     """Observations and results of one robot, kept until the teamserver acknowledges them."""
 
     def __init__(self, team: Team, robot: int, first_id: int = 1) -> None:
