@@ -1,11 +1,13 @@
 """The shared field model of the RCLL: teams, zones, coordinates, mirroring, machine names, tag
-ids and the rule constants of a rules profile. Geometry is defined here once, for every process.
+ids, signal tower lamps and the rule constants of a rules profile. Geometry is defined here
+once, for every process.
 
 Pure data and functions; no I/O and no protobuf (numbers match the llsf_msgs enums so that
 ``Team(msg.team_color)`` and ``Zone(msg.zone)`` work directly).
 """
 
 from field_model.geometry import Pose2D, mirror_pose, normalize_angle
+from field_model.lights import Lamp, LampState
 from field_model.machine_frame import (
     MACHINE_DEPTH,
     MACHINE_WIDTH,
@@ -55,6 +57,8 @@ __all__ = [
     "ZONES",
     "ZONE_HEIGHT",
     "ZONE_WIDTH",
+    "Lamp",
+    "LampState",
     "MachineState",
     "MachineType",
     "Pose2D",

@@ -11,6 +11,7 @@ import numpy.typing as npt
 from field_model import Pose2D
 from physics_sim.robot import OdometryReading, RobotId
 from physics_sim.workpieces import Workpiece
+from wireformat.gripper import GripOutcome as GripOutcome
 
 
 class GripperState(enum.IntEnum):
@@ -19,19 +20,6 @@ class GripperState(enum.IntEnum):
     OPEN = 1
     HOLDING = 2
     BUSY = 3
-
-
-class GripOutcome(enum.IntEnum):
-    """Values equal ``rcll_sim.SimGripperResult.Outcome``."""
-
-    SUCCEEDED = 1
-    OUT_OF_TOLERANCE = 2
-    NOTHING_THERE = 3
-    POINT_OCCUPIED = 4
-    ALREADY_HOLDING = 5
-    NOT_HOLDING = 6
-    NO_SUCH_POINT = 7
-    BUSY = 8
 
 
 @dataclass(frozen=True, slots=True)

@@ -4,12 +4,13 @@ its marker tags and its three-lamp signal tower, and what the referee box last s
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass, field
 
 import pymunk
 
 from field_model import MachineType, Pose2D, Side, Team, machine_team, machine_type, tag_ids
+from field_model.lights import Lamp as Lamp
+from field_model.lights import LampState as LampState
 from physics_sim.geometry import (
     SHELF_POINTS,
     StationPoint,
@@ -20,22 +21,6 @@ from physics_sim.geometry import (
 from physics_sim.workpieces import BaseColor, CapColor, RingColor, Workpiece
 
 MACHINE_CATEGORY = 0b100
-
-
-class Lamp(enum.IntEnum):
-    """Signal tower lamps; values equal ``llsf_msgs.LightColor``."""
-
-    RED = 0
-    YELLOW = 1
-    GREEN = 2
-
-
-class LampState(enum.IntEnum):
-    """Values equal ``llsf_msgs.LightState``."""
-
-    OFF = 0
-    ON = 1
-    BLINK = 2
 
 
 LampPattern = dict[Lamp, LampState]

@@ -10,6 +10,8 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass
 
+from wireformat.prs_task import FailureReason as FailureReason  # one home for both sides
+
 
 class TaskKind(enum.StrEnum):
     """The sub-task of a PrsTask."""
@@ -36,22 +38,6 @@ class MachinePoint(enum.IntEnum):
     SHELF_MIDDLE = 5
     SHELF_RIGHT = 6
     SHELF_ANY = 7
-
-
-class FailureReason(enum.IntEnum):
-    """Values equal ``rcll_team.FailureReason``."""
-
-    FAILURE_UNSPECIFIED = 0
-    NAVIGATION_FAILED = 1
-    ALIGNMENT_FAILED = 2
-    GRIPPER_FAILED = 3
-    MACHINE_NOT_FOUND = 4
-    LIGHT_NOT_DETECTED = 5
-    MACHINE_NOT_READY = 6
-    NO_WORKPIECE = 7
-    TIMEOUT = 8
-    CANCELLED = 9
-    REJECTED = 10
 
 
 @dataclass(frozen=True, slots=True)

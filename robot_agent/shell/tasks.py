@@ -28,6 +28,7 @@ from robot_agent.vocabulary import (
     zone_waypoint,
 )
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
+from wireformat.prs_task import FailureReason as FailureReason  # the agent's reasons
 
 #: the way-point a MoveTask to a point defines: ``task-<id>``
 POINT_WAYPOINT = "task-{task_id}"
@@ -57,22 +58,6 @@ def task_content(msg: prs.PrsTask) -> bytes:
     copy.CopyFrom(msg)
     copy.ClearField("cancel")
     return copy.SerializePartialToString(deterministic=True)  # never raises
-
-
-class FailureReason(enum.IntEnum):
-    """Values equal ``rcll_team.FailureReason``."""
-
-    FAILURE_UNSPECIFIED = 0
-    NAVIGATION_FAILED = 1
-    ALIGNMENT_FAILED = 2
-    GRIPPER_FAILED = 3
-    MACHINE_NOT_FOUND = 4
-    LIGHT_NOT_DETECTED = 5
-    MACHINE_NOT_READY = 6
-    NO_WORKPIECE = 7
-    TIMEOUT = 8
-    CANCELLED = 9
-    REJECTED = 10
 
 
 _SIDES = {"": None, "input": Side.INPUT, "output": Side.OUTPUT}

@@ -9,28 +9,15 @@ with that seq and ends SUCCESS (with what the gripper holds) or FAIL with the ou
 
 from __future__ import annotations
 
-import enum
 from collections.abc import Hashable
 from dataclasses import dataclass
 
 from field_model import StationPoint
 from robot_agent.executive import SkillState
 from robot_agent.vocabulary import GripAction
+from wireformat.gripper import GripOutcome as GripOutcome
 
 RESULT_TIMEOUT = 5.0  # s without a result: the link lost it
-
-
-class GripOutcome(enum.IntEnum):
-    """Values equal ``rcll_sim.SimGripperResult.Outcome``."""
-
-    SUCCEEDED = 1
-    OUT_OF_TOLERANCE = 2
-    NOTHING_THERE = 3
-    POINT_OCCUPIED = 4
-    ALREADY_HOLDING = 5
-    NOT_HOLDING = 6
-    NO_SUCH_POINT = 7
-    BUSY = 8
 
 
 @dataclass(frozen=True, slots=True)

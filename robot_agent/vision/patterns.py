@@ -9,9 +9,10 @@ A *pattern over frames* gives each lamp ON, OFF or BLINK (:mod:`robot_agent.visi
 
 from __future__ import annotations
 
-import enum
 from collections.abc import Iterable, Mapping
 from typing import Protocol
+
+from field_model.lights import Lamp, LampState
 
 __all__ = [
     "ALL_DARK",
@@ -25,22 +26,6 @@ __all__ = [
     "lamps_of",
     "name_of",
 ]
-
-
-class Lamp(enum.IntEnum):
-    """Signal tower lamps; values equal ``llsf_msgs.LightColor``."""
-
-    RED = 0
-    YELLOW = 1
-    GREEN = 2
-
-
-class LampState(enum.IntEnum):
-    """Values equal ``llsf_msgs.LightState``."""
-
-    OFF = 0
-    ON = 1
-    BLINK = 2
 
 
 _BIT = {Lamp.GREEN: 1, Lamp.YELLOW: 2, Lamp.RED: 4}
