@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from google.protobuf.message import Message
 
 from field_model import Team
+from field_model.products import BaseColor, CapColor, RingColor
 from wireformat.msgs.llsf_msgs import BeaconSignal_pb2
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
@@ -24,9 +25,6 @@ TASK_KINDS = (
     "explore", "move", "get-workpiece", "prepare-cap", "mount-ring", "mount-cap", "feed-slide",
     "dispose", "deliver",
 )  # fmt: skip
-BASE_COLORS = {"red": 1, "black": 2, "silver": 3}
-RING_COLORS = {"blue": 1, "green": 2, "orange": 3, "yellow": 4}
-CAP_COLORS = {"black": 1, "grey": 2}
 
 
 @dataclass(frozen=True)
@@ -74,7 +72,7 @@ def build_task(team: Team, task_id: int, robot: int, o: TaskOptions) -> prs.PrsT
         need(o.machine, "--machine")
         msg.getWorkPieceTask.providing_station = o.machine
         if o.base_color:
-            msg.getWorkPieceTask.base_color = BASE_COLORS[o.base_color]  # type: ignore[assignment]
+            msg.getWorkPieceTask.base_color = int(BaseColor[o.base_color.upper()])  # type: ignore[assignment]
     elif o.kind == "prepare-cap":
         need(o.machine, "--machine")
         msg.prepareCapTask.cap_station = o.machine
@@ -84,15 +82,15 @@ def build_task(team: Team, task_id: int, robot: int, o: TaskOptions) -> prs.PrsT
         if o.kind == "mount-ring":
             need(o.ring_color, "--ring-color")
             msg.mountRingTask.ring_station = o.machine
-            msg.mountRingTask.ring_color = RING_COLORS[o.ring_color or ""]  # type: ignore[assignment]
+            msg.mountRingTask.ring_color = int(RingColor[(o.ring_color or "").upper()])  # type: ignore[assignment]
         else:
             msg.mountCapTask.cap_station = o.machine
-            msg.mountCapTask.cap_color = CAP_COLORS[o.cap_color or "black"]  # type: ignore[assignment]
+            msg.mountCapTask.cap_color = int(CapColor[(o.cap_color or "black").upper()])  # type: ignore[assignment]
     elif o.kind == "feed-slide":
         need(o.machine, "--machine")
         msg.feedSlideTask.ring_station = o.machine
         if o.base_color:
-            msg.feedSlideTask.base_color = BASE_COLORS[o.base_color]  # type: ignore[assignment]
+            msg.feedSlideTask.base_color = int(BaseColor[o.base_color.upper()])  # type: ignore[assignment]
     elif o.kind == "dispose":
         need(o.machine, "--machine")
         msg.disposeWorkPieceTask.station = o.machine

@@ -10,6 +10,7 @@ from __future__ import annotations
 from google.protobuf.message import Message
 
 from field_model import Team
+from field_model.products import CapColor
 from teamserver.knowledge import (
     EmptyZoneSighting,
     KnowledgeBase,
@@ -61,7 +62,7 @@ def task_message(team: Team, task_id: int, robot: int, spec: TaskSpec) -> prs.Pr
             sub.base_color = spec.color  # type: ignore[assignment]
     elif kind is TaskKind.PREPARE_CAP:
         msg.prepareCapTask.cap_station = spec.machine
-        msg.prepareCapTask.cap_color = "" if spec.color is None else _CAP_NAMES[spec.color]
+        msg.prepareCapTask.cap_color = "" if spec.color is None else CapColor(spec.color).name
     elif kind is TaskKind.DISPOSE:
         msg.disposeWorkPieceTask.station = spec.machine
         if spec.source:
@@ -100,8 +101,8 @@ def task_message(team: Team, task_id: int, robot: int, spec: TaskSpec) -> prs.Pr
     return msg
 
 
-_CAP_NAMES = {1: "BLACK", 2: "GREY"}
-_CAP_COLORS = {v: k for k, v in _CAP_NAMES.items()}
+#: PrepareCapTask names the cap colour: "BLACK" or "GREY" (the CapColor names)
+_CAP_COLORS = {c.name: int(c) for c in CapColor}
 
 
 def spec_of(msg: prs.PrsTask) -> TaskSpec:

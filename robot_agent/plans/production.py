@@ -65,7 +65,28 @@ def fetch(b: Bindings) -> Body:
         prepared = yield act(PREPARE_MACHINE, station, instruction, timeout=PREPARE_TIMEOUT)
         if not prepared:
             return failure(prepared.reason)
-    ready = yield wait(MACHINE_STATE, station, READY, timeout=READY_TIMEOUT[kind])
+    return (yield from _pick_when_ready(station))
+
+
+def _prepare_and_place(station: str, instruction: Hashable, retries: Hashable) -> Body:
+    """Align at the station's input conveyor, prepare the station with ``instruction`` and
+    put the held workpiece on the conveyor (FAIL with the first step's reason that failed)."""
+    aligned = yield achieve("align", station, Side.INPUT, StationPoint.CONVEYOR_INPUT, retries)
+    if not aligned:
+        return failure(aligned.reason)
+    prepared = yield act(PREPARE_MACHINE, station, instruction, timeout=PREPARE_TIMEOUT)
+    if not prepared:
+        return failure(prepared.reason)
+    placed = yield achieve("grip_here", GripAction.PLACE, station, StationPoint.CONVEYOR_INPUT)
+    if not placed:
+        return failure(placed.reason)
+    return success()
+
+
+def _pick_when_ready(station: str) -> Body:
+    """The end of ``fetch`` and ``process_at``, at the station's output: wait until the
+    workpiece is ready there and pick it up; the result is the workpiece held."""
+    ready = yield wait(MACHINE_STATE, station, READY, timeout=READY_TIMEOUT[machine_type(station)])
     if not ready:
         return failure(ready.reason)
     picked = yield achieve("grip_here", GripAction.PICK, station, StationPoint.CONVEYOR_OUTPUT)
@@ -83,25 +104,13 @@ def process_at(b: Bindings) -> Body:
     holding = yield test(HOLDING, WORKPIECE)
     if not holding:
         return failure("not holding a workpiece")
-    aligned = yield achieve("align", station, Side.INPUT, StationPoint.CONVEYOR_INPUT, RETRIES)
-    if not aligned:
-        return failure(aligned.reason)
-    prepared = yield act(PREPARE_MACHINE, station, INSTRUCTION, timeout=PREPARE_TIMEOUT)
-    if not prepared:
-        return failure(prepared.reason)
-    placed = yield achieve("grip_here", GripAction.PLACE, station, StationPoint.CONVEYOR_INPUT)
+    placed = yield from _prepare_and_place(station, INSTRUCTION, RETRIES)
     if not placed:
-        return failure(placed.reason)
+        return placed
     aligned = yield achieve("align", station, Side.OUTPUT, StationPoint.CONVEYOR_OUTPUT, RETRIES)
     if not aligned:
         return failure(aligned.reason)
-    ready = yield wait(MACHINE_STATE, station, READY, timeout=READY_TIMEOUT[machine_type(station)])
-    if not ready:
-        return failure(ready.reason)
-    picked = yield achieve("grip_here", GripAction.PICK, station, StationPoint.CONVEYOR_OUTPUT)
-    if not picked:
-        return failure(picked.reason)
-    return success(result=picked.result)
+    return (yield from _pick_when_ready(station))
 
 
 @plan(achieve("put_on_slide", MACHINE, RETRIES))
@@ -163,15 +172,9 @@ def prepare_cap(b: Bindings) -> Body:
             break
     if not picked:
         return failure(f"no cap carrier taken from the shelf: {picked.reason}")
-    aligned = yield achieve("align", station, Side.INPUT, StationPoint.CONVEYOR_INPUT, task.retries)
-    if not aligned:
-        return failure(aligned.reason)
-    prepared = yield act(PREPARE_MACHINE, station, ("CS", "RETRIEVE_CAP"), timeout=PREPARE_TIMEOUT)
-    if not prepared:
-        return failure(prepared.reason)
-    placed = yield achieve("grip_here", GripAction.PLACE, station, StationPoint.CONVEYOR_INPUT)
+    placed = yield from _prepare_and_place(station, ("CS", "RETRIEVE_CAP"), task.retries)
     if not placed:
-        return failure(placed.reason)
+        return placed
     ready = yield wait(MACHINE_STATE, station, READY, timeout=READY_TIMEOUT[MachineType.CS])
     if not ready:
         return failure(ready.reason)
@@ -238,17 +241,7 @@ def deliver_workpiece(b: Bindings) -> Body:
     holding = yield test(HOLDING, WORKPIECE)
     if not holding:
         return failure("not holding a workpiece")
-    aligned = yield achieve("align", station, Side.INPUT, StationPoint.CONVEYOR_INPUT, task.retries)
-    if not aligned:
-        return failure(aligned.reason)
-    instruction = ("DS", task.gate or 0)
-    prepared = yield act(PREPARE_MACHINE, station, instruction, timeout=PREPARE_TIMEOUT)
-    if not prepared:
-        return failure(prepared.reason)
-    placed = yield achieve("grip_here", GripAction.PLACE, station, StationPoint.CONVEYOR_INPUT)
-    if not placed:
-        return failure(placed.reason)
-    return success()
+    return (yield from _prepare_and_place(station, ("DS", task.gate or 0), task.retries))
 
 
 PRODUCTION_PLANS = (
