@@ -14,12 +14,12 @@ from field_model.products import BaseColor
 from robot_agent.executive import (
     Executive,
     Intention,
-    SkillState,
     SkillTable,
     Status,
     fact,
 )
 from robot_agent.plans import RobotTask, TaskKind, plan_library, task_goal
+from robot_agent.shell.link_skills import Done  # the link layer's skills succeed at once here
 from robot_agent.skills.gripper import GripOutcome, GripResult
 from robot_agent.skills.low_level import LowLevel
 from robot_agent.skills.machine_map import TagSighting
@@ -30,19 +30,6 @@ F16 = {
     "C-BS": 9, "C-DS": 4, "C-RS1": 3, "C-RS2": 22, "C-CS1": 24, "C-CS2": 2,
     "M-BS": 21, "M-DS": 16, "M-RS1": 15, "M-RS2": 10, "M-CS1": 12, "M-CS2": 14,
 }  # fmt: skip
-
-
-class Instant:
-    """A fake skill of the link layer: succeeds at once with a result."""
-
-    def __init__(self, result: Hashable = None) -> None:
-        self._result = result
-
-    def update(self, now: float) -> SkillState:
-        return SkillState.success(self._result)
-
-    def cancel(self, now: float) -> None:
-        return None
 
 
 class SimulatedAgent:
@@ -64,7 +51,7 @@ class SimulatedAgent:
         table = self.low.bind(SkillTable())
         self.observations: list[tuple[Hashable, ...]] = []
         self.prepared: list[tuple[Hashable, ...]] = []
-        table.bind("classify_light", lambda args, now: Instant(("GREEN", "ON")))
+        table.bind("classify_light", lambda args, now: Done(("GREEN", "ON")))
         table.bind("report_observation", self._report)
         table.bind("prepare_machine", self._prepare)
         self.executive = Executive(plan_library(), table)
@@ -72,16 +59,16 @@ class SimulatedAgent:
         self.executive.database.add(fact(RUNNING))
         self._pose = Pose2D(0.0, 0.0, 0.0)
 
-    def _report(self, args: tuple[Hashable, ...], now: float) -> Instant:
+    def _report(self, args: tuple[Hashable, ...], now: float) -> Done:
         self.observations.append(args)
-        return Instant()
+        return Done()
 
-    def _prepare(self, args: tuple[Hashable, ...], now: float) -> Instant:
+    def _prepare(self, args: tuple[Hashable, ...], now: float) -> Done:
         """The referee box: a prepared base station has the base at its output at once."""
         self.prepared.append(args)
         ready = MachineState.READY_AT_OUTPUT.value
         self.executive.database.add(fact(MACHINE_STATE, args[0], ready))
-        return Instant()
+        return Done()
 
     def run(self, task: RobotTask, limit: float = 240.0) -> Intention:
         from physics_sim.commands import Drive, Grip, GripperAction
