@@ -12,6 +12,11 @@ from field_model import MACHINE_DEPTH, MACHINE_WIDTH, Pose2D, to_local, to_world
 from robot_agent.skills.scan import LaserScan
 
 Segment = tuple[tuple[float, float], tuple[float, float]]
+#: the machines' zones of the f16 field (refbox_emulator/fixtures/f16.yaml)
+F16 = {
+    "C-BS": 9, "C-DS": 4, "C-RS1": 3, "C-RS2": 22, "C-CS1": 24, "C-CS2": 2,
+    "M-BS": 21, "M-DS": 16, "M-RS1": 15, "M-RS2": 10, "M-CS1": 12, "M-CS2": 14,
+}  # fmt: skip
 BEAMS = 360
 ANGLE_MIN = -math.pi
 INCREMENT = 2 * math.pi / BEAMS

@@ -25,11 +25,7 @@ from robot_agent.skills.low_level import LowLevel
 from robot_agent.skills.machine_map import TagSighting
 from robot_agent.skills.scan import LaserScan
 from robot_agent.vocabulary import MACHINE_STATE, RUNNING, GripAction
-
-F16 = {
-    "C-BS": 9, "C-DS": 4, "C-RS1": 3, "C-RS2": 22, "C-CS1": 24, "C-CS2": 2,
-    "M-BS": 21, "M-DS": 16, "M-RS1": 15, "M-RS2": 10, "M-CS1": 12, "M-CS2": 14,
-}  # fmt: skip
+from tests.robot_agent.synthetic import F16
 
 
 class SimulatedAgent:

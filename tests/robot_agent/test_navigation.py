@@ -24,12 +24,8 @@ from robot_agent.skills.navigation.navigator import NavigationParams, WaypointNa
 from robot_agent.skills.navigation.planner import NoPath, plan_path
 from robot_agent.skills.scan import LaserScan
 from robot_agent.skills.waypoints import NavigationGoal
-from tests.robot_agent.synthetic import scan_at
+from tests.robot_agent.synthetic import F16, scan_at
 
-F16 = {
-    "C-BS": 9, "C-DS": 4, "C-RS1": 3, "C-RS2": 22, "C-CS1": 24, "C-CS2": 2,
-    "M-BS": 21, "M-DS": 16, "M-RS1": 15, "M-RS2": 10, "M-CS1": 12, "M-CS2": 14,
-}  # fmt: skip
 INFLATION = ROBOT_RADIUS + CLEARANCE
 
 
