@@ -3,44 +3,29 @@ of each machine state (section 5.4)."""
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass
 
-
-class LightState(enum.IntEnum):
-    """State of one signal light; values equal ``llsf_msgs.LightState``."""
-
-    OFF = 0
-    ON = 1
-    BLINK = 2
-
-
-class LightColor(enum.IntEnum):
-    """Colour of one signal light; values equal ``llsf_msgs.LightColor``."""
-
-    RED = 0
-    YELLOW = 1
-    GREEN = 2
+from field_model.lights import Lamp, LampState
 
 
 @dataclass(frozen=True, slots=True)
 class Lights:
     """The three lights of a machine's signal tower."""
 
-    red: LightState = LightState.OFF
-    yellow: LightState = LightState.OFF
-    green: LightState = LightState.OFF
+    red: LampState = LampState.OFF
+    yellow: LampState = LampState.OFF
+    green: LampState = LampState.OFF
 
-    def items(self) -> tuple[tuple[LightColor, LightState], ...]:
+    def items(self) -> tuple[tuple[Lamp, LampState], ...]:
         """(colour, state) in the order RED, YELLOW, GREEN, as the refbox lists them."""
         return (
-            (LightColor.RED, self.red),
-            (LightColor.YELLOW, self.yellow),
-            (LightColor.GREEN, self.green),
+            (Lamp.RED, self.red),
+            (Lamp.YELLOW, self.yellow),
+            (Lamp.GREEN, self.green),
         )
 
 
-ON, OFF, BLINK = LightState.ON, LightState.OFF, LightState.BLINK
+ON, OFF, BLINK = LampState.ON, LampState.OFF, LampState.BLINK
 
 ALL_OFF = Lights()
 ALL_ON = Lights(ON, ON, ON)  # boot state of every machine
