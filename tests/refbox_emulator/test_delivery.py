@@ -94,7 +94,9 @@ def test_wrong_gate_needs_no_matching_order_with_that_gate() -> None:
 
 def test_no_matching_order_is_invalid() -> None:
     other = Product(BaseColor.BLACK, (), CapColor.GREY)
-    assert judge(game_orders((1, 1, 0, 900, 1)), 10, product=other).outcome is DeliveryOutcome.INVALID
+    assert (
+        judge(game_orders((1, 1, 0, 900, 1)), 10, product=other).outcome is DeliveryOutcome.INVALID
+    )
 
 
 def test_pending_report_is_decided_when_an_order_activates_with_the_original_time() -> None:

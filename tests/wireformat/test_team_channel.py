@@ -1,4 +1,4 @@
-"""The team channel's key switch on the public GameState, as the teamserver and the agents use it."""
+"""The team channel's key switch on the public GameState, as the teamserver and agents use it."""
 
 from __future__ import annotations
 
