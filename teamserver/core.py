@@ -25,6 +25,7 @@ import structlog
 from google.protobuf.message import Message
 
 from field_model import Team
+from field_model.products import SHELF_CAP_COLORS
 from teamserver import events as ev
 from teamserver import team_link
 from teamserver.dispatch import Dispatcher, DispatchEvents, TaskRecord, TaskStatus, Verdict
@@ -37,6 +38,7 @@ from teamserver.schedulers.production import ProductionScheduler
 from teamserver.schedulers.random_baseline import RandomBaselineScheduler
 from teamserver.tasks import TaskKind
 from teamserver.team_link_validation import Refused, check_message
+from wireformat import timestamps
 from wireformat.msgs.llsf_msgs import (
     BeaconSignal_pb2,
     ExplorationInfo_pb2,
@@ -80,7 +82,7 @@ class CoreSettings:
     report_period: float = 1.0
     report_repeats: int = 3
     prepare_period: float = 1.0
-    cap_colors: dict[str, int] = field(default_factory=lambda: {"CS1": 2, "CS2": 1})
+    cap_colors: dict[str, int] = field(default_factory=lambda: dict(SHELF_CAP_COLORS))
 
 
 @dataclass
@@ -337,7 +339,7 @@ class TeamCore:
             pose=(pose.x, pose.y, pose.ori) if pose is not None and msg.HasField("pose") else None,
             machine_type=(msg.machineType or None) if light else None,  # type: ignore[attr-defined]
             intern_id=msg.internId if light and msg.HasField("internId") else None,  # type: ignore[attr-defined]
-            robot_wall_time=None if wall is None else team_link.game_seconds(wall),
+            robot_wall_time=None if wall is None else timestamps.seconds(wall),
         ))  # fmt: skip
 
     def _ack(self, robot: int, observation: int | None = None, task: int | None = None) -> None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from google.protobuf.message import Message
 
 from field_model import Team
+from field_model.products import CapColor
 from teamserver.knowledge import (
     EmptyZoneSighting,
     KnowledgeBase,
@@ -19,24 +20,16 @@ from teamserver.knowledge import (
 )
 from teamserver.lights import LampPattern
 from teamserver.tasks import FailureReason, MachinePoint, TaskKind, TaskResult, TaskSpec
-from wireformat.msgs.llsf_msgs import BeaconSignal_pb2, Time_pb2
+from wireformat.msgs.llsf_msgs import BeaconSignal_pb2
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
+from wireformat.timestamps import seconds, set_time
 
 ZONES = range(1, 25)
 
 
 class TeamLinkError(ValueError):
     """A robot sent something the teamserver cannot use."""
-
-
-def game_seconds(t: Time_pb2.Time) -> float:
-    return t.sec + t.nsec * 1e-9
-
-
-def set_time(t: Time_pb2.Time, seconds: float) -> None:
-    whole = int(seconds // 1)
-    t.sec, t.nsec = whole, min(999_999_999, round((seconds - whole) * 1e9))
 
 
 def zone_name(zone: int) -> str:
@@ -69,7 +62,7 @@ def task_message(team: Team, task_id: int, robot: int, spec: TaskSpec) -> prs.Pr
             sub.base_color = spec.color  # type: ignore[assignment]
     elif kind is TaskKind.PREPARE_CAP:
         msg.prepareCapTask.cap_station = spec.machine
-        msg.prepareCapTask.cap_color = "" if spec.color is None else _CAP_NAMES[spec.color]
+        msg.prepareCapTask.cap_color = "" if spec.color is None else CapColor(spec.color).name
     elif kind is TaskKind.DISPOSE:
         msg.disposeWorkPieceTask.station = spec.machine
         if spec.source:
@@ -108,8 +101,8 @@ def task_message(team: Team, task_id: int, robot: int, spec: TaskSpec) -> prs.Pr
     return msg
 
 
-_CAP_NAMES = {1: "BLACK", 2: "GREY"}
-_CAP_COLORS = {v: k for k, v in _CAP_NAMES.items()}
+#: PrepareCapTask names the cap colour: "BLACK" or "GREY" (the CapColor names)
+_CAP_COLORS = {c.name: int(c) for c in CapColor}
 
 
 def spec_of(msg: prs.PrsTask) -> TaskSpec:
@@ -206,14 +199,14 @@ def _check_zone(zone: int) -> int:
 def sighting_of(msg: Message) -> tuple[int, int, Sighting]:
     """(robot, observation id, sighting) of an observation message."""
     if isinstance(msg, obs.MachineObservation):
-        t = game_seconds(msg.observationTimeGame) if msg.HasField("observationTimeGame") else 0.0
+        t = seconds(msg.observationTimeGame) if msg.HasField("observationTimeGame") else 0.0
         pose = (msg.pose.x, msg.pose.y, msg.pose.ori) if msg.HasField("pose") else None
         s: Sighting = MachineSighting(
             msg.robotId, _check_zone(msg.machineZone), msg.machineName, msg.machineZoneConfidence,
             t, pose,
         )  # fmt: skip
     elif isinstance(msg, obs.LightObservation):
-        t = game_seconds(msg.observationTimeGame) if msg.HasField("observationTimeGame") else 0.0
+        t = seconds(msg.observationTimeGame) if msg.HasField("observationTimeGame") else 0.0
         pattern = LampPattern.of(msg.red, msg.yellow, msg.green)
         s = LightSighting(
             msg.robotId, _check_zone(msg.machineZone), msg.machineName, pattern, msg.confidence, t
@@ -221,7 +214,7 @@ def sighting_of(msg: Message) -> tuple[int, int, Sighting]:
     elif isinstance(msg, obs.ZoneObservation):
         if not msg.empty:
             raise TeamLinkError("a ZoneObservation with empty = false carries nothing to count")
-        t = game_seconds(msg.observationTimeGame) if msg.HasField("observationTimeGame") else 0.0
+        t = seconds(msg.observationTimeGame) if msg.HasField("observationTimeGame") else 0.0
         s = EmptyZoneSighting(msg.robotId, _check_zone(msg.zone), t)
     else:
         raise TeamLinkError(f"{msg.DESCRIPTOR.full_name} is no observation")

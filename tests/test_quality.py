@@ -41,12 +41,6 @@ PACKAGES = (
     "wireformat", "rcll_cli", "field_model", "refbox_emulator", "physics_sim", "match_runner",
     "robot_agent", "teamserver", "examples", "benchmarks", "tools", "tests",
 )  # fmt: skip
-#: circles that another branch of the same change breaks; empty once it is merged
-TOLERATED_CIRCLES: set[frozenset[str]] = {
-    frozenset({"refbox_emulator.broadcasts", "refbox_emulator.engine"}),
-}
-#: test modules still imported by others, moved to tests/support by another branch of the change
-TOLERATED_TEST_IMPORTS: set[str] = set()
 
 
 def _module_name(path: Path) -> str:
@@ -138,7 +132,7 @@ def _circles(graph: dict[str, set[str]]) -> list[frozenset[str]]:
 
 
 def test_no_import_circle_among_the_project_modules() -> None:
-    circles = [sorted(c) for c in _circles(_import_graph()) if c not in TOLERATED_CIRCLES]
+    circles = [sorted(c) for c in _circles(_import_graph())]
     assert not circles, circles
 
 
@@ -148,7 +142,7 @@ def test_no_module_imports_a_test_module_and_benchmarks_import_only_the_test_sup
     for name, targets in sorted(graph.items()):
         for target in sorted(targets):
             is_test = target.rpartition(".")[2].startswith("test_")
-            if is_test and target not in TOLERATED_TEST_IMPORTS:
+            if is_test:
                 wrong.append(f"{name} imports the test module {target}")
             outside = target.startswith("tests.") and not target.startswith("tests.support")
             if name.startswith("benchmarks") and outside:

@@ -2,7 +2,7 @@
 
 Every observation gets a new ``observationId`` (per robot, counting up from a start the caller
 chooses so that a restarted agent does not reuse ids). Observations and results stay here until
-a ``TeamLinkAck`` names them, and :meth:`TeamOutbox.unacknowledged` gives everything to send
+a ``TeamLinkAck`` names them, and :meth:`PendingReports.unacknowledged` gives everything to send
 again after a reconnect (the teamserver drops duplicates by (robotId, observationId) and taskId).
 """
 
@@ -12,17 +12,12 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 from field_model import Pose2D, Team, machine_type
-from wireformat.msgs.llsf_msgs import Time_pb2
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 from wireformat.msgs.rcll_team import TeamObservations_pb2 as obs
+from wireformat.timestamps import set_time
 
 Observation = obs.MachineObservation | obs.LightObservation | obs.ZoneObservation
 Outgoing = Observation | prs.PrsTask
-
-
-def set_time(t: Time_pb2.Time, seconds: float) -> None:
-    whole = int(seconds // 1)
-    t.sec, t.nsec = whole, min(999_999_999, round((seconds - whole) * 1e9))
 
 
 @dataclass(frozen=True, slots=True)
@@ -35,7 +30,7 @@ class LightReading:
     confidence: float
 
 
-class TeamOutbox:
+class PendingReports:
     """Observations and results of one robot, kept until the teamserver acknowledges them."""
 
     def __init__(self, team: Team, robot: int, first_id: int = 1) -> None:
