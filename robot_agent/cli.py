@@ -158,13 +158,14 @@ def task(
     cap_color: str | None, gate: int | None, ring_station: str,
 ) -> None:  # fmt: skip
     from field_model import Team
-    from robot_agent.shell.settings import TEAMSERVER_PORTS, host_port
+    from robot_agent.shell.settings import host_port
     from robot_agent.task_sender import TaskOptions, TaskSender, build_task
+    from wireformat.team_auth import TEAM_LINK_PORTS
 
     team = Team.CYAN if color == "cyan" else Team.MAGENTA
     try:
         host, port = (
-            host_port(listen, "--listen") if listen else ("127.0.0.1", TEAMSERVER_PORTS[color])
+            host_port(listen, "--listen") if listen else ("127.0.0.1", TEAM_LINK_PORTS[color])
         )
         options = TaskOptions(
             kind, machine=machine, zone=zone, side=side, waypoint=waypoint, point=point or None,

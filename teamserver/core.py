@@ -210,7 +210,7 @@ class TeamCore:
         elif isinstance(msg, BeaconSignal_pb2.BeaconSignal) and msg.number == 0:
             # the referee box's own beacon (robots' beacons on the team channel are not ours to
             # keep: the robots beacon to us over the team link)
-            time_ns = msg.time.sec * 1_000_000_000 + msg.time.nsec
+            time_ns = timestamps.time_ns(msg.time)
             self._record(ev.RefboxBeaconHeard(msg.seq, time_ns, msg.peer_name, msg.team_name))
 
     def _on_phase(self, now: float) -> None:
@@ -269,7 +269,7 @@ class TeamCore:
         if isinstance(msg, BeaconSignal_pb2.BeaconSignal):
             pose = (msg.pose.x, msg.pose.y, msg.pose.ori) if msg.HasField("pose") else None
             self.dispatcher.beacon(robot, now, msg.peer_name, pose)
-            time_ns = msg.time.sec * 1_000_000_000 + msg.time.nsec
+            time_ns = timestamps.time_ns(msg.time)
             color = msg.team_color if msg.HasField("team_color") else None
             self._record(ev.RobotBeaconHeard(
                 robot, msg.seq, time_ns, color, msg.peer_name, msg.team_name, pose

@@ -7,17 +7,10 @@ states, red, yellow and green, each OFF, ON or BLINK (values equal ``llsf_msgs.L
 
 from __future__ import annotations
 
-import enum
 from collections.abc import Iterable, Mapping
 from typing import NamedTuple
 
-
-class LampState(enum.IntEnum):
-    """One lamp; values equal ``llsf_msgs.LightState``."""
-
-    OFF = 0
-    ON = 1
-    BLINK = 2
+from field_model.lights import LampState as LampState
 
 
 class LampPattern(NamedTuple):

@@ -24,9 +24,9 @@ from pydantic_settings import (
 )
 
 from field_model import Team
+from wireformat.team_auth import TEAM_LINK_PORTS
 from wireformat.team_channel import TEAM_CHANNEL_PORTS as TEAM_PORTS
 
-ROBOT_PORTS = {"cyan": 4460, "magenta": 4461}
 _FILE_VALUES: contextvars.ContextVar[dict[str, Any] | None] = contextvars.ContextVar(
     "file", default=None
 )
@@ -112,7 +112,7 @@ class TeamserverSettings(BaseSettings):
 
     @property
     def robot_listen_port(self) -> int:
-        return ROBOT_PORTS[self.color] if self.robot_port is None else self.robot_port
+        return TEAM_LINK_PORTS[self.color] if self.robot_port is None else self.robot_port
 
     @property
     def store(self) -> str:

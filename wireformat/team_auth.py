@@ -1,4 +1,4 @@
-"""The team link's handshake and sealed frames (docs/team-link.md, "Encryption"). No I/O.
+"""The team link's default ports, handshake and sealed frames (docs/team-link.md). No I/O.
 
 The referee box's AES-128-CBC framing hides a message but proves nothing: anyone may replay a
 frame, and a wrong key is only noticed by chance in the padding. The team link adds a
@@ -49,6 +49,9 @@ from wireformat.frame import (
     encode_frame,
 )
 from wireformat.msgs.rcll_team import TeamLinkAuth_pb2 as auth_pb
+
+#: the teamserver's robot-link TCP port by team colour, the default both sides assume
+TEAM_LINK_PORTS = {"cyan": 4460, "magenta": 4461}
 
 VERSION = 1
 LABEL = b"rcll-team-link/1"

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 from google.protobuf.message import Message
 
+from wireformat import timestamps
 from wireformat.codec import CryptoSettings
 from wireformat.crypto import Cipher
 from wireformat.msgs.llsf_msgs import (
@@ -237,7 +238,7 @@ class TeamRobot(Legit):
             self.acked.update(msg.observationIds)
             self.notify()
         elif isinstance(msg, BeaconSignal_pb2.BeaconSignal) and msg.number == 0:
-            self.server_time = msg.time.sec + msg.time.nsec * 1e-9
+            self.server_time = timestamps.seconds(msg.time)
             for listener in self.listeners:
                 listener()
 

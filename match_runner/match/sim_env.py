@@ -28,6 +28,7 @@ from typing import Any
 
 from match_runner.processes.child import Child, EnvironmentError_, python_module, start_child
 from match_runner.processes.ports import LOOPBACK_BROADCAST, PortInUse, Ports, check_free
+from wireformat import timestamps
 from wireformat.msgs.llsf_msgs import GameInfo_pb2, GameState_pb2, Team_pb2
 from wireformat.transport import Received, StreamClient
 
@@ -249,7 +250,7 @@ class SimEnvironment:
         v = self.view
         v.phase = GameState_pb2.GameState.Phase.Name(msg.phase)
         v.state = GameState_pb2.GameState.State.Name(msg.state)
-        v.game_time = msg.game_time.sec + msg.game_time.nsec * 1e-9
+        v.game_time = timestamps.seconds(msg.game_time)
         v.team_cyan, v.team_magenta = msg.team_cyan, msg.team_magenta
         v.points_cyan, v.points_magenta = msg.points_cyan, msg.points_magenta
         if v.phase == "POST_GAME":

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from wireformat import timestamps
 from wireformat.msgs.llsf_msgs import (
     GameState_pb2,
     MachineInfo_pb2,
@@ -46,7 +47,7 @@ class RefereeView:
             self.game_states += 1
             self.phase = GS.Phase.Name(message.phase)
             self.state = GS.State.Name(message.state)
-            self.game_time = message.game_time.sec + message.game_time.nsec * 1e-9
+            self.game_time = timestamps.seconds(message.game_time)
             self.names = {"cyan": message.team_cyan, "magenta": message.team_magenta}
             self.points = {"cyan": message.points_cyan, "magenta": message.points_magenta}
             if message.phase == GS.PRE_GAME:

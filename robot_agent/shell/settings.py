@@ -5,10 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from field_model import Team
+from wireformat.team_auth import TEAM_LINK_PORTS
 from wireformat.team_channel import TEAM_CHANNEL_PORTS
 from wireformat.transport import Backoff
 
-TEAMSERVER_PORTS = {"cyan": 4460, "magenta": 4461}
 RECONNECT = Backoff(initial=0.1, maximum=1.0)  # wall s between attempts: back soon after a restart
 
 
@@ -40,7 +40,7 @@ class AgentSettings:
 
     @property
     def teamserver_address(self) -> tuple[str, int]:
-        return self.teamserver or ("127.0.0.1", TEAMSERVER_PORTS[self.color])
+        return self.teamserver or ("127.0.0.1", TEAM_LINK_PORTS[self.color])
 
     @property
     def team_ports(self) -> tuple[int, int]:
