@@ -3,21 +3,12 @@
 from __future__ import annotations
 
 from field_model import Team
-from teamserver.dispatch import Dispatcher, TaskStatus, Verdict
+from teamserver.dispatch import TaskStatus, Verdict
 from teamserver.knowledge import KnowledgeBase
-from teamserver.schedulers.base import Decision, ReportEntry
+from teamserver.schedulers.base import Decision
 from teamserver.schedulers.exploration import ExplorationScheduler
 from teamserver.tasks import TaskKind, TaskResult, TaskSpec
-
-
-def fleet(n: int = 2, timeout: float = 2.0) -> Dispatcher:
-    kb = KnowledgeBase(Team.CYAN)
-    kb.set_exploration_info({Team.CYAN: range(1, 13)}, {})
-    d = Dispatcher(ExplorationScheduler(kb, o_min=1), robot_timeout=timeout)
-    for robot in range(1, n + 1):
-        d.link_up(robot, 0.0)
-        d.beacon(robot, 0.0)
-    return d
+from tests.support.dispatch_fleet import StandInScheduler, fleet
 
 
 def test_free_live_robots_get_tasks_with_unique_ids() -> None:
@@ -29,7 +20,7 @@ def test_free_live_robots_get_tasks_with_unique_ids() -> None:
     assert not d.tick(0.5).assignments  # both busy
 
 
-class TwoTasks:
+class TwoTasks(StandInScheduler):
     """A scheduler with exactly two tasks to give."""
 
     name = "two"
@@ -39,15 +30,6 @@ class TwoTasks:
 
     def next_task(self, robot: int, now: float) -> Decision | None:
         return self.left.pop(0) if self.left else None
-
-    def task_done(self, decision: Decision, result: TaskResult, now: float) -> None:
-        pass
-
-    def task_returned(self, decision: Decision, now: float) -> Decision | None:
-        return decision
-
-    def reports(self, now: float) -> list[ReportEntry]:
-        return []
 
 
 def test_a_silent_robot_loses_its_task_to_a_free_one_within_three_seconds() -> None:

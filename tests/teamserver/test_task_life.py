@@ -7,29 +7,18 @@ import itertools
 
 from field_model import Team
 from teamserver.core import TeamCore
-from teamserver.dispatch import Dispatcher, TaskStatus, Verdict
-from teamserver.knowledge import KnowledgeBase
-from teamserver.schedulers.base import Decision, ReportEntry
-from teamserver.schedulers.exploration import ExplorationScheduler
+from teamserver.dispatch import TaskStatus, Verdict
+from teamserver.schedulers.base import Decision
 from teamserver.store.memory import MemoryRecord
 from teamserver.task_life import BACKOFF_MAX, DEADLINES, Backoff
 from teamserver.tasks import FailureReason, TaskKind, TaskResult, TaskSpec
 from teamserver.team_link import capabilities_message
+from tests.support.dispatch_fleet import StandInScheduler, fleet
 from tests.support.team_core import beacon, core, tasks
 from wireformat.msgs.rcll_team import PrsTask_pb2 as prs
 
 
-def fleet(n: int = 2) -> Dispatcher:
-    kb = KnowledgeBase(Team.CYAN)
-    kb.set_exploration_info({Team.CYAN: range(1, 13)}, {})
-    d = Dispatcher(ExplorationScheduler(kb, o_min=1), robot_timeout=2.0)
-    for robot in range(1, n + 1):
-        d.link_up(robot, 0.0)
-        d.beacon(robot, 0.0)
-    return d
-
-
-class Endless:
+class Endless(StandInScheduler):
     """A production-like scheduler: always one more task of ``kind``."""
 
     name = "endless"
@@ -41,15 +30,6 @@ class Endless:
     def next_task(self, robot: int, now: float) -> Decision | None:
         self.given += 1
         return Decision(TaskSpec(self.kind, machine="C-BS"), "test", key=str(self.given))
-
-    def task_done(self, decision: Decision, result: TaskResult, now: float) -> None:
-        pass
-
-    def task_returned(self, decision: Decision, now: float) -> Decision | None:
-        return decision
-
-    def reports(self, now: float) -> list[ReportEntry]:
-        return []
 
 
 def test_a_robot_that_beacons_but_never_answers_loses_its_task_at_the_deadline() -> None:
