@@ -524,14 +524,13 @@ class ProductionScheduler:
         feeds = [product.steps[k] for k in ring.after if put_target(product.steps[k]) == rs]
         if short <= 0 or any(f.state is not StepState.DONE for f in feeds):
             return  # enough, or feeds still to come
+        bs = self.machine("BS")
+        spec = TaskSpec(
+            TaskKind.FEED_SLIDE, machine=rs, source=bs, point=MachinePoint.OUTPUT, color=RED_BASE
+        )
+        prepares = (Prepare(bs, bs_side=OUTPUT_SIDE, bs_color=RED_BASE),)
         for n in range(short):
             key = f"{ring.key}-refeed-{len(product.steps)}-{n}"
-            spec = TaskSpec(
-                TaskKind.FEED_SLIDE, machine=rs, source=self.machine("BS"),
-                point=MachinePoint.OUTPUT, color=RED_BASE,
-            )  # fmt: skip
-            bs = self.machine("BS")
-            prepares = (Prepare(bs, bs_side=OUTPUT_SIDE, bs_color=RED_BASE),)
             product.steps[key] = Step(key, spec, prepares)
             ring.after = (*ring.after, key)
 

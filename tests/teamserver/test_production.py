@@ -444,7 +444,8 @@ def test_a_slide_emptied_by_a_break_is_fed_again_before_the_ring() -> None:
     assert ring is not None and s.slide_loads["C-RS1"] == 2
     s.task_done(ring, TaskResult(0, ring.robot or 1, False, holding=True), 0.0)  # try again
     view.machines["C-RS1"].state = MachineState.BROKEN  # a break voids the slide
-    assert s.next_task(3, 0.0) is None or s.slide_loads["C-RS1"] == 0
+    s.next_task(3, 0.0)
+    assert s.slide_loads["C-RS1"] == 0
     view.machines["C-RS1"].state = MachineState.IDLE
     kinds = []
     for _ in range(10):
